@@ -1,0 +1,93 @@
+"""The arm's camera: its settings and the offscreen renderer the stepping task owns.
+
+The renderer is created, used and closed by the stepping task only (an EGL context works only on
+the thread that created it). Rendering uses no shadows, reflections, haze or multisampling: the
+cheap settings on a CPU (llvmpipe) renderer.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from .errors import RenderError, SceneError
+from .scene import CAMERA, Scene
+
+__all__ = ("CameraConfig",)
+
+
+@dataclass(frozen=True, slots=True)
+class CameraConfig:
+    """Camera settings; the defaults are the lesson's camera.
+
+    Attributes:
+        width: Image width [px], 16..4096.
+        height: Image height [px], 16..4096.
+        rate: Frames per sim second [Hz], (0, 1000].
+        fov: Horizontal field of view [rad], (0, π).
+    """
+
+    width: int = 640
+    height: int = 480
+    rate: float = 30.0
+    fov: float = 1.4
+
+    def __post_init__(self) -> None:
+        for name in ("width", "height"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or not 16 <= value <= 4096:
+                raise ValueError(f"camera {name} must be an int in [16, 4096] px, got {value!r}")
+        for name, high in (("rate", 1000.0), ("fov", math.pi)):
+            value = getattr(self, name)
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+            if not ok or not (0 < value < high or (name == "rate" and value == high)):
+                raise ValueError(f"camera {name} must be a number in (0, {high:g}], got {value!r}")
+
+
+_OFF = ("mjRND_SHADOW", "mjRND_REFLECTION", "mjRND_HAZE", "mjRND_FOG")
+
+
+class Renderer:
+    """Offscreen renderer of ``rgb_camera`` (stepping task only; safe to close twice)."""
+
+    def __init__(self, scene: Scene, config: CameraConfig) -> None:
+        self._renderer: mujoco.Renderer | None = None
+        if scene.camera < 0:
+            raise SceneError(f"scene {scene.name!r} has no camera named {CAMERA!r}; use camera=False")
+        model = scene.model
+        vis = model.vis.global_
+        vis.offwidth = max(vis.offwidth, config.width)
+        vis.offheight = max(vis.offheight, config.height)
+        model.vis.quality.offsamples = 0
+        # Keep the horizontal field of view whatever the aspect ratio: fovy follows from it.
+        fovy = 2 * math.atan(math.tan(config.fov / 2) * config.height / config.width)
+        model.cam_fovy[scene.camera] = math.degrees(fovy)
+        try:
+            self._renderer = mujoco.Renderer(model, config.height, config.width)
+        except Exception as exc:  # EGL/OpenGL failures surface as many exception types
+            raise RenderError(
+                f"the camera renderer could not start ({type(exc).__name__}: {exc}). "
+                "Run with camera=False (CLI: --no-camera) to simulate without images, or set "
+                "MUJOCO_GL to a backend this machine has (egl, osmesa, glfw)."
+            ) from exc
+        flags = self._renderer.scene.flags
+        for flag in _OFF:
+            flags[getattr(mujoco.mjtRndFlag, flag)] = False
+        self._camera = scene.camera
+
+    def render(self, data: mujoco.MjData) -> np.ndarray:
+        """A new read-only RGB8 image of the camera's view of ``data``."""
+        assert self._renderer is not None
+        self._renderer.update_scene(data, camera=self._camera)
+        image = self._renderer.render()
+        image.setflags(write=False)
+        return image
+
+    def close(self) -> None:
+        """Release the GL context (idempotent)."""
+        renderer, self._renderer = self._renderer, None
+        if renderer is not None:
+            renderer.close()

@@ -1,0 +1,152 @@
+"""Publish/subscribe with bounded, drop-oldest queues: the lesson's ``queue_size``.
+
+The publisher (the stepping task) never waits: ``Topic.publish`` is synchronous and, when a
+subscriber's queue is full, drops that subscriber's oldest item. A stalled subscriber therefore
+never slows the physics, and holds at most ``queue_size`` items.
+"""
+
+from __future__ import annotations
+
+import weakref
+from collections import deque
+from typing import Generic, TypeVar
+
+import anyio
+
+__all__ = ("Topic", "Subscription")
+
+T = TypeVar("T")
+
+
+class Topic(Generic[T]):
+    """A named stream of items with any number of subscribers."""
+
+    __slots__ = ("name", "_subs", "_closed", "published")
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        # Weak references, in subscription order (wake-up order is part of determinism): a
+        # subscription nobody holds any more stops receiving, and stops the camera rendering.
+        self._subs: list[weakref.ref[Subscription[T]]] = []
+        self._closed = False
+        self.published = 0
+        """Items published so far."""
+
+    @property
+    def subscribed(self) -> bool:
+        """Whether anybody listens (the camera renders only then)."""
+        return bool(self._subs)
+
+    @property
+    def closed(self) -> bool:
+        """Whether the topic has ended."""
+        return self._closed
+
+    def subscribe(self, queue_size: int) -> Subscription[T]:
+        """A new subscription that keeps at most ``queue_size`` (>= 1) unread items."""
+        if isinstance(queue_size, bool) or not isinstance(queue_size, int) or queue_size < 1:
+            raise ValueError(f"queue_size must be an int >= 1, got {queue_size!r}")
+        sub: Subscription[T] = Subscription(self, queue_size)
+        if self._closed:
+            sub._closed = True
+        else:
+            self._subs.append(weakref.ref(sub, self._forget))
+        return sub
+
+    def _forget(self, ref: weakref.ref[Subscription[T]]) -> None:
+        try:
+            self._subs.remove(ref)
+        except ValueError:
+            pass
+
+    def publish(self, item: T) -> None:
+        """Hand ``item`` to every subscriber without waiting (drops a full queue's oldest item)."""
+        self.published += 1
+        for ref in self._subs:
+            sub = ref()
+            if sub is not None:
+                sub._push(item)
+
+    def close(self) -> None:
+        """End the topic: every subscriber's iteration stops once its queue is drained."""
+        self._closed = True
+        subs, self._subs = self._subs, []
+        for ref in subs:
+            sub = ref()
+            if sub is not None:
+                sub._closed = True
+                sub._wake()
+
+    def _drop(self, sub: Subscription[T]) -> None:
+        self._subs = [ref for ref in self._subs if ref() is not sub and ref() is not None]
+
+
+class Subscription(Generic[T]):
+    """An async iterator over a topic's items; ``async with`` (or ``aclose``) unsubscribes.
+
+    Iteration ends when the topic closes. ``dropped`` counts items lost to a full queue.
+    """
+
+    __slots__ = ("_topic", "_queue", "_event", "_closed", "dropped", "__weakref__")
+
+    def __init__(self, topic: Topic[T], queue_size: int) -> None:
+        self._topic = topic
+        self._queue: deque[T] = deque(maxlen=queue_size)
+        self._event: anyio.Event | None = None
+        self._closed = False
+        self.dropped = 0
+
+    def __repr__(self) -> str:
+        state = "closed" if self._closed else "open"
+        return f"<Subscription {self._topic.name!r} {state} queued={len(self._queue)} dropped={self.dropped}>"
+
+    def _push(self, item: T) -> None:
+        q = self._queue
+        if len(q) == q.maxlen:
+            self.dropped += 1
+        q.append(item)
+        self._wake()
+
+    def _wake(self) -> None:
+        if self._event is not None:
+            self._event.set()
+            self._event = None
+
+    def receive_nowait(self) -> T | None:
+        """The oldest unread item, or None when there is none."""
+        return self._queue.popleft() if self._queue else None
+
+    async def receive(self) -> T:
+        """Wait for the next item; raises ``anyio.EndOfStream`` once the topic has closed."""
+        while not self._queue:
+            if self._closed:
+                raise anyio.EndOfStream
+            event = self._event = anyio.Event()
+            await event.wait()
+        return self._queue.popleft()
+
+    def __aiter__(self) -> Subscription[T]:
+        return self
+
+    async def __anext__(self) -> T:
+        try:
+            return await self.receive()
+        except anyio.EndOfStream:
+            raise StopAsyncIteration from None
+
+    def close(self) -> None:
+        """Unsubscribe (synchronous, idempotent)."""
+        self._closed = True
+        self._topic._drop(self)
+        self._wake()
+
+    async def aclose(self) -> None:
+        """Unsubscribe."""
+        self.close()
+
+    async def __aenter__(self) -> Subscription[T]:
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        self.close()
+

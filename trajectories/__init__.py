@@ -1,0 +1,29 @@
+"""Time-optimal, jerk-limited joint trajectories over ruckig that never leave the safe zone.
+
+Synchronous and free of MuJoCo and anyio: plan offline with ``plan_move``/``plan_brake``, or run
+a ``Stepper`` in a control loop. See ``trajectories.plan`` for the safe-zone rule.
+"""
+
+from __future__ import annotations
+
+from .errors import InvalidInput, PlanningError, TrajectoryError
+from .limits import Clamped, JointLimits, SafeZone, State
+from .plan import MAX_DURATION, Plan, Sample, plan_brake, plan_hold, plan_move
+from .stepper import Stepper
+
+__all__ = (
+    "Clamped",
+    "InvalidInput",
+    "JointLimits",
+    "MAX_DURATION",
+    "Plan",
+    "PlanningError",
+    "SafeZone",
+    "Sample",
+    "State",
+    "Stepper",
+    "TrajectoryError",
+    "plan_brake",
+    "plan_hold",
+    "plan_move",
+)

@@ -1,0 +1,139 @@
+"""Kinematic limits, the safe zone, and the joint state a plan starts from.
+
+All three are immutable and validated at construction: a malformed value raises
+``InvalidInput`` (a ``ValueError``) naming the field and its valid range.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from . import _validate as v
+from .errors import InvalidInput
+
+__all__ = ("JointLimits", "SafeZone", "State", "Clamped")
+
+
+@dataclass(frozen=True, slots=True)
+class JointLimits:
+    """Per-joint kinematic limits, all strictly positive.
+
+    Attributes:
+        max_velocity: |velocity| bound per joint [rad/s].
+        max_acceleration: |acceleration| bound per joint [rad/s²].
+        max_jerk: |jerk| bound per joint [rad/s³].
+    """
+
+    max_velocity: tuple[float, ...]
+    max_acceleration: tuple[float, ...]
+    max_jerk: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        n = _length("max_velocity", self.max_velocity)
+        for name in ("max_velocity", "max_acceleration", "max_jerk"):
+            object.__setattr__(self, name, v.limit(name, getattr(self, name), n))
+
+    @classmethod
+    def uniform(cls, dofs: int, velocity: float, acceleration: float, jerk: float) -> JointLimits:
+        """The same limits for each of ``dofs`` joints ([rad/s], [rad/s²], [rad/s³])."""
+        return cls((velocity,) * dofs, (acceleration,) * dofs, (jerk,) * dofs)
+
+    @property
+    def dofs(self) -> int:
+        """Number of joints."""
+        return len(self.max_velocity)
+
+    def scaled(self, speed: float) -> JointLimits:
+        """These limits with velocity, acceleration and jerk multiplied by ``speed`` in (0, 1]."""
+        s = v.real("speed", speed, 0.0, 1.0, open_low=True)
+        if s == 1.0:
+            return self
+        scale = lambda xs: tuple(max(x * s, v.MIN_LIMIT) for x in xs)  # noqa: E731
+        return JointLimits(scale(self.max_velocity), scale(self.max_acceleration), scale(self.max_jerk))
+
+
+class Clamped(NamedTuple):
+    """A target after clamping: the position [rad] and, per joint, whether it was moved."""
+
+    position: tuple[float, ...]
+    clamped: tuple[bool, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class SafeZone:
+    """Lower and upper joint angles [rad] that no commanded position may leave.
+
+    Attributes:
+        lower: Smallest allowed angle per joint [rad].
+        upper: Largest allowed angle per joint [rad]; ``lower[i] <= upper[i]``.
+    """
+
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        n = _length("lower", self.lower)
+        lower = v.position("lower", self.lower, n)
+        upper = v.position("upper", self.upper, n)
+        for i, (lo, hi) in enumerate(zip(lower, upper)):
+            if lo > hi:
+                raise InvalidInput(
+                    f"lower[{i}] = {lo!r} is above upper[{i}] = {hi!r}: each lower bound must be "
+                    f"<= its upper bound"
+                )
+        object.__setattr__(self, "lower", lower)
+        object.__setattr__(self, "upper", upper)
+
+    @classmethod
+    def unbounded(cls, dofs: int) -> SafeZone:
+        """The widest zone there is: ±``MAX_POSITION`` on every joint."""
+        return cls((-v.MAX_POSITION,) * dofs, (v.MAX_POSITION,) * dofs)
+
+    @property
+    def dofs(self) -> int:
+        """Number of joints."""
+        return len(self.lower)
+
+    def contains(self, position: tuple[float, ...] | list[float], tol: float = 0.0) -> bool:
+        """Whether every joint of ``position`` [rad] lies in the zone, widened by ``tol`` [rad]."""
+        return all(lo - tol <= p <= hi + tol for p, lo, hi in zip(position, self.lower, self.upper))
+
+    def clamp(self, target: object) -> Clamped:
+        """Clamp ``target`` [rad] into the zone (the lesson's ``clamp_at_boundaries``)."""
+        t = v.position("target", target, self.dofs)
+        out = tuple(min(max(p, lo), hi) for p, lo, hi in zip(t, self.lower, self.upper))
+        return Clamped(out, tuple(a != b for a, b in zip(t, out)))
+
+
+class State(NamedTuple):
+    """Kinematic state of the joints: position [rad], velocity [rad/s], acceleration [rad/s²]."""
+
+    position: tuple[float, ...]
+    velocity: tuple[float, ...]
+    acceleration: tuple[float, ...]
+
+    @classmethod
+    def at_rest(cls, position: object) -> State:
+        """A state at ``position`` [rad] with zero velocity and acceleration."""
+        p = v.vector("position", position, _length("position", position), -v.MAX_POSITION, v.MAX_POSITION)
+        zero = (0.0,) * len(p)
+        return cls(p, zero, zero)
+
+    def validated(self, dofs: int) -> State:
+        """This state checked for ``dofs`` joints and finite values, as float tuples."""
+        return State(
+            v.position("position", self.position, dofs),
+            v.vector("velocity", self.velocity, dofs, -v.MAX_LIMIT, v.MAX_LIMIT),
+            v.vector("acceleration", self.acceleration, dofs, -v.MAX_LIMIT, v.MAX_LIMIT),
+        )
+
+
+def _length(name: str, values: object) -> int:
+    try:
+        n = len(values)  # type: ignore[arg-type]
+    except TypeError:
+        raise InvalidInput(f"{name} must be a sequence of numbers, got {values!r}") from None
+    if isinstance(values, (str, bytes)) or n == 0:
+        raise InvalidInput(f"{name} must be a non-empty sequence of numbers, got {values!r}")
+    return n

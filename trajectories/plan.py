@@ -1,0 +1,301 @@
+"""Time-optimal, jerk-limited plans over ruckig that never leave the safe zone.
+
+The safe-zone rule
+------------------
+ruckig's Community edition ignores ``min_position``/``max_position``, so a plan that starts at speed
+near a bound can overshoot it. ``plan_move`` guarantees instead:
+
+* Call a state *stoppable* in a zone when braking from it as fast as the limits allow stays in the
+  zone. Every state on a plan this module emitted inside a zone is stoppable in that zone.
+* From a stoppable state, no commanded position of a plan, retarget or brake leaves the zone: the
+  direct, time-optimal plan is used when its position extrema stay inside; otherwise the plan brakes
+  to rest first and then moves from rest (rest-to-rest plans never overshoot).
+* When the zone changed so that the position is outside it, the allowed region per joint is widened
+  to the current position only: motion goes toward the zone and never further out.
+* A state that is inside the zone but not stoppable (it can only come from outside: a new, tighter
+  zone while moving fast) is braked at once, which is the least overshoot the limits allow, and
+  the plan is flagged ``leaves_zone``; it then returns into the zone.
+
+ruckig raises ``RuckigError`` on bad input and fails on extreme requests, so every input is
+validated first (``InvalidInput``) and every ruckig failure becomes a ``PlanningError`` that says
+what was asked. Intermediate waypoints are never used (the Community edition sends them to a
+cloud service).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import ruckig
+
+from . import _validate as v
+from .errors import InvalidInput, PlanningError
+from .limits import JointLimits, SafeZone, State
+
+__all__ = ("Plan", "Sample", "plan_move", "plan_brake", "plan_hold", "MAX_DURATION")
+
+#: Longest plan accepted [s]; ruckig's numerics break down somewhere past ~7e3 s.
+MAX_DURATION = 3600.0
+
+
+class Sample(NamedTuple):
+    """A plan sampled at one time: position [rad], velocity [rad/s], acceleration [rad/s²],
+    jerk [rad/s³], one value per joint."""
+
+    position: tuple[float, ...]
+    velocity: tuple[float, ...]
+    acceleration: tuple[float, ...]
+    jerk: tuple[float, ...]
+
+
+class Plan:
+    """A jerk-limited motion to ``target``, made of one or two ruckig trajectories back to back.
+
+    Sample it with ``at(t)`` (``t`` in seconds from the plan's start); past ``duration`` it stays
+    at rest at ``target``. Plans are immutable.
+    """
+
+    __slots__ = ("_segments", "_braking", "_starts", "_end", "duration", "target", "leaves_zone", "kind")
+
+    def __init__(
+        self,
+        segments: list[tuple[ruckig.Trajectory, bool]],
+        target: tuple[float, ...],
+        *,
+        kind: str,
+        leaves_zone: bool = False,
+    ) -> None:
+        starts, t = [], 0.0
+        for seg, _ in segments:
+            starts.append(t)
+            t += seg.duration
+        self._segments = tuple(seg for seg, _ in segments)
+        # ruckig's position_extrema is wrong for velocity-interface (braking) segments.
+        self._braking = tuple(braking for _, braking in segments)
+        self._starts = tuple(starts)
+        self.duration: float = t
+        """Total duration [s]."""
+        self.target: tuple[float, ...] = target
+        """Where the plan ends, at rest [rad]."""
+        self.leaves_zone: bool = leaves_zone
+        """True only for the unstoppable case of the module's safe-zone rule."""
+        self.kind: str = kind
+        """``"move"``, ``"brake"`` or ``"hold"``."""
+        zero = [0.0] * len(target)
+        self._end = (list(target), zero, zero)
+
+    def __repr__(self) -> str:
+        return f"Plan(kind={self.kind!r}, target={self.target}, duration={self.duration:.6f})"
+
+    @property
+    def dofs(self) -> int:
+        """Number of joints."""
+        return len(self.target)
+
+    def sample(self, t: float) -> tuple[list[float], list[float], list[float]]:
+        """Position, velocity and acceleration lists at ``t`` [s] (the fast path: no jerk)."""
+        if t >= self.duration:
+            return self._end
+        if t <= 0.0:
+            t = 0.0
+        segs = self._segments
+        if len(segs) == 1:
+            return segs[0].at_time(t)
+        k = 1 if t >= self._starts[1] else 0
+        return segs[k].at_time(t - self._starts[k])
+
+    def at(self, t: float) -> Sample:
+        """The plan at ``t`` [s], jerk included."""
+        p, vel, a = self.sample(t)
+        return Sample(tuple(p), tuple(vel), tuple(a), self._jerk(t))
+
+    def position_extrema(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """Smallest and largest commanded position per joint over the whole plan [rad]."""
+        lo, hi = list(self.target), list(self.target)
+        for seg, braking in zip(self._segments, self._braking):
+            extrema = _segment_extrema(seg) if braking else [(e.min, e.max) for e in seg.position_extrema]
+            for i, (a, b) in enumerate(extrema):
+                lo[i] = min(lo[i], a)
+                hi[i] = max(hi[i], b)
+        return tuple(lo), tuple(hi)
+
+    def _jerk(self, t: float) -> tuple[float, ...]:
+        if t >= self.duration or not self._segments:
+            return (0.0,) * self.dofs
+        t = max(t, 0.0)
+        k = 1 if len(self._segments) == 2 and t >= self._starts[1] else 0
+        profiles = self._segments[k].profiles[0]
+        return tuple(_profile_jerk(p, t - self._starts[k]) for p in profiles)
+
+
+def _profile_jerk(profile: ruckig.Profile, t: float) -> float:
+    """Jerk of one joint's ruckig profile at ``t`` [s]: brake phase, seven segments, accel phase."""
+    for d, j in _phases(profile):
+        if t < d:
+            return j
+        t -= d
+    return 0.0
+
+
+def _phases(profile: ruckig.Profile) -> list[tuple[float, float]]:
+    """(duration [s], jerk [rad/s³]) pieces of one joint's profile, in time order."""
+    pieces = []
+    for phase in (profile.brake, None, profile.accel):
+        if phase is None:
+            pieces.extend(zip(profile.t, profile.j))
+        elif phase.duration > 0.0:
+            pieces.extend(zip(phase.t, phase.j))
+    return [(float(d), float(j)) for d, j in pieces if d > 0.0]
+
+
+def _segment_extrema(seg: ruckig.Trajectory) -> list[tuple[float, float]]:
+    """Exact position extrema per joint, from the constant-jerk pieces of each profile.
+
+    ruckig's own ``position_extrema`` is wrong for velocity-interface (braking) trajectories, so
+    the extrema are found here: at piece boundaries and where the velocity crosses zero inside a
+    piece (velocity is quadratic in time there).
+    """
+    out = []
+    for i, profile in enumerate(seg.profiles[0]):
+        p0 = seg.at_time(0.0)[0][i]
+        lo = hi = p0
+        t0 = 0.0
+        for d, j in _phases(profile):
+            _, vel, acc = seg.at_time(t0)
+            v0, a0 = vel[i], acc[i]
+            times = [d]
+            if j != 0.0:
+                disc = a0 * a0 - 2.0 * j * v0
+                if disc >= 0.0:
+                    r = disc**0.5
+                    times += [(-a0 + r) / j, (-a0 - r) / j]
+            elif a0 != 0.0:
+                times.append(-v0 / a0)
+            for tau in times:
+                if 0.0 < tau <= d:
+                    p = seg.at_time(min(t0 + tau, seg.duration))[0][i]
+                    lo, hi = min(lo, p), max(hi, p)
+            t0 += d
+        p = seg.at_time(seg.duration)[0][i]
+        out.append((min(lo, p), max(hi, p)))
+    return out
+
+
+def plan_hold(position: object) -> Plan:
+    """A plan that stays at rest at ``position`` [rad]."""
+    p = v.position("position", position, len(position))  # type: ignore[arg-type]
+    return Plan([], p, kind="hold")
+
+
+def plan_brake(start: State, limits: JointLimits) -> Plan:
+    """Stop as fast as the limits allow, each joint on its own (velocity interface, target 0)."""
+    start = start.validated(limits.dofs)
+    if not any(start.velocity) and not any(start.acceleration):
+        return plan_hold(start.position)
+    seg = _brake_segment(start, limits)
+    return Plan([(seg, True)], _end_position(seg), kind="brake")
+
+
+def plan_move(
+    start: State,
+    target: object,
+    limits: JointLimits,
+    zone: SafeZone | None = None,
+    speed: float = 1.0,
+) -> Plan:
+    """Plan from ``start`` (the arm may be moving) to ``target`` [rad] at rest, time-optimal.
+
+    Both joints arrive together. ``speed`` in (0, 1] scales every limit for this plan. ``target``
+    must lie inside ``zone`` (clamp it first with ``SafeZone.clamp``). The module docstring states
+    the safe-zone rule this function guarantees.
+
+    Raises:
+        InvalidInput: a malformed or out-of-zone argument.
+        PlanningError: the move cannot be planned (too long, or ruckig failed).
+    """
+    n = limits.dofs
+    start = start.validated(n)
+    goal = v.position("target", target, n)
+    zone = SafeZone.unbounded(n) if zone is None else zone
+    if zone.dofs != n:
+        raise InvalidInput(f"zone has {zone.dofs} joints, limits have {n}")
+    if not zone.contains(goal):
+        raise InvalidInput(
+            f"target {goal} is outside the safe zone lower={zone.lower} upper={zone.upper}; "
+            "clamp it with SafeZone.clamp first"
+        )
+    lim = limits.scaled(speed)
+    _check_duration(start, goal, lim)
+    lower = tuple(min(lo, p) for lo, p in zip(zone.lower, start.position))
+    upper = tuple(max(hi, p) for hi, p in zip(zone.upper, start.position))
+
+    direct = Plan([(_move_segment(start, goal, lim), False)], goal, kind="move")
+    if _within(direct, lower, upper):
+        return direct
+    brake = _brake_segment(start, lim)
+    stop = _end_position(brake)
+    rest = _move_segment(State.at_rest(stop), goal, lim)
+    fallback = Plan([(brake, True), (rest, False)], goal, kind="move")
+    fallback.leaves_zone = not _within(fallback, lower, upper)
+    return fallback
+
+
+def _within(plan: Plan, lower: tuple[float, ...], upper: tuple[float, ...]) -> bool:
+    lo, hi = plan.position_extrema()
+    return all(a >= b for a, b in zip(lo, lower)) and all(a <= b for a, b in zip(hi, upper))
+
+
+def _check_duration(start: State, goal: tuple[float, ...], lim: JointLimits) -> None:
+    for i, (p, g, vmax) in enumerate(zip(start.position, goal, lim.max_velocity)):
+        least = abs(g - p) / vmax
+        if least > MAX_DURATION:
+            raise PlanningError(
+                f"moving joint {i} from {p:g} to {g:g} rad at {vmax:g} rad/s takes at least "
+                f"{least:.4g} s; plans are limited to {MAX_DURATION:g} s"
+            )
+
+
+def _input(start: State, lim: JointLimits) -> ruckig.InputParameter:
+    inp = ruckig.InputParameter(lim.dofs)
+    inp.current_position = list(start.position)
+    inp.current_velocity = list(start.velocity)
+    inp.current_acceleration = list(start.acceleration)
+    inp.max_velocity = list(lim.max_velocity)
+    inp.max_acceleration = list(lim.max_acceleration)
+    inp.max_jerk = list(lim.max_jerk)
+    return inp
+
+
+def _move_segment(start: State, goal: tuple[float, ...], lim: JointLimits) -> ruckig.Trajectory:
+    inp = _input(start, lim)
+    inp.target_position = list(goal)
+    inp.target_velocity = [0.0] * lim.dofs
+    inp.target_acceleration = [0.0] * lim.dofs
+    return _calculate(inp, lim.dofs, f"move from {start} to {goal} within {lim}")
+
+
+def _brake_segment(start: State, lim: JointLimits) -> ruckig.Trajectory:
+    inp = _input(start, lim)
+    inp.control_interface = ruckig.ControlInterface.Velocity
+    inp.synchronization = ruckig.Synchronization.No
+    inp.target_velocity = [0.0] * lim.dofs
+    inp.target_acceleration = [0.0] * lim.dofs
+    return _calculate(inp, lim.dofs, f"brake from {start} within {lim}")
+
+
+def _calculate(inp: ruckig.InputParameter, dofs: int, what: str) -> ruckig.Trajectory:
+    traj = ruckig.Trajectory(dofs)
+    try:
+        result = ruckig.Ruckig(dofs).calculate(inp, traj)
+    except ruckig.RuckigError as exc:
+        raise PlanningError(f"ruckig rejected the {what}: {exc}") from exc
+    if result not in (ruckig.Result.Working, ruckig.Result.Finished):
+        raise PlanningError(f"ruckig could not plan the {what}: {result.name}")
+    if not traj.duration <= MAX_DURATION:
+        raise PlanningError(f"the {what} would take {traj.duration:.4g} s (limit {MAX_DURATION:g} s)")
+    return traj
+
+
+def _end_position(seg: ruckig.Trajectory) -> tuple[float, ...]:
+    p, _, _ = seg.at_time(seg.duration)
+    return tuple(p)

@@ -1,0 +1,120 @@
+"""The online stepper a control loop runs: one tick of ``dt`` at a time.
+
+It holds the current plan and the time into it, so retargeting (preemption), braking (cancel) and
+following a streamed target always start from the exact commanded state of the current tick: no
+discontinuity in position, velocity or acceleration. Every new plan obeys the safe-zone rule of
+``trajectories.plan``.
+"""
+
+from __future__ import annotations
+
+from . import _validate as v
+from .limits import JointLimits, SafeZone, State
+from .plan import Plan, plan_brake, plan_hold, plan_move
+
+__all__ = ("Stepper",)
+
+
+class Stepper:
+    """Advance a jerk-limited reference one control tick at a time.
+
+    Args:
+        limits: Kinematic limits of the joints.
+        dt: Control period [s], e.g. 0.001 for 1 kHz.
+        position: Initial position at rest [rad], one value per joint.
+    """
+
+    __slots__ = ("_limits", "_dt", "_plan", "_tick", "_end_tick")
+
+    def __init__(self, limits: JointLimits, dt: float, position: object) -> None:
+        self._limits = limits
+        self._dt = v.real("dt", dt, 0.0, 1.0, open_low=True)
+        self._plan = plan_hold(v.position("position", position, limits.dofs))
+        self._tick = 0
+        self._end_tick = 0
+
+    @property
+    def dt(self) -> float:
+        """Control period [s]."""
+        return self._dt
+
+    @property
+    def limits(self) -> JointLimits:
+        """The default kinematic limits."""
+        return self._limits
+
+    @property
+    def plan(self) -> Plan:
+        """The plan being followed."""
+        return self._plan
+
+    @property
+    def elapsed(self) -> float:
+        """Time into the current plan [s]."""
+        return self._tick * self._dt
+
+    @property
+    def remaining(self) -> float:
+        """Time left in the current plan [s], 0 once it is done."""
+        return max(self._plan.duration - self._tick * self._dt, 0.0)
+
+    @property
+    def done(self) -> bool:
+        """True when the reference is at rest at the plan's target."""
+        return self._tick >= self._end_tick
+
+    @property
+    def state(self) -> State:
+        """The commanded state at the current tick."""
+        p, vel, a = self._plan.sample(self._tick * self._dt)
+        return State(tuple(p), tuple(vel), tuple(a))
+
+    @property
+    def ticks_remaining(self) -> int:
+        """Ticks until the reference is at rest at the plan's target."""
+        return max(self._end_tick - self._tick, 0)
+
+    def move_to(
+        self,
+        target: object,
+        *,
+        zone: SafeZone | None = None,
+        limits: JointLimits | None = None,
+        speed: float = 1.0,
+    ) -> Plan:
+        """Retarget to ``target`` [rad] from the current commanded state; returns the new plan.
+
+        ``limits`` replaces the stepper's default limits for this plan, ``speed`` in (0, 1]
+        scales them, ``zone`` is the safe zone the plan must respect (none: unbounded).
+        """
+        return self._start(plan_move(self.state, target, limits or self._limits, zone, speed))
+
+    def follow(
+        self,
+        target: object,
+        *,
+        zone: SafeZone | None = None,
+        limits: JointLimits | None = None,
+        speed: float = 1.0,
+    ) -> Plan:
+        """Like ``move_to`` for a streamed target: re-plans only when the target changed."""
+        goal = v.position("target", target, self._limits.dofs)
+        if goal == self._plan.target and self._plan.kind == "move":
+            return self._plan
+        return self.move_to(goal, zone=zone, limits=limits, speed=speed)
+
+    def brake(self, *, limits: JointLimits | None = None) -> Plan:
+        """Stop as fast as ``limits`` (default: the stepper's) allow, then hold where it stopped."""
+        return self._start(plan_brake(self.state, limits or self._limits))
+
+    def step(self) -> tuple[list[float], list[float], list[float]]:
+        """Advance one tick; return the commanded position, velocity and acceleration lists."""
+        self._tick += 1
+        return self._plan.sample(self._tick * self._dt)
+
+    def _start(self, plan: Plan) -> Plan:
+        self._plan = plan
+        self._tick = 0
+        # First tick index at or after the plan's end (tolerant to float rounding).
+        self._end_tick = int(-(-plan.duration // self._dt)) if plan.duration > 0 else 0
+        return plan

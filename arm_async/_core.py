@@ -21,7 +21,7 @@ import anyio.lowlevel
 import mujoco
 import numpy as np
 
-from trajectories import JointLimits, PlanningError, SafeZone, Stepper
+from trajectories import JointLimits, PlanningError, SafeZone, Stepper, plan_move
 
 from .camera import CameraConfig, Renderer
 from .errors import ArmClosed, SimulationError
@@ -132,7 +132,7 @@ class Core:
         self.stepper = Stepper(params.snapshot().limits, self.dt, q0)
         self.tick = 0
         self.limits_in_force: JointLimits = self.stepper.limits
-        self.zone_in_force: SafeZone | None = None
+        self.allowed_in_force: tuple[tuple[float, ...], tuple[float, ...]] | None = None
         self.joint_states: Topic[JointState] = Topic("joint_states")
         self.frames: Topic[Frame] = Topic("rgb_camera/image_raw")
         self.latest: JointState = self._joint_state()
@@ -342,24 +342,30 @@ class Core:
         if handle.cancel_requested:
             self._finish(handle, GoalStatus.CANCELED, "canceled before it started", 0.0)
             return
+        try:
+            plan = plan_move(
+                self.stepper.state, handle.target, params.limits, params.zone, handle.speed
+            )
+        except PlanningError as exc:
+            self._finish(handle, GoalStatus.ABORTED, f"planning failed: {exc}", 0.0)
+            return
+        if plan.leaves_zone:
+            # Only a new, tighter zone can catch the arm moving too fast toward a bound: even the
+            # hardest brake would overshoot it. Refuse the goal; the current motion stays as safe
+            # as it was.
+            self._finish(
+                handle,
+                GoalStatus.ABORTED,
+                "the arm is moving too fast toward a bound of this goal's safe zone to stop inside "
+                "it; retry once it has slowed down",
+                0.0,
+            )
+            return
         if self._active is not None:
             self._end_active(GoalStatus.PREEMPTED, f"preempted by goal #{handle.id}")
         self._following = False
         self._note_limits(params.limits, params.zone)
-        try:
-            plan = self.stepper.move_to(
-                handle.target, zone=params.zone, limits=params.limits, speed=handle.speed
-            )
-        except PlanningError as exc:
-            self.stepper.brake(limits=params.limits)
-            self._finish(handle, GoalStatus.ABORTED, f"planning failed: {exc}", 0.0)
-            return
-        if plan.leaves_zone:
-            log.warning(
-                "goal #%d starts too fast near the new safe zone's bound: braking overshoots it",
-                handle.id,
-                extra={"sim_time": self.time},
-            )
+        self.stepper.run(plan)
         handle.planned_duration = plan.duration
         self._active = _Active(handle, params, self.tick + self.stepper.ticks_remaining)
         handle._set_status(GoalStatus.EXECUTING)
@@ -379,7 +385,7 @@ class Core:
             )
 
     def _note_limits(self, limits: JointLimits, zone: SafeZone | None) -> None:
-        """Track the limits the reference obeys, for the safety monitor (arm_async.testing)."""
+        """Track the limits and region the reference obeys, for the safety monitor."""
         if self.stepper.done:
             self.limits_in_force = limits
         else:  # the old motion's state may still be above the new limits while ruckig brings it in
@@ -390,7 +396,14 @@ class Core:
                     (limits.max_velocity, limits.max_acceleration, limits.max_jerk),
                 ))
             )
-        self.zone_in_force = zone
+        if zone is None:
+            self.allowed_in_force = None
+        else:  # the zone, widened only to where this motion starts (trajectories' safe-zone rule)
+            p = self.stepper.state.position
+            self.allowed_in_force = (
+                tuple(map(min, zone.lower, p)),
+                tuple(map(max, zone.upper, p)),
+            )
 
     def _after_batch(self) -> None:
         d = self.data

@@ -8,6 +8,8 @@ from numbers import Real
 
 from .errors import InvalidInput
 
+__all__ = ("InvalidInput", "real", "vector", "position", "limit")
+
 #: Largest magnitude accepted for a joint position [rad]; beyond it ruckig loses precision.
 MAX_POSITION = 1.0e3
 #: Largest accepted kinematic limit (velocity [rad/s], acceleration [rad/s²], jerk [rad/s³]).

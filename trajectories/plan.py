@@ -55,23 +55,21 @@ class Plan:
     at rest at ``target``. Plans are immutable.
     """
 
-    __slots__ = ("_segments", "_braking", "_starts", "_end", "duration", "target", "leaves_zone", "kind")
+    __slots__ = ("_segments", "_starts", "_end", "duration", "target", "leaves_zone", "kind")
 
     def __init__(
         self,
-        segments: list[tuple[ruckig.Trajectory, bool]],
+        segments: list[ruckig.Trajectory],
         target: tuple[float, ...],
         *,
         kind: str,
         leaves_zone: bool = False,
     ) -> None:
         starts, t = [], 0.0
-        for seg, _ in segments:
+        for seg in segments:
             starts.append(t)
             t += seg.duration
-        self._segments = tuple(seg for seg, _ in segments)
-        # ruckig's position_extrema is wrong for velocity-interface (braking) segments.
-        self._braking = tuple(braking for _, braking in segments)
+        self._segments = tuple(segments)
         self._starts = tuple(starts)
         self.duration: float = t
         """Total duration [s]."""
@@ -112,9 +110,8 @@ class Plan:
     def position_extrema(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """Smallest and largest commanded position per joint over the whole plan [rad]."""
         lo, hi = list(self.target), list(self.target)
-        for seg, braking in zip(self._segments, self._braking):
-            extrema = _segment_extrema(seg) if braking else [(e.min, e.max) for e in seg.position_extrema]
-            for i, (a, b) in enumerate(extrema):
+        for seg in self._segments:
+            for i, (a, b) in enumerate(_segment_extrema(seg)):
                 lo[i] = min(lo[i], a)
                 hi[i] = max(hi[i], b)
         return tuple(lo), tuple(hi)
@@ -151,9 +148,10 @@ def _phases(profile: ruckig.Profile) -> list[tuple[float, float]]:
 def _segment_extrema(seg: ruckig.Trajectory) -> list[tuple[float, float]]:
     """Exact position extrema per joint, from the constant-jerk pieces of each profile.
 
-    ruckig's own ``position_extrema`` is wrong for velocity-interface (braking) trajectories, so
-    the extrema are found here: at piece boundaries and where the velocity crosses zero inside a
-    piece (velocity is quadratic in time there).
+    ruckig's own ``position_extrema`` is not a safe bound (wrong for velocity-interface brakes,
+    and short of the sampled maximum for some plans that start moving), so the extrema are found
+    here: at piece boundaries and where the velocity crosses zero inside a piece (velocity is
+    quadratic in time there).
     """
     out = []
     for i, profile in enumerate(seg.profiles[0]):
@@ -193,7 +191,7 @@ def plan_brake(start: State, limits: JointLimits) -> Plan:
     if not any(start.velocity) and not any(start.acceleration):
         return plan_hold(start.position)
     seg = _brake_segment(start, limits)
-    return Plan([(seg, True)], _end_position(seg), kind="brake")
+    return Plan([seg], _end_position(seg), kind="brake")
 
 
 def plan_move(
@@ -229,20 +227,25 @@ def plan_move(
     lower = tuple(min(lo, p) for lo, p in zip(zone.lower, start.position))
     upper = tuple(max(hi, p) for hi, p in zip(zone.upper, start.position))
 
-    direct = Plan([(_move_segment(start, goal, lim), False)], goal, kind="move")
+    direct = Plan([_move_segment(start, goal, lim)], goal, kind="move")
     if _within(direct, lower, upper):
         return direct
     brake = _brake_segment(start, lim)
     stop = _end_position(brake)
     rest = _move_segment(State.at_rest(stop), goal, lim)
-    fallback = Plan([(brake, True), (rest, False)], goal, kind="move")
+    fallback = Plan([brake, rest], goal, kind="move")
     fallback.leaves_zone = not _within(fallback, lower, upper)
     return fallback
 
 
+#: Rounding allowance of the zone check [rad]: plans that end exactly on a bound land within it.
+ZONE_TOLERANCE = 1e-10
+
+
 def _within(plan: Plan, lower: tuple[float, ...], upper: tuple[float, ...]) -> bool:
     lo, hi = plan.position_extrema()
-    return all(a >= b for a, b in zip(lo, lower)) and all(a <= b for a, b in zip(hi, upper))
+    tol = ZONE_TOLERANCE
+    return all(a >= b - tol for a, b in zip(lo, lower)) and all(a <= b + tol for a, b in zip(hi, upper))
 
 
 def _check_duration(start: State, goal: tuple[float, ...], lim: JointLimits) -> None:

@@ -107,6 +107,15 @@ class Stepper:
         """Stop as fast as ``limits`` (default: the stepper's) allow, then hold where it stopped."""
         return self._start(plan_brake(self.state, limits or self._limits))
 
+    def run(self, plan: Plan) -> Plan:
+        """Follow ``plan`` from now; it must start at the current commanded ``state``.
+
+        For plans made with ``plan_move(stepper.state, ...)`` and inspected before committing.
+        """
+        if plan.dofs != self._limits.dofs:
+            raise v.InvalidInput(f"plan has {plan.dofs} joints, the stepper {self._limits.dofs}")
+        return self._start(plan)
+
     def step(self) -> tuple[list[float], list[float], list[float]]:
         """Advance one tick; return the commanded position, velocity and acceleration lists."""
         self._tick += 1

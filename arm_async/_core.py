@@ -29,7 +29,7 @@ from .goals import Feedback, GoalHandle, GoalStatus, MoveResult
 from .messages import Frame, JointState
 from .params import Params, ParamSet
 from .scene import JOINTS, Scene
-from .topics import Topic
+from .topics import Topic, wakeups
 
 log = logging.getLogger("arm_async.arm_mover")
 
@@ -149,10 +149,12 @@ class Core:
         self._following = False
         self._sleepers: list[tuple[int, int, _Sleeper]] = []
         self._seq = 0
+        self._woken = 0
         self._goal_ids = 0
         self._closing = False
         self._running = False
         self._stopped = anyio.Event()
+        self._go = anyio.Event()
         self._batches = 0
         self._lateness: deque[float] = deque(maxlen=100_000)
         self._lateness_max = 0.0
@@ -211,9 +213,14 @@ class Core:
         if sleeper.error is not None:
             raise sleeper.error
 
+    def go(self) -> None:
+        """Let the stepping loop begin (the block's body starts at sim time 0)."""
+        self._go.set()
+
     async def shutdown(self) -> None:
         """Cancel every goal, brake to a stop, stop stepping (idempotent)."""
         self._closing = True
+        self._go.set()
         if self._running:
             await self._stopped.wait()
 
@@ -233,13 +240,18 @@ class Core:
 
     # -- the task --------------------------------------------------------------------------------
 
+    def start_camera(self) -> None:
+        """Create the renderer (on the event loop's thread, where it will be used); may raise
+        ``RenderError``. Synchronous, so a failure reaches ``open_arm``'s caller unwrapped."""
+        if self.camera is not None and self._renderer is None:
+            self._renderer = Renderer(self.scene, self.camera)
+
     async def run(self, *, task_status: anyio.abc.TaskStatus[None] = anyio.TASK_STATUS_IGNORED) -> None:
-        """Step until ``shutdown`` (or a fault). Reports readiness once the renderer is up."""
+        """Step until ``shutdown`` (or a fault); ``start_camera`` must have run first."""
         try:
-            if self.camera is not None:
-                self._renderer = Renderer(self.scene, self.camera)
             self._running = True
             task_status.started()
+            await self._go.wait()  # open_arm lets the physics start when its block begins
             # Shielded: only shutdown() ends the loop, so leaving open_arm through a cancellation
             # still brakes the arm before the physics stops.
             with anyio.CancelScope(shield=True):
@@ -266,6 +278,7 @@ class Core:
                 self._lateness_max = max(self._lateness_max, lateness)
             self._advance(self._batch_size())
             self._batches += 1
+            woken = wakeups() + self._woken
             self._after_batch()
             if self.realtime:
                 wait = wall0 + (self.tick - tick0) * dt - clock()
@@ -273,6 +286,10 @@ class Core:
                     await anyio.sleep(wait)
                     continue
             await anyio.lowlevel.checkpoint()
+            if wakeups() + self._woken != woken:
+                # Somebody was woken at this boundary: let every woken task run up to its next
+                # await before the physics moves on (trio may run it after us in the first pass).
+                await anyio.lowlevel.checkpoint()
 
     def _batch_size(self) -> int:
         tick = self.tick
@@ -369,6 +386,7 @@ class Core:
         handle.planned_duration = plan.duration
         self._active = _Active(handle, params, self.tick + self.stepper.ticks_remaining)
         handle._set_status(GoalStatus.EXECUTING)
+        self._woken += 1
 
     def _follow(self, target: tuple[float, float]) -> None:
         if self._active is not None:
@@ -430,6 +448,7 @@ class Core:
                 self._frame_tick = round(self._frame_k / (rate * self.dt))
         while self._sleepers and self._sleepers[0][0] <= tick:
             heapq.heappop(self._sleepers)[2].event.set()
+            self._woken += 1
 
     def _supervise(self, active: _Active, publish: bool) -> None:
         handle, ps = active.handle, active.params
@@ -491,6 +510,7 @@ class Core:
         )
         log.debug("goal #%d %s: %s", handle.id, status.name, message, extra={"sim_time": self.time})
         handle._finish(result)
+        self._woken += 1
 
     def _diverged(self) -> None:
         self.fault = SimulationError(

@@ -80,14 +80,27 @@ async def open_arm(
     live = Params(params)
     first = None if start is None else _angles("start", start)
     core = Core(load_scene(scene), params=live, realtime=bool(realtime), camera=cam, start=first)
-    async with anyio.create_task_group() as tg:
-        await tg.start(core.run)
-        arm = Arm(core)
-        try:
-            yield arm
-        finally:
-            with anyio.CancelScope(shield=True):
-                await core.shutdown()
+    core.start_camera()
+    body_error: BaseException | None = None
+    try:
+        async with anyio.create_task_group() as tg:
+            await tg.start(core.run)
+            arm = Arm(core)
+            core.go()
+            try:
+                yield arm
+            except BaseException as exc:  # re-raised below, unwrapped by the task group
+                body_error = exc
+            finally:
+                with anyio.CancelScope(shield=True):
+                    await core.shutdown()
+    except BaseExceptionGroup as group:
+        # The stepping task failed (e.g. a SafetyViolation): raise its error itself.
+        if len(group.exceptions) == 1:
+            raise group.exceptions[0] from None
+        raise
+    if body_error is not None:
+        raise body_error
 
 
 def _angles(what: str, values: object, error: type[ValueError] = InvalidCommand) -> tuple[float, float]:

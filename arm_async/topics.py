@@ -13,9 +13,18 @@ from typing import Generic, TypeVar
 
 import anyio
 
-__all__ = ("Topic", "Subscription")
+__all__ = ("Topic", "Subscription", "wakeups")
 
 T = TypeVar("T")
+
+#: Waiting receivers woken so far, process-wide: the stepping task reads it to know whether
+#: anybody became ready during a batch (and so must run before the physics goes on).
+_wakeups = [0]
+
+
+def wakeups() -> int:
+    """How many waiting receivers have been woken in this process."""
+    return _wakeups[0]
 
 
 class Topic(Generic[T]):
@@ -111,6 +120,7 @@ class Subscription(Generic[T]):
         if self._event is not None:
             self._event.set()
             self._event = None
+            _wakeups[0] += 1
 
     def receive_nowait(self) -> T | None:
         """The oldest unread item, or None when there is none."""

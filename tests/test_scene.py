@@ -1,0 +1,168 @@
+"""The embedded simple_arm scene: compiles, steps cleanly, tracks, and its camera sees the lesson."""
+
+from __future__ import annotations
+
+import math
+from importlib import resources
+
+import mujoco
+import numpy as np
+import pytest
+
+import arm_async  # noqa: F401  (selects MUJOCO_GL=egl before mujoco renders)
+import scenes
+from arm_async import SceneError
+from arm_async.camera import CameraConfig, Renderer
+from arm_async.scene import load_scene
+from trajectories import JointLimits, Stepper
+
+
+def warnings_of(data: mujoco.MjData) -> list[int]:
+    return [w.number for w in data.warning]
+
+
+def test_embedded_scenes_are_package_data() -> None:
+    assert "simple_arm" in scenes.available()
+    folder = resources.files(scenes) / "simple_arm"
+    assert '<include file="simple_arm.xml"/>' in (folder / "scene.xml").read_text()
+    assert 'key name="home"' in (folder / "simple_arm.xml").read_text()
+
+
+def test_model_matches_the_lesson() -> None:
+    s = load_scene()
+    m = s.model
+    assert s.timestep == 0.001
+    body = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n)  # noqa: E731
+    assert m.body_mass[body("base_link")] == pytest.approx(50)
+    assert m.body_mass[body("link_1")] == pytest.approx(10)
+    assert m.body_mass[body("link_2")] == pytest.approx(1)
+    assert m.body_ipos[body("link_1")] == pytest.approx([0, 0, 0.5])
+    assert m.body_ipos[body("link_2")] == pytest.approx([0, 0, 0.375])
+    assert m.body_pos[body("link_1")] == pytest.approx([0, 0, 0.2])
+    assert m.body_pos[body("link_2")] == pytest.approx([0, 0.2, 0.9])
+    j1, j2 = (mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in ("joint_1", "joint_2"))
+    assert m.jnt_axis[j1] == pytest.approx([0, 0, 1]) and m.jnt_axis[j2] == pytest.approx([0, 1, 0])
+    assert not m.jnt_limited[j1] and not m.jnt_limited[j2]  # continuous, as in the lesson
+    assert m.jnt_actfrcrange[j1] == pytest.approx([-30, 30])
+    cam = s.camera
+    assert cam >= 0 and m.cam_pos[cam] == pytest.approx([0, 0, 0.75])
+    assert m.vis.quality.offsamples == 0 and m.vis.quality.shadowsize == 0
+    assert m.vis.global_.offwidth >= 640 and m.vis.global_.offheight >= 480
+    assert s.home() == (0.0, 0.0)
+    for name in ("board_1", "digit_2_a", "digit_3_g"):
+        g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, name)
+        assert m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0  # visual only
+
+
+def test_steps_two_seconds_of_random_controls_without_warnings() -> None:
+    s = load_scene()
+    m, d = s.model, mujoco.MjData(s.model)
+    rng = np.random.default_rng(0)
+    for k in range(2000):
+        if k % 100 == 0:
+            d.ctrl[s.position_actuators] = rng.uniform(-math.pi, math.pi, 2)
+            d.ctrl[s.velocity_actuators] = rng.uniform(-1, 1, 2)
+        mujoco.mj_step(m, d)
+    assert warnings_of(d) == [0] * len(d.warning)
+    assert np.isfinite(d.qpos).all()
+    assert np.abs(d.qfrc_actuator).max() <= 30 + 1e-9
+
+
+@pytest.mark.parametrize(
+    "start,goal", [((0, 0), (1.57, 1.57)), ((0, 1.57), (0, -1.57)), ((1, 2.5), (-2, -2.5)), ((0, 0), (3, 3))]
+)
+def test_servo_tracks_a_jerk_limited_reference(start, goal) -> None:
+    s = load_scene()
+    m, d = s.model, mujoco.MjData(s.model)
+    d.qpos[:] = start
+    d.ctrl[s.position_actuators] = start
+    mujoco.mj_forward(m, d)
+    stepper = Stepper(JointLimits.uniform(2, 1.0, 2.0, 10.0), 0.001, start)
+    plan = stepper.move_to(goal)
+    moving_error = 0.0
+    for _ in range(int(plan.duration * 1000) + 1):
+        p, v, _ = stepper.step()
+        d.ctrl[s.position_actuators] = p
+        d.ctrl[s.velocity_actuators] = v
+        mujoco.mj_step(m, d)
+        moving_error = max(moving_error, float(np.abs(d.qpos - p).max()))
+    for _ in range(300):
+        mujoco.mj_step(m, d)
+    assert moving_error <= 0.01
+    assert np.abs(d.qpos - goal).max() <= 0.002
+    assert warnings_of(d) == [0] * len(d.warning)
+
+
+def render_at(q) -> np.ndarray:
+    s = load_scene()
+    d = mujoco.MjData(s.model)
+    d.qpos[list(s.qpos)] = q
+    mujoco.mj_forward(s.model, d)
+    renderer = Renderer(s, CameraConfig())
+    try:
+        return renderer.render(d)
+    finally:
+        renderer.close()
+        renderer.close()  # closing twice is harmless
+
+
+def test_camera_sees_a_uniform_sky_at_home() -> None:
+    image = render_at((0.0, 0.0))
+    assert image.shape == (480, 640, 3) and image.dtype == np.uint8
+    assert not image.flags.writeable
+    assert (image == image[0, 0]).all()
+    assert image[0, 0] == pytest.approx([178, 178, 178], abs=1)  # rgb 0.7 0.7 0.7
+
+
+def test_camera_sees_the_three_numbers_after_looking_away() -> None:
+    image = render_at((1.57, 1.57))
+    assert not (image == image[0, 0]).all()
+    white = (image.min(axis=2) > 200).any(axis=0)
+    # Three separate white boards side by side, each large in the view ...
+    starts = np.flatnonzero(np.diff(np.r_[0, white.astype(int)]) == 1)
+    ends = np.flatnonzero(np.diff(np.r_[white.astype(int), 0]) == -1)
+    assert len(starts) == 3 and all(e - s > 40 for s, e in zip(starts, ends))
+    # ... each with a dark glyph on it; "1" is narrower than "2" and "3".
+    widths = []
+    for s, e in zip(starts, ends):
+        board = image[:, s : e + 1]
+        rows = (board.min(axis=2) > 200).any(axis=1)
+        glyph = board[rows].max(axis=2) < 80
+        assert glyph.sum() > 200
+        widths.append(np.ptp(np.flatnonzero(glyph.any(axis=0))))
+    assert widths[0] < 0.5 * widths[1] and widths[0] < 0.5 * widths[2]
+
+
+def test_camera_keeps_its_horizontal_fov_at_other_resolutions() -> None:
+    s = load_scene()
+    renderer = Renderer(s, CameraConfig(width=320, height=320))
+    renderer.close()
+    assert s.model.cam_fovy[s.camera] == pytest.approx(math.degrees(1.4))
+
+
+def test_unknown_scene_names_the_alternatives() -> None:
+    with pytest.raises(SceneError, match="unknown scene 'nope'; embedded scenes: simple_arm"):
+        load_scene("nope")
+
+
+def test_broken_mjcf_gives_the_mujoco_message(tmp_path) -> None:
+    bad = tmp_path / "broken.xml"
+    bad.write_text("<mujoco><worldbody><body><geom type='sphere'/></worldbody></mujoco>")
+    with pytest.raises(SceneError, match=r"broken.xml' does not compile: .*"):
+        load_scene(bad)
+    with pytest.raises(SceneError, match="does not exist"):
+        load_scene(tmp_path / "missing.xml")
+
+
+def test_scene_without_the_arm_is_refused(tmp_path) -> None:
+    f = tmp_path / "empty.xml"
+    f.write_text("<mujoco><worldbody><geom type='plane' size='1 1 1'/></worldbody></mujoco>")
+    with pytest.raises(SceneError, match="no joint named 'joint_1'"):
+        load_scene(f)
+
+
+def test_loading_an_mjmodel_never_changes_the_callers_model() -> None:
+    original = load_scene().model
+    before = original.opt.disableflags
+    s = load_scene(original)
+    assert s.model is not original and original.opt.disableflags == before

@@ -35,6 +35,8 @@ from .errors import (  # noqa: E402
 )
 from .goals import Feedback, GoalHandle, GoalStatus, MoveResult  # noqa: E402
 from .messages import Frame, JointState  # noqa: E402
+from .config import LaunchConfig  # noqa: E402
+from .nodes import look_away, simple_mover  # noqa: E402
 from .params import PARAMS, Params  # noqa: E402
 from .topics import Subscription  # noqa: E402
 
@@ -54,6 +56,7 @@ __all__ = (
     "InvalidCommand",
     "InvalidInput",
     "JointState",
+    "LaunchConfig",
     "MoveAborted",
     "MoveCanceled",
     "MoveError",
@@ -68,5 +71,7 @@ __all__ = (
     "SimulationError",
     "Statistics",
     "Subscription",
+    "look_away",
     "open_arm",
+    "simple_mover",
 )

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import heapq
 import logging
+import math
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -38,6 +39,8 @@ JOINT_STATE_RATE = 50.0
 #: Longest batch of control ticks between two yields to the event loop.
 FAST_BATCH = 20
 REALTIME_BATCH = 5
+#: Longest gap between two commands that still counts as one stream [s].
+STREAM_GAP = 0.5
 #: How far behind the wall clock realtime pacing may fall before it gives up catching up [s].
 MAX_CATCH_UP = 0.5
 
@@ -147,6 +150,8 @@ class Core:
         self._calls: list[_Call] = []
         self._active: _Active | None = None
         self._following = False
+        self._last_command: tuple[int, tuple[float, float]] | None = None
+        self._stream_deadline = 0
         self._sleepers: list[tuple[int, int, _Sleeper]] = []
         self._seq = 0
         self._woken = 0
@@ -299,6 +304,8 @@ class Core:
             end = min(end, self._frame_tick)
         if self._sleepers:
             end = min(end, self._sleepers[0][0])
+        if self._following and self.stepper.plan.kind == "pass":
+            end = min(end, max(self._stream_deadline, tick + 1))
         if self._active is not None:
             remaining = self.stepper.ticks_remaining
             end = min(end, tick + remaining if remaining else tick + 1)
@@ -342,6 +349,9 @@ class Core:
                 self._start_goal(*payload)
             else:
                 self._follow(payload)
+        if self._following and self.stepper.plan.kind == "pass" and self.tick >= self._stream_deadline:
+            assert self._last_command is not None
+            self.stepper.move_to(self._last_command[1], limits=self.params.snapshot().limits)
         active = self._active
         if self._closing:
             if active is not None:
@@ -389,14 +399,32 @@ class Core:
         self._woken += 1
 
     def _follow(self, target: tuple[float, float]) -> None:
+        """Follow a streamed command: pass through it at the stream's own velocity."""
         if self._active is not None:
             self._end_active(GoalStatus.PREEMPTED, "preempted by a joint command")
         limits = self.params.snapshot().limits
+        velocity = None
+        last = self._last_command
+        if self._following and last is not None and 0 < self.tick - last[0] <= STREAM_GAP / self.dt:
+            gap = self.tick - last[0]
+            velocity = tuple(
+                min(max((x - y) / (gap * self.dt), -0.95 * vmax), 0.95 * vmax)
+                for x, y, vmax in zip(target, last[1], limits.max_velocity)
+            )
+            # No next sample within 1.5 periods: the stream stopped; come to rest on its last value.
+            self._stream_deadline = self.tick + math.ceil(1.5 * gap)
         if not self._following:
             self._note_limits(limits, None)
         self._following = True
+        self._last_command = (self.tick, target)
+        aim = target
+        if velocity is not None:
+            # Aim where the stream will be at its next sample (one period on at this velocity):
+            # the reference then runs alongside the stream instead of a period behind it.
+            span = (self.tick - last[0]) * self.dt  # type: ignore[index]
+            aim = tuple(x + v * span for x, v in zip(target, velocity))  # type: ignore[assignment]
         try:
-            self.stepper.follow(target, limits=limits)
+            self.stepper.follow(aim, velocity, limits=limits)
         except PlanningError as exc:
             logging.getLogger("arm_async.command").warning(
                 "command %s ignored: %s", target, exc, extra={"sim_time": self.time}

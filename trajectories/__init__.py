@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from .errors import InvalidInput, PlanningError, TrajectoryError
 from .limits import Clamped, JointLimits, SafeZone, State
-from .plan import MAX_DURATION, Plan, Sample, plan_brake, plan_hold, plan_move
+from .plan import MAX_DURATION, Plan, Sample, plan_brake, plan_hold, plan_move, plan_pass
 from .stepper import Stepper
 
 __all__ = (
@@ -26,4 +26,5 @@ __all__ = (
     "plan_brake",
     "plan_hold",
     "plan_move",
+    "plan_pass",
 )

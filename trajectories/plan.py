@@ -32,7 +32,7 @@ from . import _validate as v
 from .errors import InvalidInput, PlanningError
 from .limits import JointLimits, SafeZone, State
 
-__all__ = ("Plan", "Sample", "plan_move", "plan_brake", "plan_hold", "MAX_DURATION")
+__all__ = ("Plan", "Sample", "plan_move", "plan_pass", "plan_brake", "plan_hold", "MAX_DURATION")
 
 #: Longest plan accepted [s]; ruckig's numerics break down somewhere past ~7e3 s.
 MAX_DURATION = 3600.0
@@ -55,7 +55,7 @@ class Plan:
     at rest at ``target``. Plans are immutable.
     """
 
-    __slots__ = ("_segments", "_starts", "_end", "duration", "target", "leaves_zone", "kind")
+    __slots__ = ("_segments", "_starts", "_end", "duration", "target", "leaves_zone", "kind", "end_velocity")
 
     def __init__(
         self,
@@ -64,6 +64,7 @@ class Plan:
         *,
         kind: str,
         leaves_zone: bool = False,
+        end_velocity: tuple[float, ...] | None = None,
     ) -> None:
         starts, t = [], 0.0
         for seg in segments:
@@ -78,9 +79,11 @@ class Plan:
         self.leaves_zone: bool = leaves_zone
         """True only for the unstoppable case of the module's safe-zone rule."""
         self.kind: str = kind
-        """``"move"``, ``"brake"`` or ``"hold"``."""
-        zero = [0.0] * len(target)
-        self._end = (list(target), zero, zero)
+        """``"move"``, ``"brake"``, ``"hold"`` or ``"pass"`` (see ``plan_pass``)."""
+        zero = (0.0,) * len(target)
+        self.end_velocity: tuple[float, ...] = end_velocity or zero
+        """Velocity at the end [rad/s]: zero except for ``"pass"`` plans, which go on at it."""
+        self._end = (list(target), list(self.end_velocity), list(zero))
 
     def __repr__(self) -> str:
         return f"Plan(kind={self.kind!r}, target={self.target}, duration={self.duration:.6f})"
@@ -93,6 +96,9 @@ class Plan:
     def sample(self, t: float) -> tuple[list[float], list[float], list[float]]:
         """Position, velocity and acceleration lists at ``t`` [s] (the fast path: no jerk)."""
         if t >= self.duration:
+            if self.kind == "pass":
+                dt = t - self.duration
+                return [p + v * dt for p, v in zip(self.target, self.end_velocity)], self._end[1], self._end[2]
             return self._end
         if t <= 0.0:
             t = 0.0
@@ -240,6 +246,46 @@ def plan_move(
 
 #: Rounding allowance of the zone check [rad]: plans that end exactly on a bound land within it.
 ZONE_TOLERANCE = 1e-10
+
+
+def plan_pass(
+    start: State, target: object, velocity: object, limits: JointLimits, speed: float = 1.0
+) -> Plan:
+    """Plan to pass through ``target`` [rad] at ``velocity`` [rad/s], time-optimal, then go on
+    at that velocity: the way to follow a streamed target without stopping at every sample.
+
+    No safe zone applies (the continuation is unbounded); the caller re-plans at each new sample
+    and to rest when the stream stops. ``|velocity|`` must not exceed the (scaled) limit. So that
+    the reference never backs up to gain speed, each joint's pass velocity is reduced to what it
+    can reach by the target (``v² <= v0² + a_max·|d|``), and to 0 where it points away from it.
+    """
+    n = limits.dofs
+    start = start.validated(n)
+    goal = v.position("target", target, n)
+    lim = limits.scaled(speed)
+    vel = v.vector("velocity", velocity, n, -v.MAX_LIMIT, v.MAX_LIMIT)
+    for i, (x, vmax) in enumerate(zip(vel, lim.max_velocity)):
+        if abs(x) > vmax:
+            raise InvalidInput(f"velocity[{i}] = {x!r} exceeds max_velocity[{i}] = {vmax!r}")
+    reachable = []
+    for x, p0, v0, vmax_a, target_v in zip(goal, start.position, start.velocity, lim.max_acceleration, vel):
+        d = x - p0
+        if d * target_v <= 0.0:
+            reachable.append(0.0)
+            continue
+        along = max(v0 if d > 0 else -v0, 0.0)
+        cap = (along * along + vmax_a * abs(d)) ** 0.5
+        reachable.append(max(min(target_v, cap), -cap))
+    vel = tuple(reachable)
+    if not any(vel):
+        return plan_move(start, goal, limits, None, speed)
+    _check_duration(start, goal, lim)
+    inp = _input(start, lim)
+    inp.target_position = list(goal)
+    inp.target_velocity = list(vel)
+    inp.target_acceleration = [0.0] * n
+    seg = _calculate(inp, n, f"pass through {goal} at {vel} from {start} within {lim}")
+    return Plan([seg], goal, kind="pass", end_velocity=vel)
 
 
 def _within(plan: Plan, lower: tuple[float, ...], upper: tuple[float, ...]) -> bool:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from . import _validate as v
 from .limits import JointLimits, SafeZone, State
-from .plan import Plan, plan_brake, plan_hold, plan_move
+from .plan import Plan, plan_brake, plan_hold, plan_move, plan_pass
 
 __all__ = ("Stepper",)
 
@@ -60,8 +60,8 @@ class Stepper:
 
     @property
     def done(self) -> bool:
-        """True when the reference is at rest at the plan's target."""
-        return self._tick >= self._end_tick
+        """True when the reference is at rest at the plan's target (never for a moving pass)."""
+        return self._tick >= self._end_tick and self._plan.kind != "pass"
 
     @property
     def state(self) -> State:
@@ -92,15 +92,26 @@ class Stepper:
     def follow(
         self,
         target: object,
+        velocity: object = None,
         *,
         zone: SafeZone | None = None,
         limits: JointLimits | None = None,
         speed: float = 1.0,
     ) -> Plan:
-        """Like ``move_to`` for a streamed target: re-plans only when the target changed."""
-        goal = v.position("target", target, self._limits.dofs)
-        if goal == self._plan.target and self._plan.kind == "move":
-            return self._plan
+        """Follow a streamed target: re-plans only when the target (or velocity) changed.
+
+        With ``velocity`` [rad/s] (the stream's own rate of change) the reference passes through
+        the target at that velocity and goes on (``plan_pass``; no zone); without it, it stops at
+        the target (``move_to``).
+        """
+        n = self._limits.dofs
+        goal = v.position("target", target, n)
+        vel = (0.0,) * n if velocity is None else v.vector("velocity", velocity, n, -v.MAX_LIMIT, v.MAX_LIMIT)
+        plan = self._plan
+        if goal == plan.target and vel == plan.end_velocity and plan.kind in ("move", "pass"):
+            return plan
+        if any(vel):
+            return self._start(plan_pass(self.state, goal, vel, limits or self._limits, speed))
         return self.move_to(goal, zone=zone, limits=limits, speed=speed)
 
     def brake(self, *, limits: JointLimits | None = None) -> Plan:

@@ -1,0 +1,262 @@
+"""The ``arm-async`` command line: the lesson's rosrun/roslaunch/rosservice/rosparam, the async way.
+
+Commands: ``demo`` (the launch file), ``move`` (rosservice call /arm_mover/safe_move),
+``mover`` (rosrun simple_arm simple_mover), ``params`` (rosparam list/get), ``bench``.
+Bad arguments give a one-line error and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import NoReturn
+
+import anyio
+
+from .arm import open_arm
+from .config import LaunchConfig
+from .errors import ArmError, MoveError
+from .goals import MoveResult
+from .logs import configure
+from .nodes import look_away, simple_mover
+from .params import PARAMS, Params
+from .png import write_png
+
+__all__ = ("main",)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+class UsageError(Exception):
+    """A bad argument found after parsing: one line on stderr, exit code 2."""
+
+
+def _common(p: argparse.ArgumentParser, *, camera: bool = False) -> None:
+    p.add_argument("--config", metavar="FILE", help="launch config (TOML); default: the shipped robot_spawn.toml")
+    pace = p.add_mutually_exclusive_group()
+    pace.add_argument("--realtime", dest="realtime", action="store_true", default=None,
+                      help="pace sim time to the wall clock")
+    pace.add_argument("--fast", dest="realtime", action="store_false",
+                      help="run as fast as possible (deterministic; the default)")
+    p.add_argument("--log-level", default="INFO", metavar="LEVEL",
+                   help="console log level: DEBUG, INFO, WARNING, ERROR (default INFO)")
+    p.add_argument("--log-file", metavar="FILE", help="also write every log record, debug included, to FILE")
+    if camera:
+        p.add_argument("--no-camera", action="store_true", help="run without the camera (no OpenGL needed)")
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="arm-async", description=__doc__.split("\n")[0])
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    demo = sub.add_parser("demo", help="the lesson's launch: look away from the sky, save before/after images",
+                          description="Start the arm looking at the sky, run look_away, and stop once the "
+                          "arm has looked away and settled. Saves before.png and after.png.")
+    _common(demo, camera=True)
+    demo.add_argument("--duration", type=float, default=20.0, metavar="S",
+                      help="give up after S seconds of sim time (default 20)")
+    demo.add_argument("--out", default=".", metavar="DIR", help="folder for before.png and after.png (default .)")
+
+    move = sub.add_parser("move", help="one safe_move on a fresh arm (rosservice call /arm_mover/safe_move)",
+                          description="Open a fresh simulated arm and call safe_move once; prints the response.")
+    move.add_argument("joint_1", type=float, metavar="J1", help="joint_1 target [rad]")
+    move.add_argument("joint_2", type=float, metavar="J2", help="joint_2 target [rad]")
+    move.add_argument("--from", dest="start", type=float, nargs=2, metavar=("J1", "J2"),
+                      help="start angles [rad] (default: the config's start)")
+    move.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                      help="set an arm_mover parameter (repeatable), as rosparam set")
+    move.add_argument("--speed", type=float, default=1.0, help="fraction (0, 1] of the limits (default 1)")
+    move.add_argument("--no-clamp", action="store_true", help="reject an out-of-zone target instead of clamping")
+    _common(move)
+
+    mover = sub.add_parser("mover", help="run simple_mover and print joint states (rosrun simple_mover)",
+                           description="Stream sin(2*pi*0.1*t)*pi/2 to both joints, printing joint states.")
+    mover.add_argument("--duration", type=float, default=10.0, metavar="S", help="sim seconds (default 10)")
+    mover.add_argument("--print-rate", type=float, default=2.0, metavar="HZ",
+                       help="joint states printed per sim second (default 2)")
+    _common(mover)
+
+    params = sub.add_parser("params", help="list the arm_mover parameters with defaults and units",
+                            description="Print every parameter: value, default, unit, meaning.")
+    params.add_argument("--config", metavar="FILE", help="show the values this config file sets")
+
+    bench = sub.add_parser("bench", help="measure the async design against the bare loop and the lesson's way",
+                           description="Run every benchmark figure side by side and print a table.")
+    bench.add_argument("--quick", action="store_true", help="short runs (a smoke test, figures are rough)")
+    bench.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    bench.add_argument("--no-camera", action="store_true", help="skip the figures that need the camera")
+    return parser
+
+
+def _config(path: str | None) -> LaunchConfig:
+    return LaunchConfig.load(path) if path else LaunchConfig.default()
+
+
+def _positive(name: str, value: float) -> float:
+    if not (math.isfinite(value) and value > 0):
+        raise UsageError(f"{name} must be a positive number of seconds, got {value!r}")
+    return value
+
+
+def _print_result(result: MoveResult) -> None:
+    clamped = [f"joint_{i + 1}" for i, c in enumerate(result.clamped) if c]
+    print(f"time_elapsed: {result.time_elapsed:.3f}")
+    print(f"status: {result.status.name}")
+    print(f"message: {result.message}")
+    print(f"requested: [{result.requested[0]:g}, {result.requested[1]:g}]")
+    note = f"  # clamped: {', '.join(clamped)}" if clamped else ""
+    print(f"target: [{result.target[0]:g}, {result.target[1]:g}]{note}")
+    print(f"position: [{result.position[0]:.4f}, {result.position[1]:.4f}]")
+    print(f"planned_duration: {result.planned_duration:.3f}")
+
+
+async def _move(args: argparse.Namespace, cfg: LaunchConfig) -> int:
+    params = Params(cfg.params)
+    for item in args.param:
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise UsageError(f"--param needs NAME=VALUE, got {item!r}")
+        try:
+            number = float(value)
+        except ValueError:
+            raise UsageError(f"--param {name}: {value!r} is not a number") from None
+        params[name.strip()] = number
+    start = tuple(args.start) if args.start else cfg.start
+    realtime = cfg.realtime if args.realtime is None else args.realtime
+    async with open_arm(cfg.scene, realtime=realtime, camera=False, params=params, start=start) as arm:
+        try:
+            result = await arm.safe_move(args.joint_1, args.joint_2, clamp=not args.no_clamp, speed=args.speed)
+        except MoveError as exc:
+            result = exc.result
+    _print_result(result)
+    return 0 if result.succeeded else 1
+
+
+async def _mover(args: argparse.Namespace, cfg: LaunchConfig) -> int:
+    duration = _positive("--duration", args.duration)
+    every = 1.0 / _positive("--print-rate", args.print_rate)
+    realtime = cfg.realtime if args.realtime is None else args.realtime
+    async with open_arm(cfg.scene, realtime=realtime, camera=False, params=cfg.params, start=cfg.start) as arm:
+        async with anyio.create_task_group() as tg:
+            tg.start_soon(simple_mover, arm)
+            t = 0.0
+            while t <= duration + 1e-9:
+                await arm.wait_until(t)
+                s = arm.joint_state
+                print(f"t={s.stamp:7.2f} s  joint_1={s.position[0]:+.4f} rad  joint_2={s.position[1]:+.4f} rad  "
+                      f"effort=[{s.effort[0]:+.2f}, {s.effort[1]:+.2f}] N·m", flush=True)
+                t += every
+            tg.cancel_scope.cancel()
+    return 0
+
+
+async def _demo(args: argparse.Namespace, cfg: LaunchConfig) -> int:
+    duration = _positive("--duration", args.duration)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    camera = None if args.no_camera else cfg.camera
+    realtime = cfg.realtime if args.realtime is None else args.realtime
+    zone = ", ".join(f"{k}={v:g}" for k, v in cfg.params.items()) or "defaults"
+    print(f"arm_async demo: the simple_arm lesson's launch ({cfg.source})")
+    cam = "off" if camera is None else f"{camera.width}x{camera.height} @ {camera.rate:g} Hz"
+    print(f"  scene {cfg.scene}, {'realtime' if realtime else 'fast'} mode, camera {cam}; arm_mover: {zone}")
+    wall = time.perf_counter()
+    async with open_arm(cfg.scene, realtime=realtime, camera=camera or False, params=cfg.params,
+                        start=cfg.start) as arm:
+        print(f"  t={arm.time:.3f} s  start at joint_1={cfg.start[0]:g}, joint_2={cfg.start[1]:g} rad")
+        results: list[MoveResult] = []
+        if camera is None:
+            print("  camera off: look_away has nothing to watch; calling safe_move"
+                  f"({cfg.look_away_target[0]:g}, {cfg.look_away_target[1]:g}) directly")
+            try:
+                results.append(await arm.safe_move(*cfg.look_away_target))
+            except MoveError as exc:
+                results.append(exc.result)
+        else:
+            async with arm.frames() as frames:
+                before = await frames.receive()
+            path = write_png(out / "before.png", before.image)
+            what = "a uniform image (the sky)" if before.is_uniform() else "a non-uniform image"
+            print(f"  t={before.stamp:.3f} s  the camera sees {what} -> {path}")
+            async with anyio.create_task_group() as tg:
+                if cfg.simple_mover:
+                    tg.start_soon(simple_mover, arm)
+
+                async def watch() -> None:
+                    results.extend(await look_away(arm, target=cfg.look_away_target,
+                                                   tolerance=cfg.look_away_tolerance, max_moves=1))
+                    tg.cancel_scope.cancel()
+
+                if cfg.look_away:
+                    tg.start_soon(watch)
+                await arm.sleep(duration)
+                tg.cancel_scope.cancel()
+        if not results:
+            print(f"  look_away did not move the arm within {duration:g} s of sim time "
+                  "(is [nodes] look_away on, and is the arm looking at the sky?)")
+            return 1
+        result = results[0]
+        await arm.sleep(0.5)  # settle
+        state = arm.joint_state
+        print(f"  t={arm.time:.3f} s  safe_move {result.status.name}: time_elapsed {result.time_elapsed:.3f} s "
+              f"(optimal plan {result.planned_duration:.3f} s)")
+        print(f"  final pose: joint_1={state.position[0]:.4f} rad, joint_2={state.position[1]:.4f} rad")
+        if camera is not None:
+            async with arm.frames() as frames:
+                after = await frames.receive()
+            path = write_png(out / "after.png", after.image)
+            what = "still uniform" if after.is_uniform() else "the numbered boards, no longer the sky"
+            print(f"  t={after.stamp:.3f} s  the camera sees {what} -> {path}")
+        sim = arm.time
+    elapsed = time.perf_counter() - wall
+    print(f"done: {sim:.2f} s of sim time in {elapsed:.2f} s of wall time ({sim / elapsed:.1f}x real time)")
+    return 0 if result.succeeded else 1
+
+
+def _params(args: argparse.Namespace) -> int:
+    values = _config(args.config).params if args.config else {}
+    current = Params(values)
+    source = args.config or "defaults"
+    print(f"arm_mover parameters ({source}):")
+    print(f"  {'name':<22} {'value':>10} {'default':>10}  {'unit':<8} meaning")
+    for name, spec in PARAMS.items():
+        mark = "*" if name in values else " "
+        print(f" {mark}{name:<22} {current[name]:>10.6g} {spec.default:>10.6g}  {spec.unit:<8} {spec.doc}")
+    if values:
+        print("  (* set by the config file)")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``arm-async``; returns the exit code."""
+    parser = _parser()
+    args = parser.parse_args(argv)
+    try:
+        if args.command == "params":
+            return _params(args)
+        if args.command == "bench":
+            from .bench import run_cli
+
+            return run_cli(args)
+        configure(args.log_level, args.log_file)
+        cfg = _config(args.config)
+        runner = {"demo": _demo, "move": _move, "mover": _mover}[args.command]
+        return anyio.run(runner, args, cfg)
+    except (UsageError, ArmError, ValueError) as exc:
+        print(f"arm-async {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"arm-async {args.command}: interrupted; the arm braked to a stop and closed", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,150 @@
+"""The launch file as configuration: what ``robot_spawn.launch`` held, in TOML.
+
+Tables: ``[arm]`` (scene, realtime, start), ``[camera]`` (enabled, width, height, rate, fov),
+``[arm_mover]`` (the parameters, see ``arm_async.params.PARAMS``), ``[nodes]`` (look_away,
+simple_mover) and ``[look_away]`` (target, tolerance). Every key is optional; an unknown table or
+key, or a value of the wrong type, raises ``ConfigError`` naming the file and the key.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from os import PathLike
+from pathlib import Path
+from typing import Any
+
+from .camera import CameraConfig
+from .errors import ConfigError, ParameterError
+from .params import PARAMS, Params
+
+__all__ = ("LaunchConfig", "read_toml", "DEFAULT_CONFIG")
+
+#: The config shipped with the package: the lesson's final launch (both max angles 1.57).
+DEFAULT_CONFIG = "robot_spawn.toml"
+
+_KEYS: dict[str, tuple[str, ...]] = {
+    "arm": ("scene", "realtime", "start"),
+    "camera": ("enabled", "width", "height", "rate", "fov"),
+    "arm_mover": tuple(PARAMS),
+    "nodes": ("look_away", "simple_mover"),
+    "look_away": ("target", "tolerance"),
+}
+
+
+def read_toml(path: str | PathLike[str]) -> dict[str, Any]:
+    """Parse a TOML file; ``ConfigError`` names the file and what is wrong."""
+    p = Path(path)
+    try:
+        with p.open("rb") as f:
+            return tomllib.load(f)
+    except FileNotFoundError:
+        raise ConfigError(f"{p}: no such config file") from None
+    except OSError as exc:
+        raise ConfigError(f"{p}: cannot read it ({exc.strerror})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{p}: not valid TOML ({exc})") from None
+
+
+@dataclass(frozen=True)
+class LaunchConfig:
+    """A parsed launch config (defaults: the lesson's arm, camera on, look_away on)."""
+
+    scene: str = "simple_arm"
+    realtime: bool = False
+    start: tuple[float, float] = (0.0, 0.0)
+    camera: CameraConfig | None = field(default_factory=CameraConfig)
+    params: dict[str, float] = field(default_factory=dict)
+    look_away: bool = True
+    simple_mover: bool = False
+    look_away_target: tuple[float, float] = (1.57, 1.57)
+    look_away_tolerance: int = 0
+    source: str = "<defaults>"
+
+    @classmethod
+    def default(cls) -> LaunchConfig:
+        """The config shipped with arm_async (``robot_spawn.toml``)."""
+        ref = resources.files(__package__) / DEFAULT_CONFIG
+        with resources.as_file(ref) as path:
+            return cls.load(path)
+
+    @classmethod
+    def load(cls, path: str | PathLike[str]) -> LaunchConfig:
+        """Read and validate a config file."""
+        name = str(path)
+        data = read_toml(path)
+        for table, value in data.items():
+            if table not in _KEYS:
+                raise ConfigError(f"{name}: unknown table [{table}]; valid tables: {', '.join(_KEYS)}")
+            if not isinstance(value, dict):
+                raise ConfigError(f"{name}: [{table}] must be a table")
+            for key in value:
+                if key not in _KEYS[table]:
+                    raise ConfigError(
+                        f"{name}: unknown key {key!r} in [{table}]; valid keys: {', '.join(_KEYS[table])}"
+                    )
+        get = lambda table, key, default: data.get(table, {}).get(key, default)  # noqa: E731
+        where = lambda table, key: f"{name}: [{table}] {key}"  # noqa: E731
+
+        arm_scene = get("arm", "scene", "simple_arm")
+        if not isinstance(arm_scene, str) or not arm_scene:
+            raise ConfigError(f"{where('arm', 'scene')} must be a scene name or MJCF path, got {arm_scene!r}")
+        if arm_scene.endswith(".xml") and not Path(arm_scene).is_absolute():
+            arm_scene = str(Path(name).parent / arm_scene)  # relative to the config file
+
+        camera: CameraConfig | None = None
+        if _bool(get("camera", "enabled", True), where("camera", "enabled")):
+            defaults = CameraConfig()
+            try:
+                camera = CameraConfig(
+                    width=get("camera", "width", defaults.width),
+                    height=get("camera", "height", defaults.height),
+                    rate=get("camera", "rate", defaults.rate),
+                    fov=get("camera", "fov", defaults.fov),
+                )
+            except ValueError as exc:
+                raise ConfigError(f"{name}: [camera] {exc}") from None
+
+        params = dict(data.get("arm_mover", {}))
+        try:
+            Params(params)
+        except ParameterError as exc:
+            raise ConfigError(f"{name}: [arm_mover] {exc}") from None
+
+        return cls(
+            scene=arm_scene,
+            realtime=_bool(get("arm", "realtime", False), where("arm", "realtime")),
+            start=_pair(get("arm", "start", [0.0, 0.0]), where("arm", "start")),
+            camera=camera,
+            params={k: float(v) for k, v in params.items()},
+            look_away=_bool(get("nodes", "look_away", True), where("nodes", "look_away")),
+            simple_mover=_bool(get("nodes", "simple_mover", False), where("nodes", "simple_mover")),
+            look_away_target=_pair(get("look_away", "target", [1.57, 1.57]), where("look_away", "target")),
+            look_away_tolerance=_tolerance(get("look_away", "tolerance", 0), where("look_away", "tolerance")),
+            source=name,
+        )
+
+
+def _bool(value: object, where: str) -> bool:
+    if not isinstance(value, bool):
+        raise ConfigError(f"{where} must be true or false, got {value!r}")
+    return value
+
+
+def _pair(value: object, where: str) -> tuple[float, float]:
+    ok = (
+        isinstance(value, list)
+        and len(value) == 2
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
+    )
+    if not ok:
+        raise ConfigError(f"{where} must be two finite joint angles [rad] like [1.57, 1.57], got {value!r}")
+    return (float(value[0]), float(value[1]))  # type: ignore[index]
+
+
+def _tolerance(value: object, where: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 255:
+        raise ConfigError(f"{where} must be an integer in [0, 255], got {value!r}")
+    return value

@@ -1,0 +1,113 @@
+"""The lesson's nodes as plain coroutines: start them in your own task group, beside your code.
+
+``simple_mover`` streams a sine to both joints; ``look_away`` watches the camera and, when the arm
+is still and the image is uniform (the sky), moves the arm to look at something nicer.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Callable
+
+import anyio
+
+from .arm import Arm
+from .errors import ArmError, MoveError
+from .goals import MoveResult
+from .messages import JointState
+
+__all__ = ("simple_mover", "look_away", "STILL_THRESHOLD")
+
+#: A joint that changed by more than this between joint-state samples is moving [rad].
+STILL_THRESHOLD = 0.0005
+
+
+async def simple_mover(
+    arm: Arm, *, rate: float = 10.0, frequency: float = 0.1, amplitude: float = math.pi / 2
+) -> None:
+    """Command ``sin(2π·frequency·t)·amplitude`` [rad] to both joints at ``rate`` [Hz] of sim time.
+
+    ``t`` counts from the call. Runs until cancelled (the lesson's ``while not rospy.is_shutdown()``).
+    """
+    for name, value in (("rate", rate), ("frequency", frequency), ("amplitude", amplitude)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ValueError(f"simple_mover {name} must be a finite number, got {value!r}")
+    if rate <= 0:
+        raise ValueError(f"simple_mover rate must be > 0 Hz, got {rate!r}")
+    log = logging.getLogger("arm_async.simple_mover")
+    start = arm.time
+    k = 0
+    while True:
+        elapsed = arm.time - start
+        angle = math.sin(2 * math.pi * frequency * elapsed) * amplitude
+        arm.command(angle, angle)
+        log.debug("command j1=j2=%.4f rad", angle, extra={"sim_time": arm.time})
+        k += 1
+        await arm.wait_until(start + k / rate)
+
+
+def _moved(a: JointState, b: JointState, threshold: float) -> bool:
+    return any(abs(x - y) > threshold for x, y in zip(a.position, b.position))
+
+
+async def look_away(
+    arm: Arm,
+    *,
+    target: tuple[float, float] = (1.57, 1.57),
+    tolerance: int = 0,
+    max_moves: int | None = None,
+    on_result: Callable[[MoveResult], object] | None = None,
+) -> list[MoveResult]:
+    """Look away from a uniform image (the sky) by calling ``safe_move(*target)``.
+
+    Waits first for a joint state and a frame (the lesson's ``wait_for_message`` start-up fix).
+    The arm is moving while a joint changed by more than ``STILL_THRESHOLD`` between two joint
+    states. When it is still and a frame is uniform (every pixel equal to the first, within
+    ``tolerance`` per channel), one goal is sent and awaited: frames arriving meanwhile are
+    dropped, never queued into a burst of goals. A failed or preempted move is logged and watching
+    goes on. Runs until cancelled, or returns the results after ``max_moves`` moves.
+    """
+    log = logging.getLogger("arm_async.look_away")
+    results: list[MoveResult] = []
+    async with arm.joint_states(queue_size=1) as states, arm.frames(queue_size=1) as frames:
+        last = await states.receive()
+        await frames.receive()  # the first frame may predate the first state: judge a fresh one
+        moving = True
+        seen_after = arm.time
+
+        async def watch_states() -> None:
+            nonlocal last, moving
+            async for state in states:
+                moving = _moved(state, last, STILL_THRESHOLD)
+                last = state
+
+        async with anyio.create_task_group() as tg:
+            tg.start_soon(watch_states)
+            async for frame in frames:
+                if frame.stamp <= seen_after or moving or not frame.is_uniform(tolerance):
+                    continue
+                try:
+                    result = await arm.safe_move(*target)
+                except MoveError as exc:
+                    result = exc.result
+                    log.warning("safe_move %s: %s", result.status.name, result.message,
+                                extra={"sim_time": arm.time})
+                except ArmError as exc:
+                    log.warning("safe_move call failed: %s", exc, extra={"sim_time": arm.time})
+                    break
+                else:
+                    log.warning(
+                        "Camera detecting uniform image. Elapsed time to look at something nicer: %.3f s",
+                        result.time_elapsed,
+                        extra={"sim_time": arm.time},
+                    )
+                results.append(result)
+                if on_result is not None:
+                    on_result(result)
+                seen_after = arm.time  # frames rendered during the move are stale
+                moving = True  # until a fresh pair of joint states says otherwise
+                if max_moves is not None and len(results) >= max_moves:
+                    break
+            tg.cancel_scope.cancel()
+    return results

@@ -1,0 +1,464 @@
+"""``arm-async bench``: what the async design costs and gains, measured side by side in one run.
+
+Run ``arm-async bench`` (or ``python -m arm_async.bench``); ``--quick`` for a smoke run, ``--json FILE``
+to keep the figures. Speed figures are medians over alternating repetitions of both sides, so
+machine noise hits both alike; the ratio is what to read.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import random
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from typing import Any
+
+import anyio
+import mujoco
+import numpy as np
+import ruckig
+
+from .arm import open_arm
+from .camera import CameraConfig, Renderer
+from .goals import GoalStatus
+from .nodes import look_away
+from .params import Params
+from .scene import load_scene
+from .testing import SafetyMonitor
+
+__all__ = ("run", "run_cli", "main", "FIGURES")
+
+#: Keys of the JSON report, one per figure.
+FIGURES = (
+    "overhead", "realtime", "time_optimality", "cancel_latency", "per_goal", "lesson_vs_ours", "render",
+)
+
+WORKLOAD = [(1.57, 1.57), (0.2, 0.4), (3.0, 1.0), (0.5, 2.5), (2.0, 0.1), (0.0, 0.0)]
+
+
+def machine() -> str:
+    """CPU model and core count of this machine."""
+    model = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    model = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return f"{model}, {os.cpu_count()} cores, Python {platform.python_version()}, MuJoCo {mujoco.__version__}"
+
+
+def rss_bytes() -> int:
+    """Current resident set size of this process [bytes]."""
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+# -- 1. overhead -------------------------------------------------------------------------------
+
+def bare_loop(targets: list[tuple[float, float]], camera: CameraConfig | None) -> tuple[float, float]:
+    """The same workload without arm_async: ruckig update + ctrl + mj_step (+ render), no event
+    loop. Returns (sim seconds, wall seconds)."""
+    scene = load_scene()
+    m, d = scene.model, mujoco.MjData(scene.model)
+    mujoco.mj_forward(m, d)
+    limits = Params().snapshot().limits
+    otg = ruckig.Ruckig(2, scene.timestep)
+    inp, out = ruckig.InputParameter(2), ruckig.OutputParameter(2)
+    inp.current_position = [0.0, 0.0]
+    inp.max_velocity = list(limits.max_velocity)
+    inp.max_acceleration = list(limits.max_acceleration)
+    inp.max_jerk = list(limits.max_jerk)
+    renderer = Renderer(scene, camera) if camera else None
+    pos, vel = scene.position_actuators, scene.velocity_actuators
+    ctrl, step, update, finished = d.ctrl, mujoco.mj_step, otg.update, ruckig.Result.Finished
+    ticks, frame_k, frame_tick = 0, 0, 0
+    start = time.perf_counter()
+    for target in targets:
+        inp.target_position = list(target)
+        while True:
+            result = update(inp, out)
+            ctrl[pos] = out.new_position
+            ctrl[vel] = out.new_velocity
+            step(m, d)
+            ticks += 1
+            if renderer is not None and ticks >= frame_tick:
+                renderer.render(d)
+                frame_k += 1
+                frame_tick = round(frame_k / (camera.rate * scene.timestep))  # type: ignore[union-attr]
+            out.pass_to_input(inp)
+            if result == finished:
+                break
+    wall = time.perf_counter() - start
+    if renderer is not None:
+        renderer.close()
+    return ticks * scene.timestep, wall
+
+
+async def ours(targets: list[tuple[float, float]], camera: CameraConfig | None) -> tuple[float, float]:
+    """The workload through arm_async: safe_move goals, fast mode (+ a frame subscriber)."""
+    async with open_arm(camera=camera or False) as arm:
+        async with anyio.create_task_group() as tg:
+            if camera is not None:
+                async def drain() -> None:
+                    async with arm.frames() as frames:
+                        async for _ in frames:
+                            pass
+
+                tg.start_soon(drain)
+            start = time.perf_counter()
+            for target in targets:
+                await arm.safe_move(*target)
+            wall = time.perf_counter() - start
+            tg.cancel_scope.cancel()
+        return arm.time, wall
+
+
+def overhead(reps: int, rounds: int) -> dict[str, Any]:
+    targets = WORKLOAD * rounds
+    out: dict[str, Any] = {"how": (
+        f"fast-mode real-time factor (sim s / wall s) of {len(targets)} safe_move goals through arm_async, "
+        "against a bare synchronous loop (ruckig update + ctrl + mj_step, same scene and limits, no event "
+        f"loop); {reps} alternating repetitions, medians; camera on = 640x480 RGB at 30 Hz on both sides")}
+    for label, cam in (("camera_off", None), ("camera_on", CameraConfig())):
+        bare, asynced = [], []
+        for _ in range(reps):
+            sim, wall = bare_loop(targets, cam)
+            bare.append(sim / wall)
+            sim, wall = anyio.run(ours, targets, cam)
+            asynced.append(sim / wall)
+        b, a = statistics.median(bare), statistics.median(asynced)
+        out[label] = {"bare_rtf": b, "arm_async_rtf": a, "ratio": a / b}
+    return out
+
+
+# -- 2. realtime pacing ------------------------------------------------------------------------
+
+async def _timer_baseline(seconds: float, period: float) -> dict[str, float]:
+    """Lateness of a bare event-loop sleep loop at the same cadence: what this machine allows."""
+    late = []
+    start = anyio.current_time()
+    for k in range(1, int(seconds / period) + 1):
+        deadline = start + k * period
+        wait = deadline - anyio.current_time()
+        if wait > 0:
+            await anyio.sleep(wait)
+        late.append(max(anyio.current_time() - deadline, 0.0))
+    arr = np.array(late)
+    return {"p50_ms": float(np.percentile(arr, 50) * 1e3), "p99_ms": float(np.percentile(arr, 99) * 1e3),
+            "max_ms": float(arr.max() * 1e3)}
+
+
+async def _realtime(seconds: float, camera: bool) -> dict[str, Any]:
+    async with open_arm(realtime=True, camera=camera, params={"max_joint_1_angle": 1.57,
+                                                               "max_joint_2_angle": 1.57}) as arm:
+        async with anyio.create_task_group() as tg:
+            if camera:
+                tg.start_soon(look_away, arm)
+            start = time.perf_counter()
+            await arm.sleep(seconds)
+            wall = time.perf_counter() - start
+            tg.cancel_scope.cancel()
+        s = arm.statistics()
+    baseline = await _timer_baseline(min(seconds, 5.0), 0.005)
+    return {
+        "how": f"realtime mode for {seconds:g} s of sim time, camera {'on (640x480, 30 Hz) with look_away' if camera else 'off'}"
+               "; lateness = how late each batch's first control tick starts behind the wall clock; "
+               "side by side, the lateness of a bare event-loop sleep loop at the same 5 ms cadence "
+               "(what this machine's scheduler allows any program)",
+        "rtf": seconds / wall, "lateness_p50_ms": s.lateness_p50 * 1e3, "lateness_p99_ms": s.lateness_p99 * 1e3,
+        "lateness_max_ms": s.lateness_max * 1e3, "resyncs": s.resyncs, "frames_rendered": s.frames_rendered,
+        "bare_timer_lateness": baseline,
+    }
+
+
+# -- 3. time-optimality --------------------------------------------------------------------------
+
+async def _optimality(n: int, seed: int) -> dict[str, Any]:
+    rng = random.Random(seed)
+    ratios = []
+    async with open_arm(camera=False) as arm:
+        monitor = SafetyMonitor.attach(arm, record=False)
+        for _ in range(n):
+            target = (rng.uniform(0.0, 3.0), rng.uniform(0.0, 3.0))
+            result = await arm.safe_move(*target)
+            if result.planned_duration > 0.05:
+                ratios.append(result.time_elapsed / result.planned_duration)
+    return {
+        "how": f"{n} random safe_move goals in [0, 3] rad (seed {seed}); time_elapsed / planned optimal "
+               "duration, and the largest |measured - commanded| over every tick (SafetyMonitor)",
+        "ratio_median": statistics.median(ratios), "ratio_max": max(ratios),
+        "max_tracking_error_rad": monitor.max_tracking_error,
+    }
+
+
+# -- 4. cancel latency ---------------------------------------------------------------------------
+
+async def _cancel(n: int) -> dict[str, Any]:
+    latencies, brake_ratios, stop_times = [], [], []
+    async with open_arm(camera=False) as arm:
+        core = arm._core
+        kinds: list[tuple[int, str]] = []
+        core.hooks.append(lambda c, p, v, a: kinds.append((c.tick, c.stepper.plan.kind)))
+        for i in range(n):
+            target = (3.0, 3.0) if i % 2 == 0 else (0.0, 0.0)
+            handle = await arm.start_move(*target)
+            await arm.sleep(1.2)  # at full speed (1 rad/s) by now
+            kinds.clear()
+            tick = core.tick
+            v = max(abs(x) for x in core.stepper.state.velocity)
+            handle.cancel()
+            canceled_time = arm.time
+            result = await handle.wait()
+            assert result.status is GoalStatus.CANCELED
+            first = next(t for t, kind in kinds if kind == "brake")
+            latencies.append(first - tick)
+            lim = arm.params
+            optimum = v / lim["max_acceleration"] + lim["max_acceleration"] / lim["max_jerk"]
+            brake = next(k for k in (core.stepper.plan,) if k.kind == "brake")
+            brake_ratios.append(brake.duration / optimum)
+            stop_times.append(arm.time - canceled_time)
+    return {
+        "how": f"{n} goals canceled at full speed: control ticks from cancel() to the first braking setpoint "
+               "(tick hook), and the brake's duration against the optimum v/a + a/j",
+        "ticks_to_brake_max": max(latencies), "ticks_to_brake_median": statistics.median(latencies),
+        "brake_over_optimum_max": max(brake_ratios), "canceled_after_s_median": statistics.median(stop_times),
+    }
+
+
+# -- 5. per-goal cost --------------------------------------------------------------------------
+
+async def _per_goal(short: int, soak: int) -> dict[str, Any]:
+    async with open_arm(camera=False) as arm:
+        for i in range(200):  # warm-up: caches, allocator
+            await arm.safe_move(0.1 + 0.001 * (i % 2), 0.1)
+        start = time.perf_counter()
+        sim0 = arm.time
+        for i in range(short):
+            await arm.safe_move(0.1 + 0.001 * (i % 2), 0.1)
+        wall = time.perf_counter() - start
+        sim = arm.time - sim0
+        before = rss_bytes()
+        for i in range(soak):
+            await arm.safe_move(0.1 + 0.001 * (i % 2), 0.1)
+        growth = rss_bytes() - before
+    return {
+        "how": f"{short} short goals (0.001 rad) after 200 warm-up goals: wall µs per goal, including the "
+               f"{sim / short * 1e3:.0f} ms of sim each needs; then RSS growth over {soak} more goals",
+        "wall_us_per_goal": wall / short * 1e6, "sim_ms_per_goal": sim / short * 1e3,
+        "rss_growth_mb": growth / 2**20, "goals_soaked": soak,
+    }
+
+
+# -- 6. the lesson's way vs ours -------------------------------------------------------------
+
+def _lesson_model() -> tuple[Any, Any]:
+    scene = load_scene()
+    m = scene.model
+    for i in range(scene.position_actuators.start, scene.position_actuators.stop):
+        m.actuator_gainprm[i, 0], m.actuator_biasprm[i, 1], m.actuator_biasprm[i, 2] = 100.0, -100.0, -10.0
+    vel = scene.velocity_actuators
+    if vel is not None:
+        for i in range(vel.start, vel.stop):
+            m.actuator_gainprm[i, 0], m.actuator_biasprm[i, 2] = 0.0, 0.0
+    m.body_gravcomp[:] = 0.0  # the lesson's controller has no gravity compensation
+    return scene, m
+
+
+def _motion_figures(qs: np.ndarray, dt: float, target: np.ndarray, reached: float | None) -> dict[str, Any]:
+    vel = np.diff(qs, axis=0) / dt
+    acc = np.diff(vel, axis=0) / dt
+    jerk = np.diff(acc, axis=0) / dt
+    travel = np.sign(target - qs[0])
+    overshoot = float(np.max((qs - target) * travel, initial=0.0))
+    return {
+        "time_to_goal_s": reached, "peak_jerk_rad_s3": float(np.abs(jerk).max()),
+        "overshoot_rad": max(overshoot, 0.0), "peak_velocity_rad_s": float(np.abs(vel).max()),
+    }
+
+
+def _lesson_way(target: tuple[float, float], horizon: float) -> dict[str, Any]:
+    scene, m = _lesson_model()
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    goal = np.array(target)
+    d.ctrl[scene.position_actuators] = goal  # the lesson publishes the setpoint once: a step
+    qs, reached = [d.qpos[list(scene.qpos)].copy()], None
+    for k in range(int(horizon / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+        q = d.qpos[list(scene.qpos)].copy()
+        qs.append(q)
+        if reached is None and np.all(np.abs(q - goal) <= 0.05):  # the lesson's at_goal
+            reached = (k + 1) * m.opt.timestep
+    return _motion_figures(np.array(qs), m.opt.timestep, goal, reached)
+
+
+async def _our_way(target: tuple[float, float], horizon: float) -> dict[str, Any]:
+    async with open_arm(camera=False) as arm:
+        core = arm._core
+        qs: list[np.ndarray] = []
+        core.hooks.append(lambda c, p, v, a: qs.append(c.data.qpos[list(c.scene.qpos)].copy()))
+        result = await arm.safe_move(*target)
+        await arm.wait_until(horizon)
+    figures = _motion_figures(np.array(qs), core.dt, np.array(target), result.time_elapsed)
+    figures["time_to_goal_s"] = result.time_elapsed
+    return figures
+
+
+def lesson_vs_ours() -> dict[str, Any]:
+    target, horizon = (1.57, 1.57), 6.0
+    return {
+        "how": "the same move (0,0) -> (1.57,1.57): the lesson's arm_mover (one step setpoint to a PD servo "
+               "kp 100, kv 10, no gravity compensation, done when within 0.05 rad) against a ruckig safe_move "
+               f"(done when within goal_tolerance and still); measured joint motion over {horizon:g} s, "
+               "jerk by finite differences of measured positions",
+        "lesson": _lesson_way(target, horizon),
+        "arm_async": anyio.run(_our_way, target, horizon),
+    }
+
+
+# -- 7. renderer cost ----------------------------------------------------------------------------
+
+def render_cost(frames: int) -> dict[str, Any]:
+    out: dict[str, Any] = {"how": f"median wall ms of update_scene + render + read-back over {frames} frames, "
+                                  "at q = (1.57, 1.57) (the boards in view), shadows/reflections off, no MSAA"}
+    for width, height in ((320, 240), (640, 480), (1280, 960)):
+        scene = load_scene()
+        d = mujoco.MjData(scene.model)
+        d.qpos[list(scene.qpos)] = (1.57, 1.57)
+        mujoco.mj_forward(scene.model, d)
+        renderer = Renderer(scene, CameraConfig(width=width, height=height))
+        try:
+            for _ in range(3):
+                renderer.render(d)
+            times = []
+            for _ in range(frames):
+                start = time.perf_counter()
+                renderer.render(d)
+                times.append(time.perf_counter() - start)
+        finally:
+            renderer.close()
+        out[f"{width}x{height}_ms"] = statistics.median(times) * 1e3
+    return out
+
+
+# -- running it --------------------------------------------------------------------------------
+
+def run(quick: bool = False, camera: bool = True, progress: Callable[[str], None] = lambda s: None) -> dict[str, Any]:
+    """Measure every figure; returns the report (as written by ``--json``)."""
+    report: dict[str, Any] = {"machine": machine(), "quick": quick, "command": "arm-async bench" + (" --quick" if quick else "")}
+    progress("1/7 overhead against the bare loop")
+    report["overhead"] = overhead(reps=1 if quick else 5, rounds=1 if quick else 4) if camera else _no_camera_overhead(quick)
+    progress("2/7 realtime pacing")
+    report["realtime"] = anyio.run(_realtime, 2.0 if quick else 20.0, camera)
+    progress("3/7 time-optimality")
+    report["time_optimality"] = anyio.run(_optimality, 5 if quick else 40, 7)
+    progress("4/7 cancel latency")
+    report["cancel_latency"] = anyio.run(_cancel, 2 if quick else 10)
+    progress("5/7 per-goal cost and memory")
+    report["per_goal"] = anyio.run(_per_goal, 100 if quick else 1000, 200 if quick else 10_000)
+    progress("6/7 the lesson's way vs ours")
+    report["lesson_vs_ours"] = lesson_vs_ours()
+    progress("7/7 renderer cost")
+    report["render"] = render_cost(5 if quick else 50) if camera else {"how": "skipped (--no-camera)"}
+    return report
+
+
+def _no_camera_overhead(quick: bool) -> dict[str, Any]:
+    targets = WORKLOAD * (1 if quick else 4)
+    bare, asynced = [], []
+    for _ in range(1 if quick else 5):
+        sim, wall = bare_loop(targets, None)
+        bare.append(sim / wall)
+        sim, wall = anyio.run(ours, targets, None)
+        asynced.append(sim / wall)
+    b, a = statistics.median(bare), statistics.median(asynced)
+    return {"how": "as the full overhead figure, camera off only (--no-camera)",
+            "camera_off": {"bare_rtf": b, "arm_async_rtf": a, "ratio": a / b}}
+
+
+def table(report: dict[str, Any]) -> str:
+    """The report as a plain-text table."""
+    rows = [f"arm-async bench on {report['machine']}" + ("  (--quick: rough figures)" if report["quick"] else "")]
+
+    def add(figure: str, name: str, value: Any, goal: str = "") -> None:
+        text = f"{value:.4g}" if isinstance(value, float) else str(value)
+        rows.append(f"  {figure:<16} {name:<34} {text:>12}  {goal}")
+
+    o = report["overhead"]
+    for label in ("camera_off", "camera_on"):
+        if label in o:
+            goal = "goal >= 0.6" if label == "camera_off" else "goal >= 0.8"
+            add("1 overhead", f"{label}: bare loop RTF", o[label]["bare_rtf"])
+            add("", f"{label}: arm_async RTF", o[label]["arm_async_rtf"])
+            add("", f"{label}: ratio", o[label]["ratio"], goal)
+    r = report["realtime"]
+    add("2 realtime", "achieved real-time factor", r["rtf"], "goal 1.00 ± 0.01")
+    add("", "tick lateness p50 [ms]", r["lateness_p50_ms"])
+    add("", "tick lateness p99 [ms]", r["lateness_p99_ms"], "goal <= 2 ms")
+    add("", "tick lateness max [ms]", r["lateness_max_ms"])
+    base = r["bare_timer_lateness"]
+    add("", "bare sleep loop lateness p50 [ms]", base["p50_ms"])
+    add("", "bare sleep loop lateness p99 [ms]", base["p99_ms"])
+    add("", "bare sleep loop lateness max [ms]", base["max_ms"])
+    t = report["time_optimality"]
+    add("3 optimality", "time_elapsed / optimal (median)", t["ratio_median"])
+    add("", "time_elapsed / optimal (max)", t["ratio_max"], "goal <= 1.05")
+    add("", "max tracking error [rad]", t["max_tracking_error_rad"], "goal <= 0.01")
+    c = report["cancel_latency"]
+    add("4 cancel", "ticks cancel() -> brake (max)", c["ticks_to_brake_max"], "goal <= 1")
+    add("", "brake duration / optimum (max)", c["brake_over_optimum_max"])
+    add("", "cancel() -> CANCELED [s]", c["canceled_after_s_median"])
+    g = report["per_goal"]
+    add("5 per goal", "wall µs per short goal", g["wall_us_per_goal"])
+    add("", f"RSS growth over {g['goals_soaked']} goals [MB]", g["rss_growth_mb"], "goal < 5 MB")
+    lv = report["lesson_vs_ours"]
+    for key in ("time_to_goal_s", "peak_jerk_rad_s3", "overshoot_rad", "peak_velocity_rad_s"):
+        add("6 lesson vs us" if key == "time_to_goal_s" else "", f"{key}: lesson", lv["lesson"][key])
+        add("", f"{key}: arm_async", lv["arm_async"][key])
+    rc = report["render"]
+    for key, value in rc.items():
+        if key.endswith("_ms"):
+            add("7 render" if key.startswith("320") else "", f"{key[:-3]} per frame [ms]", value)
+    rows.append("How each figure was measured:")
+    for key in FIGURES:
+        rows.append(f"  {key}: {report[key]['how']}")
+    return "\n".join(rows)
+
+
+def _clean(obj: Any) -> Any:
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    return obj
+
+
+def run_cli(args: argparse.Namespace) -> int:
+    """``arm-async bench`` after argument parsing."""
+    report = run(quick=args.quick, camera=not args.no_camera, progress=lambda s: print(s, file=sys.stderr, flush=True))
+    print(table(report))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(_clean(report), f, indent=2)
+        print(f"figures written to {args.json}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m arm_async.bench [--quick] [--json FILE] [--no-camera]``."""
+    from .cli import main as cli_main
+
+    return cli_main(["bench", *(sys.argv[1:] if argv is None else argv)])
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -351,7 +351,16 @@ class Core:
                 self._follow(payload)
         if self._following and self.stepper.plan.kind == "pass" and self.tick >= self._stream_deadline:
             assert self._last_command is not None
-            self.stepper.move_to(self._last_command[1], limits=self.params.snapshot().limits)
+            limits = self.params.snapshot().limits
+            brake = self.limits_in_force
+            self._note_limits(limits, None)
+            try:
+                self.stepper.move_to(self._last_command[1], limits=limits, brake_limits=brake)
+            except PlanningError as exc:
+                logging.getLogger("arm_async.command").error(
+                    "cannot come to rest on the last command (%s); braking", exc, extra={"sim_time": self.time}
+                )
+                self.stepper.brake(limits=self.limits_in_force)
         active = self._active
         if self._closing:
             if active is not None:
@@ -371,7 +380,8 @@ class Core:
             return
         try:
             plan = plan_move(
-                self.stepper.state, handle.target, params.limits, params.zone, handle.speed
+                self.stepper.state, handle.target, params.limits, params.zone, handle.speed,
+                brake_limits=self.limits_in_force,
             )
         except PlanningError as exc:
             self._finish(handle, GoalStatus.ABORTED, f"planning failed: {exc}", 0.0)
@@ -403,6 +413,7 @@ class Core:
         if self._active is not None:
             self._end_active(GoalStatus.PREEMPTED, "preempted by a joint command")
         limits = self.params.snapshot().limits
+        brake = self.limits_in_force
         velocity = None
         last = self._last_command
         if self._following and last is not None and 0 < self.tick - last[0] <= STREAM_GAP / self.dt:
@@ -413,8 +424,7 @@ class Core:
             )
             # No next sample within 1.5 periods: the stream stopped; come to rest on its last value.
             self._stream_deadline = self.tick + math.ceil(1.5 * gap)
-        if not self._following:
-            self._note_limits(limits, None)
+        self._note_limits(limits, None)
         self._following = True
         self._last_command = (self.tick, target)
         aim = target
@@ -424,7 +434,7 @@ class Core:
             span = (self.tick - last[0]) * self.dt  # type: ignore[index]
             aim = tuple(x + v * span for x, v in zip(target, velocity))  # type: ignore[assignment]
         try:
-            self.stepper.follow(aim, velocity, limits=limits)
+            self.stepper.follow(aim, velocity, limits=limits, brake_limits=brake)
         except PlanningError as exc:
             logging.getLogger("arm_async.command").warning(
                 "command %s ignored: %s", target, exc, extra={"sim_time": self.time}

@@ -206,12 +206,18 @@ def plan_move(
     limits: JointLimits,
     zone: SafeZone | None = None,
     speed: float = 1.0,
+    *,
+    brake_limits: JointLimits | None = None,
 ) -> Plan:
     """Plan from ``start`` (the arm may be moving) to ``target`` [rad] at rest, time-optimal.
 
     Both joints arrive together. ``speed`` in (0, 1] scales every limit for this plan. ``target``
     must lie inside ``zone`` (clamp it first with ``SafeZone.clamp``). The module docstring states
     the safe-zone rule this function guarantees.
+
+    When ``start`` is faster than the (scaled) limits allow (they were just lowered), the plan
+    first brakes to rest within ``brake_limits`` (the limits the current motion obeys; default
+    the unscaled ``limits``, widened to contain the state), then moves within the new limits.
 
     Raises:
         InvalidInput: a malformed or out-of-zone argument.
@@ -233,6 +239,15 @@ def plan_move(
     lower = tuple(min(lo, p) for lo, p in zip(zone.lower, start.position))
     upper = tuple(max(hi, p) for hi, p in zip(zone.upper, start.position))
 
+    if _beyond(start, lim):
+        # The limits were just lowered below the motion: brake within limits that cover the
+        # current state (ruckig's own braking into new limits fails on some such inputs), then
+        # move from rest within the new limits.
+        brake = _brake_segment(start, _covering(start, brake_limits or limits))
+        rest = _move_segment(State.at_rest(_end_position(brake)), goal, lim)
+        plan = Plan([brake, rest], goal, kind="move")
+        plan.leaves_zone = not _within(plan, lower, upper)
+        return plan
     direct = Plan([_move_segment(start, goal, lim)], goal, kind="move")
     if _within(direct, lower, upper):
         return direct
@@ -244,12 +259,43 @@ def plan_move(
     return fallback
 
 
+def _beyond(start: State, lim: JointLimits) -> bool:
+    """Whether the state exceeds the limits, or accelerates so that it must reach (or pass) the
+    velocity limit even when the jerk cuts its acceleration at once: ruckig's brake pre-profile
+    overshoots the velocity limit on some such inputs, so those states brake explicitly."""
+    for v0, a0, vmax, amax, jmax in zip(
+        start.velocity, start.acceleration, lim.max_velocity, lim.max_acceleration, lim.max_jerk
+    ):
+        if abs(v0) > vmax or abs(a0) > amax:
+            return True
+        if a0 * v0 > 0.0 and abs(v0 + a0 * abs(a0) / (2 * jmax)) > vmax * (1 - 1e-6):
+            return True
+    return False
+
+
+def _covering(start: State, lim: JointLimits) -> JointLimits:
+    """``lim`` widened just enough to contain ``start`` and its jerk-limited run-out."""
+    grow = 1 + 1e-12  # rounding room, so ruckig sees the state strictly inside
+    vmax = tuple(
+        max(m, (abs(v0) + a0 * a0 / (2 * j)) * grow)
+        for m, v0, a0, j in zip(lim.max_velocity, start.velocity, start.acceleration, lim.max_jerk)
+    )
+    amax = tuple(max(m, abs(a0) * grow) for m, a0 in zip(lim.max_acceleration, start.acceleration))
+    return JointLimits(vmax, amax, lim.max_jerk)
+
+
 #: Rounding allowance of the zone check [rad]: plans that end exactly on a bound land within it.
 ZONE_TOLERANCE = 1e-10
 
 
 def plan_pass(
-    start: State, target: object, velocity: object, limits: JointLimits, speed: float = 1.0
+    start: State,
+    target: object,
+    velocity: object,
+    limits: JointLimits,
+    speed: float = 1.0,
+    *,
+    brake_limits: JointLimits | None = None,
 ) -> Plan:
     """Plan to pass through ``target`` [rad] at ``velocity`` [rad/s], time-optimal, then go on
     at that velocity: the way to follow a streamed target without stopping at every sample.
@@ -267,6 +313,8 @@ def plan_pass(
     for i, (x, vmax) in enumerate(zip(vel, lim.max_velocity)):
         if abs(x) > vmax:
             raise InvalidInput(f"velocity[{i}] = {x!r} exceeds max_velocity[{i}] = {vmax!r}")
+    if _beyond(start, lim):  # brake into the new limits first
+        return plan_move(start, goal, limits, None, speed, brake_limits=brake_limits)
     reachable = []
     for x, p0, v0, vmax_a, target_v in zip(goal, start.position, start.velocity, lim.max_acceleration, vel):
         d = x - p0

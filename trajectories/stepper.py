@@ -81,13 +81,16 @@ class Stepper:
         zone: SafeZone | None = None,
         limits: JointLimits | None = None,
         speed: float = 1.0,
+        brake_limits: JointLimits | None = None,
     ) -> Plan:
         """Retarget to ``target`` [rad] from the current commanded state; returns the new plan.
 
         ``limits`` replaces the stepper's default limits for this plan, ``speed`` in (0, 1]
-        scales them, ``zone`` is the safe zone the plan must respect (none: unbounded).
+        scales them, ``zone`` is the safe zone the plan must respect (none: unbounded),
+        ``brake_limits`` are the limits the current motion obeys (see ``plan_move``).
         """
-        return self._start(plan_move(self.state, target, limits or self._limits, zone, speed))
+        plan = plan_move(self.state, target, limits or self._limits, zone, speed, brake_limits=brake_limits)
+        return self._start(plan)
 
     def follow(
         self,
@@ -97,6 +100,7 @@ class Stepper:
         zone: SafeZone | None = None,
         limits: JointLimits | None = None,
         speed: float = 1.0,
+        brake_limits: JointLimits | None = None,
     ) -> Plan:
         """Follow a streamed target: re-plans only when the target (or velocity) changed.
 
@@ -111,8 +115,9 @@ class Stepper:
         if goal == plan.target and vel == plan.end_velocity and plan.kind in ("move", "pass"):
             return plan
         if any(vel):
-            return self._start(plan_pass(self.state, goal, vel, limits or self._limits, speed))
-        return self.move_to(goal, zone=zone, limits=limits, speed=speed)
+            lim = limits or self._limits
+            return self._start(plan_pass(self.state, goal, vel, lim, speed, brake_limits=brake_limits))
+        return self.move_to(goal, zone=zone, limits=limits, speed=speed, brake_limits=brake_limits)
 
     def brake(self, *, limits: JointLimits | None = None) -> Plan:
         """Stop as fast as ``limits`` (default: the stepper's) allow, then hold where it stopped."""

@@ -91,7 +91,7 @@ class SafetyMonitor:
     def _bound(t: float, what: str, i: int, value: float, limit: float) -> None:
         if not abs(value) <= limit * (1 + SLACK) + 1e-9:
             raise SafetyViolation(
-                f"t={t:.3f} s: joint_{i + 1} {what} {value:.9g} exceeds the limit {limit:.9g}"
+                f"t={t:.3f} s: joint_{i + 1} {what} {value:.12g} exceeds the limit {limit:.12g}"
             )
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,358 @@
+"""The reliability suite: random interleavings, bad input, faults, bursts, determinism, memory."""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import threading
+
+import anyio
+import pytest
+from hypothesis import settings
+from hypothesis import strategies as st
+from hypothesis.stateful import RuleBasedStateMachine, initialize, rule
+
+from arm_async import (
+    ArmClosed,
+    CameraConfig,
+    ConfigError,
+    GoalRejected,
+    GoalStatus,
+    InvalidCommand,
+    LaunchConfig,
+    ParameterError,
+    SceneError,
+    SimulationError,
+    open_arm,
+)
+from arm_async.testing import SafetyMonitor, sim_arm
+
+angles = st.floats(-0.5, 3.5)
+
+
+class ArmMachine(RuleBasedStateMachine):
+    """Goals, cancels, preemptions, parameter changes, streaming and cancelled awaiting tasks, in
+    any order. The rules write a script; teardown runs it on one arm in fast mode (so every run is
+    deterministic and shrinks) and checks the invariants during and after it."""
+
+    @initialize()
+    def start(self) -> None:
+        self.ops: list[tuple] = []
+
+    @rule(j1=angles, j2=angles, speed=st.sampled_from([1.0, 0.5, 0.1]), clamp=st.booleans(),
+          watch=st.booleans())
+    def start_goal(self, j1: float, j2: float, speed: float, clamp: bool, watch: bool) -> None:
+        self.ops.append(("goal", j1, j2, speed, clamp, watch))
+
+    @rule(index=st.integers(0, 50))
+    def cancel(self, index: int) -> None:
+        self.ops.append(("cancel", index))
+
+    @rule(seconds=st.floats(0.001, 1.5))
+    def run(self, seconds: float) -> None:
+        self.ops.append(("run", seconds))
+
+    @rule(j1=angles, j2=angles, samples=st.integers(1, 5))
+    def command(self, j1: float, j2: float, samples: int) -> None:
+        self.ops.append(("command", j1, j2, samples))
+
+    @rule(lo=st.floats(-0.5, 1.5), width=st.floats(0.0, 3.0), joint=st.sampled_from([1, 2]),
+          vmax=st.floats(0.05, 1.0))
+    def set_params(self, lo: float, width: float, joint: int, vmax: float) -> None:
+        values = {f"min_joint_{joint}_angle": lo, f"max_joint_{joint}_angle": lo + width, "max_velocity": vmax}
+        self.ops.append(("params", values))
+
+    @rule(bad=st.sampled_from([math.nan, math.inf, "1", None, True, 1e300]))
+    def bad_goal(self, bad: object) -> None:
+        self.ops.append(("bad", bad))
+
+    @rule(j1=angles, j2=angles, after=st.floats(0.0, 0.5))
+    def cancelled_awaiting_task(self, j1: float, j2: float, after: float) -> None:
+        self.ops.append(("awaiting", j1, j2, after))
+
+    def teardown(self) -> None:
+        threads = threading.active_count()
+        anyio.run(self.execute)
+        assert threading.active_count() == threads
+
+    async def execute(self) -> None:
+        handles, feedback = [], []
+        async with anyio.create_task_group() as tasks:
+            async with open_arm(camera=CameraConfig(width=32, height=24)) as arm:
+                monitor = SafetyMonitor.attach(arm, record=False)  # raises from the stepping task
+                frames = arm.frames()  # keep the camera rendering throughout
+                for op in self.ops:
+                    kind, args = op[0], op[1:]
+                    if kind == "goal":
+                        j1, j2, speed, clamp, watch = args
+                        try:
+                            handle = await arm.start_move(j1, j2, speed=speed, clamp=clamp)
+                        except GoalRejected:
+                            assert not clamp
+                            continue
+                        handles.append(handle)
+                        if watch:
+                            sub = handle.feedback()
+                            feedback.append(sub)
+                            tasks.start_soon(_drain, sub)
+                    elif kind == "cancel" and handles:
+                        handles[args[0] % len(handles)].cancel()
+                    elif kind == "run":
+                        await arm.sleep(args[0])
+                    elif kind == "command":
+                        j1, j2, samples = args
+                        for k in range(samples):
+                            arm.command(j1 * (k + 1) / samples, j2)
+                            await arm.sleep(0.1)
+                    elif kind == "params":
+                        arm.params.update(args[0])
+                    elif kind == "bad":
+                        params, active = dict(arm.params), arm._core._active
+                        with pytest.raises(GoalRejected):
+                            await arm.start_move(args[0], 0.0)
+                        assert dict(arm.params) == params and arm._core._active is active
+                    elif kind == "awaiting":
+                        tasks.start_soon(_cancelled_move, arm, *args)
+                    assert arm.fault is None
+                await arm.sleep(0.5)
+            frames.close()
+            assert monitor.ticks > 0
+        # Every goal reached exactly one terminal status, with a result that says so.
+        for handle in handles:
+            assert handle.done and handle.status.terminal and handle.result.status is handle.status
+        # Feedback streams ended; no GL context outlives open_arm.
+        assert all(sub._closed for sub in feedback)
+        core = arm._core
+        assert core._renderer is None and not core._running and core.fault is None
+
+
+async def _drain(sub) -> None:
+    async for _ in sub:
+        pass
+
+
+async def _cancelled_move(arm, j1: float, j2: float, after: float) -> None:
+    with anyio.CancelScope() as scope:
+        async with anyio.create_task_group() as tg:
+            async def stop_later() -> None:
+                await arm.sleep(after)
+                scope.cancel()
+
+            tg.start_soon(stop_later)
+            try:
+                await arm.safe_move(j1, j2)
+            except (ArmClosed, Exception):
+                pass  # preempted, canceled or closed: any outcome will do, the invariants matter
+            tg.cancel_scope.cancel()
+
+
+ArmMachine.TestCase.settings = settings(
+    max_examples=400 if os.environ.get("HYPOTHESIS_PROFILE") == "soak" else 25,
+    stateful_step_count=20,
+    deadline=None,
+)
+TestArmMachine = ArmMachine.TestCase
+
+
+# -- bad input, table-driven ------------------------------------------------------------------
+
+BAD_CALLS = [
+    ("start_move nan", lambda arm: arm.start_move(math.nan, 0.0), GoalRejected, "joint_1 must be finite"),
+    ("start_move inf", lambda arm: arm.start_move(0.0, -math.inf), GoalRejected, "joint_2 must be finite"),
+    ("start_move 1e300", lambda arm: arm.start_move(1e300, 0.0), GoalRejected, "within ±1000 rad"),
+    ("start_move None", lambda arm: arm.start_move(None, 0.0), GoalRejected, "must be a number"),
+    ("start_move str", lambda arm: arm.start_move("1", 0.0), GoalRejected, "must be a number"),
+    ("start_move bool", lambda arm: arm.start_move(True, 0.0), GoalRejected, "must be a number"),
+    ("start_move arity", lambda arm: arm.start_move(1.0), TypeError, "joint_2"),
+    ("speed 0", lambda arm: arm.start_move(1.0, 1.0, speed=0), GoalRejected, r"speed must be a number in \(0, 1\]"),
+    ("speed 2", lambda arm: arm.start_move(1.0, 1.0, speed=2.0), GoalRejected, r"speed must"),
+    ("clamp str", lambda arm: arm.start_move(1.0, 1.0, clamp="no"), GoalRejected, "clamp must be True or False"),
+    ("command nan", lambda arm: arm.command(math.nan, 0.0), InvalidCommand, "joint_1 must be finite"),
+    ("command str", lambda arm: arm.command(0.0, "x"), InvalidCommand, "joint_2 must be a number"),
+    ("param unknown", lambda arm: arm.params.update(max_joint_3_angle=1.0), ParameterError, "unknown parameter"),
+    ("param negative limit", lambda arm: arm.params.update(max_jerk=-1.0), ParameterError, r"max_jerk must be finite and in"),
+    ("param lower > upper", lambda arm: arm.params.update(min_joint_2_angle=2.0, max_joint_2_angle=1.0),
+     ParameterError, "min_joint_2_angle .* must be <="),
+    ("param None", lambda arm: arm.params.update(max_velocity=None), ParameterError, "must be a number"),
+    ("param bool", lambda arm: arm.params.update(goal_tolerance=True), ParameterError, "must be a number"),
+    ("param str", lambda arm: arm.params.update(goal_tolerance="0.1"), ParameterError, "must be a number"),
+    ("sleep negative", lambda arm: arm.sleep(-1.0), ValueError, "must be finite and >= 0"),
+    ("queue size", lambda arm: arm.joint_states(queue_size=0), ValueError, "queue_size must be an int >= 1"),
+]
+
+
+@pytest.mark.anyio
+@pytest.mark.parametrize("name,call,error,message", BAD_CALLS, ids=[c[0] for c in BAD_CALLS])
+async def test_bad_input_gets_its_typed_error_and_disturbs_nothing(name, call, error, message) -> None:
+    async with sim_arm() as arm:
+        arm.params["max_joint_1_angle"] = 3.0
+        handle = await arm.start_move(2.0, 1.0)
+        planned, params = handle.planned_duration, dict(arm.params)
+        await arm.sleep(0.3)
+        with pytest.raises(error, match=message):
+            result = call(arm)
+            if hasattr(result, "__await__"):
+                await result
+        assert dict(arm.params) == params
+        assert handle.status is GoalStatus.EXECUTING
+        result = await handle.wait()
+        assert result.succeeded and result.planned_duration == planned
+
+
+@pytest.mark.anyio
+async def test_bad_open_arm_arguments() -> None:
+    with pytest.raises(InvalidCommand, match="start joint_1 must be finite"):
+        async with open_arm(start=(math.nan, 0.0), camera=False):
+            pass
+    with pytest.raises(InvalidCommand, match="start must be two joint angles"):
+        async with open_arm(start=(0.0,), camera=False):
+            pass
+    with pytest.raises(ParameterError, match="unknown parameter"):
+        async with open_arm(params={"speed": 1.0}, camera=False):
+            pass
+    with pytest.raises(SceneError, match="unknown scene"):
+        async with open_arm("no_such_scene"):
+            pass
+    with pytest.raises(ValueError, match=r"camera width must be an int in \[16, 4096\]"):
+        CameraConfig(width=0)
+    with pytest.raises(TypeError, match="camera must be a bool or a CameraConfig"):
+        async with open_arm(camera="yes"):  # type: ignore[arg-type]
+            pass
+
+
+@pytest.mark.parametrize(
+    "text,key",
+    [
+        ("[arm_mover]\nmax_joint_1_angle = 'a'\n", "max_joint_1_angle"),
+        ("[arm_mover]\nmax_velocity = -1\n", "max_velocity"),
+        ("[arm_mover]\nmax_velocity = true\n", "max_velocity"),
+        ("[arm_mover]\nmax_joint_9_angle = 1\n", "max_joint_9_angle"),
+        ("[camera]\nrate = 'fast'\n", "rate"),
+        ("[look_away]\ntarget = ['a', 1]\n", "target"),
+        ("[look_away]\ntolerance = -3\n", "tolerance"),
+        ("[arm]\nscene = 3\n", "scene"),
+    ],
+)
+def test_wrong_types_in_a_config_file_name_the_key(tmp_path, text: str, key: str) -> None:
+    f = tmp_path / "launch.toml"
+    f.write_text(text)
+    with pytest.raises(ConfigError, match=rf"launch.toml: .*{key}"):
+        LaunchConfig.load(f)
+
+
+# -- faults ----------------------------------------------------------------------------------
+
+@pytest.mark.anyio
+async def test_diverging_physics_aborts_goals_and_reports_without_hanging() -> None:
+    async with sim_arm(monitor=False) as arm:
+        handle = await arm.start_move(3.0, 3.0)
+        await arm.sleep(0.2)
+
+        def blow_up(model, data) -> None:
+            data.qvel[0] = math.nan
+
+        await arm.call_in_sim(blow_up)
+        result = await handle.wait()
+        assert result.status is GoalStatus.ABORTED and "simulation error" in result.message
+        assert isinstance(arm.fault, SimulationError)
+        with pytest.raises(SimulationError, match="diverged"):
+            await arm.sleep(0.1)
+        with pytest.raises(SimulationError):
+            await arm.start_move(0.0, 0.0)
+        async with arm.joint_states() as states:
+            assert [s async for s in states] == []  # streams ended
+
+
+@pytest.mark.anyio
+async def test_a_huge_injected_force_is_caught() -> None:
+    async with sim_arm(monitor=False) as arm:
+        handle = await arm.start_move(1.0, 1.0)
+
+        def shove(model, data) -> None:
+            data.qfrc_applied[1] = 1e300
+
+        await arm.call_in_sim(shove)
+        result = await handle.wait()
+        assert result.status is GoalStatus.ABORTED
+        assert arm.fault is not None
+
+
+@pytest.mark.anyio
+async def test_a_frame_subscriber_that_never_reads_costs_nothing_but_its_queue() -> None:
+    async with open_arm(camera=CameraConfig(width=64, height=48)) as arm:
+        never_read = arm.frames(queue_size=2)
+        result = await arm.safe_move(1.0, 1.0)
+        await arm.sleep(3.0)
+        assert len(never_read._queue) == 2
+        assert never_read.dropped == arm.statistics().frames_rendered - 2
+        assert arm.statistics().frames_rendered == pytest.approx(arm.time * 30, abs=2)
+        assert result.succeeded
+        never_read.close()
+
+
+@pytest.mark.anyio
+async def test_ten_thousand_goals_and_cancels_in_a_burst_do_not_deadlock() -> None:
+    async with sim_arm(monitor=False) as arm:
+        handles = []
+
+        async def goal(i: int) -> None:
+            handles.append(await arm.start_move(0.5 + (i % 7) * 0.1, 0.5))
+
+        with anyio.fail_after(120):
+            async with anyio.create_task_group() as tg:
+                for i in range(10_000):
+                    tg.start_soon(goal, i)
+            for handle in handles:
+                for _ in range(3):
+                    handle.cancel()
+            results = [await h.wait() for h in handles]
+        assert len(results) == 10_000
+        assert all(r.status.terminal for r in results)
+        final = await arm.safe_move(1.0, 1.0)
+        assert final.succeeded
+
+
+@pytest.mark.anyio
+async def test_closing_while_awaiting_many_goals_leaves_none_waiting() -> None:
+    results = []
+    async with open_arm(camera=False) as arm:
+        async def mover(t: float) -> None:
+            handle = await arm.start_move(t, t)
+            results.append(await handle.wait())
+
+        async with anyio.create_task_group() as tg:
+            for k in range(20):
+                tg.start_soon(mover, 0.1 * k)
+            await arm.sleep(0.2)
+            await arm.aclose()
+        with pytest.raises(ArmClosed):
+            await arm.start_move(0.0, 0.0)
+    assert len(results) == 20 and all(r.status.terminal for r in results)
+
+
+def test_the_cli_is_deterministic_run_to_run() -> None:
+    runs = [
+        subprocess.run(["arm-async", "move", "1.2", "0.7", "--from", "0.1", "0.2"], capture_output=True,
+                       text=True, check=True).stdout
+        for _ in range(2)
+    ]
+    assert runs[0] == runs[1]
+
+
+# -- memory ---------------------------------------------------------------------------------
+
+@pytest.mark.soak
+@pytest.mark.anyio
+async def test_ten_thousand_goals_do_not_grow_memory() -> None:
+    from arm_async.bench import rss_bytes
+
+    async with open_arm(camera=False) as arm:
+        for i in range(500):
+            await arm.safe_move(0.1 + 0.001 * (i % 2), 0.1)
+        before = rss_bytes()
+        for i in range(10_000):
+            await arm.safe_move(0.1 + 0.001 * (i % 2), 0.1)
+        growth = rss_bytes() - before
+    print(f"RSS growth over 10,000 goals: {growth / 2**20:.2f} MB")
+    assert growth < 5 * 2**20

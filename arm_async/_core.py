@@ -160,6 +160,7 @@ class Core:
         self._running = False
         self._stopped = anyio.Event()
         self._go = anyio.Event()
+        self._crash: BaseException | None = None
         self._batches = 0
         self._lateness: deque[float] = deque(maxlen=100_000)
         self._lateness_max = 0.0
@@ -181,6 +182,8 @@ class Core:
         """Raise the fault, or ``ArmClosed``, when the arm can take no more requests."""
         if self.fault is not None:
             raise self.fault
+        if self._crash is not None:
+            raise ArmClosed(f"the stepping task failed: {self._crash!r}")
         if self.closed:
             raise ArmClosed("the arm is closed: its open_arm block has ended")
 
@@ -261,6 +264,9 @@ class Core:
             # still brakes the arm before the physics stops.
             with anyio.CancelScope(shield=True):
                 await self._loop()
+        except BaseException as exc:
+            self._crash = exc
+            raise
         finally:
             self._close()
 
@@ -564,7 +570,12 @@ class Core:
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
-        error: BaseException = self.fault or ArmClosed("the arm closed before this moment came")
+        if self.fault is not None:
+            error: BaseException = self.fault
+        elif self._crash is not None:
+            error = ArmClosed(f"the stepping task failed: {self._crash!r}")
+        else:
+            error = ArmClosed("the arm closed before this moment came")
         for kind, payload in self._requests:
             if kind == "goal":
                 self._finish(payload[0], GoalStatus.ABORTED, f"never started: {error}", 0.0)

@@ -22,3 +22,18 @@ import pytest  # noqa: E402
 def anyio_backend(request: pytest.FixtureRequest) -> str:
     """Every ``@pytest.mark.anyio`` test runs on both anyio backends."""
     return request.param
+
+
+@pytest.fixture(autouse=True)
+def _restore_arm_async_logging():
+    """The CLI's in-process runs install console handlers; give every test a clean logger."""
+    import logging
+
+    logger = logging.getLogger("arm_async")
+    handlers, propagate, level = list(logger.handlers), logger.propagate, logger.level
+    yield
+    for handler in list(logger.handlers):
+        if handler not in handlers:
+            logger.removeHandler(handler)
+            handler.close()
+    logger.propagate, logger.level = propagate, level

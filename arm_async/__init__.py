@@ -13,10 +13,11 @@ import os as _os
 
 _os.environ.setdefault("MUJOCO_GL", "egl")
 
-from ._core import Statistics  # noqa: E402
-from .arm import Arm, open_arm  # noqa: E402
-from .camera import CameraConfig  # noqa: E402
-from .errors import (  # noqa: E402
+from ._core import Statistics
+from .arm import Arm, open_arm
+from .camera import CameraConfig
+from .config import LaunchConfig
+from .errors import (
     ArmClosed,
     ArmError,
     ConfigError,
@@ -33,16 +34,16 @@ from .errors import (  # noqa: E402
     SceneError,
     SimulationError,
 )
-from .goals import Feedback, GoalHandle, GoalStatus, MoveResult  # noqa: E402
-from .messages import Frame, JointState  # noqa: E402
-from .config import LaunchConfig  # noqa: E402
-from .nodes import look_away, simple_mover  # noqa: E402
-from .params import PARAMS, Params  # noqa: E402
-from .topics import Subscription  # noqa: E402
+from .goals import Feedback, GoalHandle, GoalStatus, MoveResult
+from .messages import Frame, JointState
+from .nodes import look_away, simple_mover
+from .params import PARAMS, Params
+from .topics import Subscription
 
 __version__ = "0.1.0"
 
 __all__ = (
+    "PARAMS",
     "Arm",
     "ArmClosed",
     "ArmError",
@@ -62,7 +63,6 @@ __all__ = (
     "MoveError",
     "MovePreempted",
     "MoveResult",
-    "PARAMS",
     "ParameterError",
     "Params",
     "PlanningError",

@@ -75,7 +75,7 @@ class Statistics:
 
 
 class _Sleeper:
-    __slots__ = ("tick", "event", "error")
+    __slots__ = ("error", "event", "tick")
 
     def __init__(self, tick: int) -> None:
         self.tick = tick
@@ -87,7 +87,7 @@ class _Sleeper:
 
 
 class _Call:
-    __slots__ = ("fn", "event", "result", "error")
+    __slots__ = ("error", "event", "fn", "result")
 
     def __init__(self, fn: Callable[[mujoco.MjModel, mujoco.MjData], Any]) -> None:
         self.fn = fn
@@ -99,7 +99,7 @@ class _Call:
 class _Active:
     """Bookkeeping of the goal being executed."""
 
-    __slots__ = ("handle", "params", "end_tick")
+    __slots__ = ("end_tick", "handle", "params")
 
     def __init__(self, handle: GoalHandle, params: ParamSet, end_tick: int) -> None:
         self.handle = handle
@@ -346,7 +346,7 @@ class Core:
         for call in calls:
             try:
                 call.result = call.fn(self.model, self.data)
-            except Exception as exc:  # handed back to the awaiting caller
+            except Exception as exc:  # noqa: BLE001 - handed back to the awaiting caller
                 call.error = exc
             call.event.set()
         requests, self._requests = self._requests, []
@@ -374,11 +374,10 @@ class Core:
             elif self._following:
                 self._following = False
                 self.stepper.brake(limits=self.limits_in_force)
-        if active is not None and active.handle.cancel_requested:
-            if active.handle.status is GoalStatus.EXECUTING:
-                self.stepper.brake(limits=active.params.limits)
-                active.end_tick = self.tick + self.stepper.ticks_remaining
-                active.handle._set_status(GoalStatus.CANCELING)
+        if active is not None and active.handle.cancel_requested and active.handle.status is GoalStatus.EXECUTING:
+            self.stepper.brake(limits=active.params.limits)
+            active.end_tick = self.tick + self.stepper.ticks_remaining
+            active.handle._set_status(GoalStatus.CANCELING)
 
     def _start_goal(self, handle: GoalHandle, params: ParamSet) -> None:
         if handle.cancel_requested:
@@ -531,9 +530,8 @@ class Core:
                     f"not within goal_tolerance {ps.goal_tolerance:g} rad of {handle.target} "
                     f"{ps.goal_time_tolerance:g} s after the planned end (at {q})",
                 )
-        elif status is GoalStatus.CANCELING and late >= 0:
-            if still or late * self.dt > ps.goal_time_tolerance:
-                self._end_active(GoalStatus.CANCELED, f"canceled; braked to a stop at {q}")
+        elif status is GoalStatus.CANCELING and late >= 0 and (still or late * self.dt > ps.goal_time_tolerance):
+            self._end_active(GoalStatus.CANCELED, f"canceled; braked to a stop at {q}")
 
     def _end_active(self, status: GoalStatus, message: str) -> None:
         active, self._active = self._active, None

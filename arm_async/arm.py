@@ -89,7 +89,7 @@ async def open_arm(
             core.go()
             try:
                 yield arm
-            except BaseException as exc:  # re-raised below, unwrapped by the task group
+            except BaseException as exc:  # noqa: BLE001 - re-raised below, unwrapped by the task group
                 body_error = exc
             finally:
                 with anyio.CancelScope(shield=True):

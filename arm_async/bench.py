@@ -32,7 +32,7 @@ from .params import Params
 from .scene import load_scene
 from .testing import SafetyMonitor
 
-__all__ = ("run", "run_cli", "main", "FIGURES")
+__all__ = ("FIGURES", "main", "run", "run_cli")
 
 #: Keys of the JSON report, one per figure.
 FIGURES = (

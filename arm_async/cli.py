@@ -144,17 +144,19 @@ async def _mover(args: argparse.Namespace, cfg: LaunchConfig) -> int:
     duration = _positive("--duration", args.duration)
     every = 1.0 / _positive("--print-rate", args.print_rate)
     realtime = cfg.realtime if args.realtime is None else args.realtime
-    async with open_arm(cfg.scene, realtime=realtime, camera=False, params=cfg.params, start=cfg.start) as arm:
-        async with anyio.create_task_group() as tg:
-            tg.start_soon(simple_mover, arm)
-            t = 0.0
-            while t <= duration + 1e-9:
-                await arm.wait_until(t)
-                s = arm.joint_state
-                print(f"t={s.stamp:7.2f} s  joint_1={s.position[0]:+.4f} rad  joint_2={s.position[1]:+.4f} rad  "
-                      f"effort=[{s.effort[0]:+.2f}, {s.effort[1]:+.2f}] N·m", flush=True)
-                t += every
-            tg.cancel_scope.cancel()
+    async with (
+        open_arm(cfg.scene, realtime=realtime, camera=False, params=cfg.params, start=cfg.start) as arm,
+        anyio.create_task_group() as tg,
+    ):
+        tg.start_soon(simple_mover, arm)
+        t = 0.0
+        while t <= duration + 1e-9:
+            await arm.wait_until(t)
+            s = arm.joint_state
+            print(f"t={s.stamp:7.2f} s  joint_1={s.position[0]:+.4f} rad  joint_2={s.position[1]:+.4f} rad  "
+                  f"effort=[{s.effort[0]:+.2f}, {s.effort[1]:+.2f}] N·m", flush=True)
+            t += every
+        tg.cancel_scope.cancel()
     return 0
 
 

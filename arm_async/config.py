@@ -20,7 +20,7 @@ from .camera import CameraConfig
 from .errors import ConfigError, ParameterError
 from .params import PARAMS, Params
 
-__all__ = ("LaunchConfig", "read_toml", "DEFAULT_CONFIG")
+__all__ = ("DEFAULT_CONFIG", "LaunchConfig", "read_toml")
 
 #: The config shipped with the package: the lesson's final launch (both max angles 1.57).
 DEFAULT_CONFIG = "robot_spawn.toml"
@@ -85,8 +85,8 @@ class LaunchConfig:
                     raise ConfigError(
                         f"{name}: unknown key {key!r} in [{table}]; valid keys: {', '.join(_KEYS[table])}"
                     )
-        get = lambda table, key, default: data.get(table, {}).get(key, default)  # noqa: E731
-        where = lambda table, key: f"{name}: [{table}] {key}"  # noqa: E731
+        get = lambda table, key, default: data.get(table, {}).get(key, default)
+        where = lambda table, key: f"{name}: [{table}] {key}"
 
         arm_scene = get("arm", "scene", "simple_arm")
         if not isinstance(arm_scene, str) or not arm_scene:

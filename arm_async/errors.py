@@ -17,21 +17,21 @@ if TYPE_CHECKING:
     from .goals import MoveResult
 
 __all__ = (
-    "ArmError",
-    "SceneError",
-    "RenderError",
-    "InvalidCommand",
-    "GoalRejected",
-    "ParameterError",
-    "ConfigError",
-    "SimulationError",
     "ArmClosed",
-    "MoveError",
+    "ArmError",
+    "ConfigError",
+    "GoalRejected",
+    "InvalidCommand",
+    "InvalidInput",
     "MoveAborted",
     "MoveCanceled",
+    "MoveError",
     "MovePreempted",
+    "ParameterError",
     "PlanningError",
-    "InvalidInput",
+    "RenderError",
+    "SceneError",
+    "SimulationError",
 )
 
 

@@ -15,7 +15,7 @@ import anyio
 
 from .topics import Subscription, Topic
 
-__all__ = ("GoalStatus", "MoveResult", "Feedback", "GoalHandle")
+__all__ = ("Feedback", "GoalHandle", "GoalStatus", "MoveResult")
 
 
 class GoalStatus(enum.Enum):

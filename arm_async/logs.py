@@ -10,7 +10,7 @@ from __future__ import annotations
 import logging
 import sys
 
-__all__ = ("configure", "SimTimeFormatter")
+__all__ = ("SimTimeFormatter", "configure")
 
 FORMAT = "[%(levelname)s] [%(sim_time)s] %(name)s: %(message)s"
 

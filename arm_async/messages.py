@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ("JointState", "Frame")
+__all__ = ("Frame", "JointState")
 
 
 @dataclass(frozen=True, slots=True)

@@ -17,7 +17,7 @@ from .errors import ArmError, MoveError
 from .goals import MoveResult
 from .messages import JointState
 
-__all__ = ("simple_mover", "look_away", "STILL_THRESHOLD")
+__all__ = ("STILL_THRESHOLD", "look_away", "simple_mover")
 
 #: A joint that changed by more than this between joint-state samples is moving [rad].
 STILL_THRESHOLD = 0.0005

@@ -18,7 +18,7 @@ from trajectories import JointLimits, SafeZone
 
 from .errors import ParameterError
 
-__all__ = ("Params", "ParamSpec", "ParamSet", "PARAMS")
+__all__ = ("PARAMS", "ParamSet", "ParamSpec", "Params")
 
 
 class ParamSpec(NamedTuple):

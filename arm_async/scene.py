@@ -21,7 +21,7 @@ import scenes
 
 from .errors import SceneError
 
-__all__ = ("Scene", "load_scene", "JOINTS", "CAMERA")
+__all__ = ("CAMERA", "JOINTS", "Scene", "load_scene")
 
 JOINTS = ("joint_1", "joint_2")
 CAMERA = "rgb_camera"

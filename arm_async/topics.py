@@ -13,7 +13,7 @@ from typing import Generic, TypeVar
 
 import anyio
 
-__all__ = ("Topic", "Subscription", "wakeups")
+__all__ = ("Subscription", "Topic", "wakeups")
 
 T = TypeVar("T")
 
@@ -30,7 +30,7 @@ def wakeups() -> int:
 class Topic(Generic[T]):
     """A named stream of items with any number of subscribers."""
 
-    __slots__ = ("name", "_subs", "_closed", "published")
+    __slots__ = ("_closed", "_subs", "name", "published")
 
     def __init__(self, name: str) -> None:
         self.name = name
@@ -96,7 +96,7 @@ class Subscription(Generic[T]):
     Iteration ends when the topic closes. ``dropped`` counts items lost to a full queue.
     """
 
-    __slots__ = ("_topic", "_queue", "_event", "_closed", "dropped", "__weakref__")
+    __slots__ = ("__weakref__", "_closed", "_event", "_queue", "_topic", "dropped")
 
     def __init__(self, topic: Topic[T], queue_size: int) -> None:
         self._topic = topic

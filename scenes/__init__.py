@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from importlib import resources
 
-__all__ = ("available", "DEFAULT")
+__all__ = ("DEFAULT", "available")
 
 #: The scene ``open_arm`` loads when none is given.
 DEFAULT = "simple_arm"

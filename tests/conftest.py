@@ -15,7 +15,7 @@ settings.register_profile(
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
 
-import pytest  # noqa: E402
+import pytest
 
 
 @pytest.fixture(params=["asyncio", "trio"])

@@ -189,7 +189,7 @@ async def test_closing_twice_and_leaving_by_exception_are_clean() -> None:
         async with open_arm() as arm:
             arm.command(1.0, 1.0)
             await arm.sleep(0.3)
-            1 / 0
+            raise ZeroDivisionError("the user's code failed")
     assert arm.joint_state.velocity == pytest.approx((0.0, 0.0), abs=0.05)  # braked before closing
     assert threading.active_count() == threads
 

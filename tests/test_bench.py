@@ -13,7 +13,7 @@ def test_bench_quick_writes_every_figure(tmp_path) -> None:
     out_file = tmp_path / "bench.json"
     out = subprocess.run(
         [sys.executable, "-m", "arm_async.bench", "--quick", "--json", str(out_file)],
-        capture_output=True, text=True, timeout=600,
+        capture_output=True, text=True, timeout=600, check=False,
     )
     assert out.returncode == 0, out.stderr
     report = json.loads(out_file.read_text())

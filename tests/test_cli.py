@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import os
 import signal
 import subprocess
-import sys
 import time
 
 import pytest
@@ -15,7 +13,7 @@ from arm_async.cli import main
 
 
 def run(*args: str, timeout: float = 120) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(["arm-async", *args], capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(["arm-async", *args], capture_output=True, text=True, timeout=timeout, check=False)
 
 
 def test_demo_looks_away_and_saves_before_and_after(tmp_path) -> None:

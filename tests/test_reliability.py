@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import subprocess
@@ -21,6 +22,7 @@ from arm_async import (
     GoalStatus,
     InvalidCommand,
     LaunchConfig,
+    MoveError,
     ParameterError,
     SceneError,
     SimulationError,
@@ -140,10 +142,9 @@ async def _cancelled_move(arm, j1: float, j2: float, after: float) -> None:
                 scope.cancel()
 
             tg.start_soon(stop_later)
-            try:
+            # Preempted, canceled or closed: any outcome will do, the invariants are what matter.
+            with contextlib.suppress(MoveError, ArmClosed):
                 await arm.safe_move(j1, j2)
-            except (ArmClosed, Exception):
-                pass  # preempted, canceled or closed: any outcome will do, the invariants matter
             tg.cancel_scope.cancel()
 
 

@@ -32,7 +32,7 @@ def test_model_matches_the_lesson() -> None:
     s = load_scene()
     m = s.model
     assert s.timestep == 0.001
-    body = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n)  # noqa: E731
+    body = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n)
     assert m.body_mass[body("base_link")] == pytest.approx(50)
     assert m.body_mass[body("link_1")] == pytest.approx(10)
     assert m.body_mass[body("link_2")] == pytest.approx(1)

@@ -138,7 +138,7 @@ def test_unstoppable_state_brakes_at_once_and_is_flagged() -> None:
     start = State((0.95, 0.5), (1.0, 0.0), (0.0, 0.0))  # needs 0.35 rad to stop, has 0.05
     plan = plan_move(start, (0.5, 0.5), lim, zone)
     assert plan.leaves_zone
-    lo, hi = plan.position_extrema()
+    _, hi = plan.position_extrema()
     assert hi[0] == pytest.approx(0.95 + 0.35, abs=1e-9)  # the least overshoot the limits allow
     assert plan.at(plan.duration).position == pytest.approx((0.5, 0.5), abs=1e-8)
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-
 from test_trajectories_plan import REL, inside, limits, zones
+
 from trajectories import InvalidInput, JointLimits, SafeZone, Stepper
 
 DT = 0.001

@@ -12,10 +12,10 @@ from .plan import MAX_DURATION, Plan, Sample, plan_brake, plan_hold, plan_move, 
 from .stepper import Stepper
 
 __all__ = (
+    "MAX_DURATION",
     "Clamped",
     "InvalidInput",
     "JointLimits",
-    "MAX_DURATION",
     "Plan",
     "PlanningError",
     "SafeZone",

@@ -8,7 +8,7 @@ from numbers import Real
 
 from .errors import InvalidInput
 
-__all__ = ("InvalidInput", "real", "vector", "position", "limit")
+__all__ = ("InvalidInput", "limit", "position", "real", "vector")
 
 #: Largest magnitude accepted for a joint position [rad]; beyond it ruckig loses precision.
 MAX_POSITION = 1.0e3

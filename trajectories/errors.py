@@ -7,7 +7,7 @@ cannot be planned. ``arm_async`` re-exports both as part of its own error hierar
 
 from __future__ import annotations
 
-__all__ = ("TrajectoryError", "InvalidInput", "PlanningError")
+__all__ = ("InvalidInput", "PlanningError", "TrajectoryError")
 
 
 class TrajectoryError(Exception):

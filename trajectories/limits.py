@@ -12,7 +12,7 @@ from typing import NamedTuple
 from . import _validate as v
 from .errors import InvalidInput
 
-__all__ = ("JointLimits", "SafeZone", "State", "Clamped")
+__all__ = ("Clamped", "JointLimits", "SafeZone", "State")
 
 
 @dataclass(frozen=True, slots=True)
@@ -49,7 +49,7 @@ class JointLimits:
         s = v.real("speed", speed, 0.0, 1.0, open_low=True)
         if s == 1.0:
             return self
-        scale = lambda xs: tuple(max(x * s, v.MIN_LIMIT) for x in xs)  # noqa: E731
+        scale = lambda xs: tuple(max(x * s, v.MIN_LIMIT) for x in xs)
         return JointLimits(scale(self.max_velocity), scale(self.max_acceleration), scale(self.max_jerk))
 
 

@@ -32,7 +32,7 @@ from . import _validate as v
 from .errors import InvalidInput, PlanningError
 from .limits import JointLimits, SafeZone, State
 
-__all__ = ("Plan", "Sample", "plan_move", "plan_pass", "plan_brake", "plan_hold", "MAX_DURATION")
+__all__ = ("MAX_DURATION", "Plan", "Sample", "plan_brake", "plan_hold", "plan_move", "plan_pass")
 
 #: Longest plan accepted [s]; ruckig's numerics break down somewhere past ~7e3 s.
 MAX_DURATION = 3600.0
@@ -55,7 +55,7 @@ class Plan:
     at rest at ``target``. Plans are immutable.
     """
 
-    __slots__ = ("_segments", "_starts", "_end", "duration", "target", "leaves_zone", "kind", "end_velocity")
+    __slots__ = ("_end", "_segments", "_starts", "duration", "end_velocity", "kind", "leaves_zone", "target")
 
     def __init__(
         self,
@@ -100,8 +100,7 @@ class Plan:
                 dt = t - self.duration
                 return [p + v * dt for p, v in zip(self.target, self.end_velocity)], self._end[1], self._end[2]
             return self._end
-        if t <= 0.0:
-            t = 0.0
+        t = max(0.0, t)
         segs = self._segments
         if len(segs) == 1:
             return segs[0].at_time(t)

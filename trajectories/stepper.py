@@ -24,7 +24,7 @@ class Stepper:
         position: Initial position at rest [rad], one value per joint.
     """
 
-    __slots__ = ("_limits", "_dt", "_plan", "_tick", "_end_tick")
+    __slots__ = ("_dt", "_end_tick", "_limits", "_plan", "_tick")
 
     def __init__(self, limits: JointLimits, dt: float, position: object) -> None:
         self._limits = limits

@@ -15,7 +15,7 @@ from ..arm import Arm, open_arm
 from ..messages import JointState
 from .monitor import SafetyMonitor, SafetyViolation
 
-__all__ = ("SafetyMonitor", "SafetyViolation", "ConditionTimeout", "sim_arm", "run_for", "wait_for")
+__all__ = ("ConditionTimeout", "SafetyMonitor", "SafetyViolation", "run_for", "sim_arm", "wait_for")
 
 
 class ConditionTimeout(AssertionError):

@@ -122,13 +122,14 @@ async def ours(targets: list[tuple[float, float]], camera: CameraConfig | None) 
         return arm.time, wall
 
 
-def overhead(reps: int, rounds: int) -> dict[str, Any]:
+def overhead(reps: int, rounds: int, camera: bool = True) -> dict[str, Any]:
     targets = WORKLOAD * rounds
     out: dict[str, Any] = {"how": (
         f"fast-mode real-time factor (sim s / wall s) of {len(targets)} safe_move goals through arm_async, "
         "against a bare synchronous loop (ruckig update + ctrl + mj_step, same scene and limits, no event "
         f"loop); {reps} alternating repetitions, medians; camera on = 640x480 RGB at 30 Hz on both sides")}
-    for label, cam in (("camera_off", None), ("camera_on", CameraConfig())):
+    sides = [("camera_off", None)] + ([("camera_on", CameraConfig())] if camera else [])
+    for label, cam in sides:
         bare, asynced = [], []
         for _ in range(reps):
             sim, wall = bare_loop(targets, cam)
@@ -356,7 +357,7 @@ def run(quick: bool = False, camera: bool = True, progress: Callable[[str], None
     """Measure every figure; returns the report (as written by ``--json``)."""
     report: dict[str, Any] = {"machine": machine(), "quick": quick, "command": "arm-async bench" + (" --quick" if quick else "")}
     progress("1/7 overhead against the bare loop")
-    report["overhead"] = overhead(reps=1 if quick else 5, rounds=1 if quick else 4) if camera else _no_camera_overhead(quick)
+    report["overhead"] = overhead(reps=1 if quick else 5, rounds=1 if quick else 4, camera=camera)
     progress("2/7 realtime pacing")
     report["realtime"] = anyio.run(_realtime, 2.0 if quick else 20.0, camera)
     progress("3/7 time-optimality")
@@ -370,19 +371,6 @@ def run(quick: bool = False, camera: bool = True, progress: Callable[[str], None
     progress("7/7 renderer cost")
     report["render"] = render_cost(5 if quick else 50) if camera else {"how": "skipped (--no-camera)"}
     return report
-
-
-def _no_camera_overhead(quick: bool) -> dict[str, Any]:
-    targets = WORKLOAD * (1 if quick else 4)
-    bare, asynced = [], []
-    for _ in range(1 if quick else 5):
-        sim, wall = bare_loop(targets, None)
-        bare.append(sim / wall)
-        sim, wall = anyio.run(ours, targets, None)
-        asynced.append(sim / wall)
-    b, a = statistics.median(bare), statistics.median(asynced)
-    return {"how": "as the full overhead figure, camera off only (--no-camera)",
-            "camera_off": {"bare_rtf": b, "arm_async_rtf": a, "ratio": a / b}}
 
 
 def table(report: dict[str, Any]) -> str:

@@ -82,9 +82,6 @@ class _Sleeper:
         self.event = anyio.Event()
         self.error: BaseException | None = None
 
-    def __lt__(self, other: _Sleeper) -> bool:  # heap order; ties keep arrival order via seq
-        return self.tick < other.tick
-
 
 class _Call:
     __slots__ = ("error", "event", "fn", "result")

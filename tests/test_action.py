@@ -156,7 +156,7 @@ async def test_a_command_preempts_a_goal() -> None:
         assert arm.joint_state.position == pytest.approx((0.0, 0.0), abs=0.002)
 
 
-async def test_two_goals_in_one_window_the_later_wins() -> None:
+async def test_two_racing_goals_the_later_wins() -> None:
     async with sim_arm() as arm:
         results = {}
 
@@ -170,7 +170,9 @@ async def test_two_goals_in_one_window_the_later_wins() -> None:
         statuses = sorted(r.status.name for r in results.values())
         assert statuses == ["PREEMPTED", "SUCCEEDED"]
         loser = next(r for r in results.values() if r.status is GoalStatus.PREEMPTED)
-        assert loser.planned_duration == 0.0 or loser.time_elapsed < 0.01  # never really moved
+        # Preempted at the first tick boundary after the other arrived (trio may run one batch
+        # between the two tasks' first steps): it barely moved.
+        assert loser.time_elapsed <= 0.02 + 1e-9
 
 
 async def test_cancelling_the_awaiting_task_cancels_the_goal_and_propagates() -> None:

@@ -37,6 +37,7 @@ __all__ = ("FIGURES", "main", "run", "run_cli")
 #: Keys of the JSON report, one per figure.
 FIGURES = (
     "overhead", "realtime", "time_optimality", "cancel_latency", "per_goal", "lesson_vs_ours", "render",
+    "planning",
 )
 
 WORKLOAD = [(1.57, 1.57), (0.2, 0.4), (3.0, 1.0), (0.5, 2.5), (2.0, 0.1), (0.0, 0.0)]
@@ -130,6 +131,8 @@ def overhead(reps: int, rounds: int, camera: bool = True) -> dict[str, Any]:
         f"loop); {reps} alternating repetitions, medians; camera on = 640x480 RGB at 30 Hz on both sides")}
     sides = [("camera_off", None)] + ([("camera_on", CameraConfig())] if camera else [])
     for label, cam in sides:
+        bare_loop(WORKLOAD[:1], cam)  # warm-up, untimed: first-call costs on both sides
+        anyio.run(ours, WORKLOAD[:1], cam)
         bare, asynced = [], []
         for _ in range(reps):
             sim, wall = bare_loop(targets, cam)
@@ -351,25 +354,69 @@ def render_cost(frames: int) -> dict[str, Any]:
     return out
 
 
+# -- 8. planning cost (the trajectories package alone) ----------------------------------------
+
+def planning_cost(n: int) -> dict[str, Any]:
+    """Wall µs of the trajectories package's calls, from Python, 2 joints."""
+    from trajectories import JointLimits, SafeZone, State, Stepper, plan_move
+
+    limits = JointLimits.uniform(2, 1.0, 2.0, 10.0)
+    zone = SafeZone((0.0, 0.0), (3.0, 3.0))
+
+    def per_call(fn: Callable[[int], object], count: int, setup: Callable[[], object] = lambda: None) -> float:
+        samples = []
+        for _ in range(5):
+            setup()
+            start = time.perf_counter()
+            for k in range(count):
+                fn(k)
+            samples.append((time.perf_counter() - start) / count * 1e6)
+        return statistics.median(samples)
+
+    fresh: list[Stepper] = []
+
+    def long_move() -> None:  # a plan that lasts longer than n ticks, from rest
+        fresh[:] = [Stepper(limits, 0.001, (0.0, 0.0))]
+        fresh[0].move_to((n / 1000 + 2.0, 1.0))
+
+    step_us = per_call(lambda k: fresh[0].step(), n, long_move)
+    follower = Stepper(limits, 0.001, (0.0, 0.0))
+    follow_us = per_call(lambda k: (follower.follow((1.0 + 1e-4 * k, 1.0), zone=zone), follower.step()), n // 10)
+    passer = Stepper(limits, 0.001, (0.0, 0.0))
+    pass_us = per_call(
+        lambda k: (passer.follow((1e-3 * k, 1e-3 * k), (0.5, 0.5)), passer.step()), n // 10
+    )
+    moving = State((1.0, 0.5), (0.8, -0.3), (0.5, 0.2))
+    plan_us = per_call(lambda k: plan_move(moving, (2.0 + 1e-4 * k, 0.1), limits, zone), n // 10)
+    return {
+        "how": f"trajectories from Python, 2 joints, medians of 5 runs: Stepper.step() along a plan ({n} ticks); "
+               "a tick that retargets (follow to a new target + step), to rest with the safe-zone check "
+               "and passing through at a velocity (the command stream); one plan_move from a moving state",
+        "step_us": step_us, "retarget_tick_us": follow_us, "stream_tick_us": pass_us, "plan_us": plan_us,
+    }
+
+
 # -- running it --------------------------------------------------------------------------------
 
 def run(quick: bool = False, camera: bool = True, progress: Callable[[str], None] = lambda s: None) -> dict[str, Any]:
     """Measure every figure; returns the report (as written by ``--json``)."""
     report: dict[str, Any] = {"machine": machine(), "quick": quick, "command": "arm-async bench" + (" --quick" if quick else "")}
-    progress("1/7 overhead against the bare loop")
+    progress("1/8 overhead against the bare loop")
     report["overhead"] = overhead(reps=1 if quick else 5, rounds=1 if quick else 4, camera=camera)
-    progress("2/7 realtime pacing")
+    progress("2/8 realtime pacing")
     report["realtime"] = anyio.run(_realtime, 2.0 if quick else 20.0, camera)
-    progress("3/7 time-optimality")
+    progress("3/8 time-optimality")
     report["time_optimality"] = anyio.run(_optimality, 5 if quick else 40, 7)
-    progress("4/7 cancel latency")
+    progress("4/8 cancel latency")
     report["cancel_latency"] = anyio.run(_cancel, 2 if quick else 10)
-    progress("5/7 per-goal cost and memory")
+    progress("5/8 per-goal cost and memory")
     report["per_goal"] = anyio.run(_per_goal, 100 if quick else 1000, 200 if quick else 10_000)
-    progress("6/7 the lesson's way vs ours")
+    progress("6/8 the lesson's way vs ours")
     report["lesson_vs_ours"] = lesson_vs_ours()
-    progress("7/7 renderer cost")
+    progress("7/8 renderer cost")
     report["render"] = render_cost(5 if quick else 50) if camera else {"how": "skipped (--no-camera)"}
+    progress("8/8 planning cost")
+    report["planning"] = planning_cost(2000 if quick else 20_000)
     return report
 
 
@@ -416,6 +463,11 @@ def table(report: dict[str, Any]) -> str:
     for key, value in rc.items():
         if key.endswith("_ms"):
             add("7 render" if key.startswith("320") else "", f"{key[:-3]} per frame [ms]", value)
+    p = report["planning"]
+    add("8 planning", "µs per tick, following a plan", p["step_us"])
+    add("", "µs per tick, retargeting every tick", p["retarget_tick_us"])
+    add("", "µs per tick, streaming (pass-through)", p["stream_tick_us"])
+    add("", "µs per full plan (from a moving state)", p["plan_us"])
     rows.append("How each figure was measured:")
     for key in FIGURES:
         rows.append(f"  {key}: {report[key]['how']}")

@@ -161,9 +161,10 @@ async def _timer_baseline(seconds: float, period: float) -> dict[str, float]:
             "max_ms": float(arr.max() * 1e3)}
 
 
-async def _realtime(seconds: float, camera: bool) -> dict[str, Any]:
-    async with open_arm(realtime=True, camera=camera, params={"max_joint_1_angle": 1.57,
-                                                               "max_joint_2_angle": 1.57}) as arm:
+async def _paced(seconds: float, camera: bool) -> tuple[float, Any]:
+    """Run realtime for ``seconds`` of sim time (look_away on with the camera); (RTF, statistics)."""
+    params = {"max_joint_1_angle": 1.57, "max_joint_2_angle": 1.57}
+    async with open_arm(realtime=True, camera=camera, params=params) as arm:
         async with anyio.create_task_group() as tg:
             if camera:
                 tg.start_soon(look_away, arm)
@@ -171,16 +172,25 @@ async def _realtime(seconds: float, camera: bool) -> dict[str, Any]:
             await arm.sleep(seconds)
             wall = time.perf_counter() - start
             tg.cancel_scope.cancel()
-        s = arm.statistics()
-    baseline = await _timer_baseline(min(seconds, 5.0), 0.005)
+        return seconds / wall, arm.statistics()
+
+
+async def _realtime(seconds: float, camera: bool) -> dict[str, Any]:
+    rtf, s = await _paced(seconds, camera)
+    side = seconds / 2
+    _, off = await _paced(side, False)
+    baseline = await _timer_baseline(side, 0.005)
+    ms = lambda st: {"p50_ms": st.lateness_p50 * 1e3, "p99_ms": st.lateness_p99 * 1e3,
+                     "max_ms": st.lateness_max * 1e3}
     return {
-        "how": f"realtime mode for {seconds:g} s of sim time, camera {'on (640x480, 30 Hz) with look_away' if camera else 'off'}"
-               "; lateness = how late each batch's first control tick starts behind the wall clock; "
-               "side by side, the lateness of a bare event-loop sleep loop at the same 5 ms cadence "
-               "(what this machine's scheduler allows any program)",
-        "rtf": seconds / wall, "lateness_p50_ms": s.lateness_p50 * 1e3, "lateness_p99_ms": s.lateness_p99 * 1e3,
+        "how": f"realtime mode for {seconds:g} s of sim time, camera "
+               f"{'on (640x480, 30 Hz) with look_away' if camera else 'off'}; lateness = how late each batch's "
+               "first control tick starts behind the wall clock; right after it, for comparison, "
+               f"{side:g} s with the camera off and {side:g} s of a bare event-loop sleep loop at the same 5 ms "
+               "cadence (what this machine's scheduler allows any program)",
+        "rtf": rtf, "lateness_p50_ms": s.lateness_p50 * 1e3, "lateness_p99_ms": s.lateness_p99 * 1e3,
         "lateness_max_ms": s.lateness_max * 1e3, "resyncs": s.resyncs, "frames_rendered": s.frames_rendered,
-        "bare_timer_lateness": baseline,
+        "camera_off_lateness": ms(off), "bare_timer_lateness": baseline,
     }
 
 
@@ -440,6 +450,10 @@ def table(report: dict[str, Any]) -> str:
     add("", "tick lateness p50 [ms]", r["lateness_p50_ms"])
     add("", "tick lateness p99 [ms]", r["lateness_p99_ms"], "goal <= 2 ms")
     add("", "tick lateness max [ms]", r["lateness_max_ms"])
+    off = r["camera_off_lateness"]
+    add("", "camera off: lateness p50 [ms]", off["p50_ms"])
+    add("", "camera off: lateness p99 [ms]", off["p99_ms"])
+    add("", "camera off: lateness max [ms]", off["max_ms"])
     base = r["bare_timer_lateness"]
     add("", "bare sleep loop lateness p50 [ms]", base["p50_ms"])
     add("", "bare sleep loop lateness p99 [ms]", base["p99_ms"])

@@ -22,7 +22,8 @@ def test_bench_quick_writes_every_figure(tmp_path) -> None:
         assert report[key]["how"], key
     assert {"camera_off", "camera_on"} <= set(report["overhead"])
     assert "ratio" in report["overhead"]["camera_off"]
-    assert {"rtf", "lateness_p99_ms", "bare_timer_lateness"} <= set(report["realtime"])
+    assert {"rtf", "lateness_p99_ms", "camera_off_lateness", "bare_timer_lateness"} <= set(report["realtime"])
+    assert {"step_us", "retarget_tick_us", "plan_us"} <= set(report["planning"])
     assert {"lesson", "arm_async"} <= set(report["lesson_vs_ours"])
     assert "640x480_ms" in report["render"]
     assert "How each figure was measured" in out.stdout

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import heapq
 import logging
-import math
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -24,6 +23,7 @@ import numpy as np
 
 from trajectories import JointLimits, PlanningError, SafeZone, Stepper, plan_move
 
+from ._stream import CommandStream
 from .camera import CameraConfig, Renderer
 from .errors import ArmClosed, SimulationError
 from .goals import Feedback, GoalHandle, GoalStatus, MoveResult
@@ -39,8 +39,6 @@ JOINT_STATE_RATE = 50.0
 #: Longest batch of control ticks between two yields to the event loop.
 FAST_BATCH = 20
 REALTIME_BATCH = 5
-#: Longest gap between two commands that still counts as one stream [s].
-STREAM_GAP = 0.5
 #: How far behind the wall clock realtime pacing may fall before it gives up catching up [s].
 MAX_CATCH_UP = 0.5
 
@@ -147,8 +145,7 @@ class Core:
         self._calls: list[_Call] = []
         self._active: _Active | None = None
         self._following = False
-        self._last_command: tuple[int, tuple[float, float]] | None = None
-        self._stream_deadline = 0
+        self._stream = CommandStream(self.dt)
         self._sleepers: list[tuple[int, int, _Sleeper]] = []
         self._seq = 0
         self._woken = 0
@@ -308,7 +305,7 @@ class Core:
         if self._sleepers:
             end = min(end, self._sleepers[0][0])
         if self._following and self.stepper.plan.kind == "pass":
-            end = min(end, max(self._stream_deadline, tick + 1))
+            end = min(end, max(self._stream.deadline, tick + 1))
         if self._active is not None:
             remaining = self.stepper.ticks_remaining
             end = min(end, tick + remaining if remaining else tick + 1)
@@ -352,13 +349,13 @@ class Core:
                 self._start_goal(*payload)
             else:
                 self._follow(payload)
-        if self._following and self.stepper.plan.kind == "pass" and self.tick >= self._stream_deadline:
-            assert self._last_command is not None
+        if self._following and self.stepper.plan.kind == "pass" and self.tick >= self._stream.deadline:
+            # The stream stopped: come to rest on its last sample.
             limits = self.params.snapshot().limits
             brake = self.limits_in_force
             self._note_limits(limits, None)
             try:
-                self.stepper.move_to(self._last_command[1], limits=limits, brake_limits=brake)
+                self.stepper.move_to(self._stream.last, limits=limits, brake_limits=brake)
             except PlanningError as exc:
                 logging.getLogger("arm_async.command").error(
                     "cannot come to rest on the last command (%s); braking", exc, extra={"sim_time": self.time}
@@ -416,25 +413,11 @@ class Core:
             self._end_active(GoalStatus.PREEMPTED, "preempted by a joint command")
         limits = self.params.snapshot().limits
         brake = self.limits_in_force
-        velocity = None
-        last = self._last_command
-        if self._following and last is not None and 0 < self.tick - last[0] <= STREAM_GAP / self.dt:
-            gap = self.tick - last[0]
-            velocity = tuple(
-                min(max((x - y) / (gap * self.dt), -0.95 * vmax), 0.95 * vmax)
-                for x, y, vmax in zip(target, last[1], limits.max_velocity)
-            )
-            # No next sample within 1.5 periods: the stream stopped; come to rest on its last value.
-            self._stream_deadline = self.tick + math.ceil(1.5 * gap)
+        if not self._following:
+            self._stream.restart()
+        aim, velocity = self._stream.sample(self.tick, target, limits.max_velocity)
         self._note_limits(limits, None)
         self._following = True
-        self._last_command = (self.tick, target)
-        aim = target
-        if velocity is not None:
-            # Aim where the stream will be at its next sample (one period on at this velocity):
-            # the reference then runs alongside the stream instead of a period behind it.
-            span = (self.tick - last[0]) * self.dt  # type: ignore[index]
-            aim = tuple(x + v * span for x, v in zip(target, velocity))  # type: ignore[assignment]
         try:
             self.stepper.follow(aim, velocity, limits=limits, brake_limits=brake)
         except PlanningError as exc:

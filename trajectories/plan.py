@@ -155,32 +155,36 @@ def _segment_extrema(seg: ruckig.Trajectory) -> list[tuple[float, float]]:
 
     ruckig's own ``position_extrema`` is not a safe bound (wrong for velocity-interface brakes,
     and short of the sampled maximum for some plans that start moving), so the extrema are found
-    here: at piece boundaries and where the velocity crosses zero inside a piece (velocity is
-    quadratic in time there).
+    here from the profiles' piece boundary states: at every boundary, and where the velocity
+    crosses zero inside a piece (velocity is quadratic in time there).
     """
     out = []
-    for i, profile in enumerate(seg.profiles[0]):
-        p0 = seg.at_time(0.0)[0][i]
-        lo = hi = p0
-        t0 = 0.0
-        for d, j in _phases(profile):
-            _, vel, acc = seg.at_time(t0)
-            v0, a0 = vel[i], acc[i]
-            times = [d]
+    for profile in seg.profiles[0]:
+        pieces = []
+        brake = profile.brake
+        if brake.duration > 0.0:
+            bp, bv, ba, bj, bt = brake.p, brake.v, brake.a, brake.j, brake.t
+            pieces += [(bp[k], bv[k], ba[k], bj[k], bt[k]) for k in (0, 1) if bt[k] > 0.0]
+        p, vel, acc, jerk, dur = profile.p, profile.v, profile.a, profile.j, profile.t
+        pieces += [(p[k], vel[k], acc[k], jerk[k], dur[k]) for k in range(7) if dur[k] > 0.0]
+        lo = hi = p[7]
+        for p0, v0, a0, j, d in pieces:
+            lo, hi = min(lo, p0), max(hi, p0)
             if j != 0.0:
                 disc = a0 * a0 - 2.0 * j * v0
-                if disc >= 0.0:
-                    r = disc**0.5
-                    times += [(-a0 + r) / j, (-a0 - r) / j]
+                if disc < 0.0:
+                    continue
+                r = disc**0.5
+                roots: tuple[float, ...] = ((-a0 + r) / j, (-a0 - r) / j)
             elif a0 != 0.0:
-                times.append(-v0 / a0)
-            for tau in times:
-                if 0.0 < tau <= d:
-                    p = seg.at_time(min(t0 + tau, seg.duration))[0][i]
-                    lo, hi = min(lo, p), max(hi, p)
-            t0 += d
-        p = seg.at_time(seg.duration)[0][i]
-        out.append((min(lo, p), max(hi, p)))
+                roots = (-v0 / a0,)
+            else:
+                continue
+            for tau in roots:
+                if 0.0 < tau < d:
+                    x = p0 + tau * (v0 + tau * (a0 / 2.0 + tau * j / 6.0))
+                    lo, hi = min(lo, x), max(hi, x)
+        out.append((lo, hi))
     return out
 
 

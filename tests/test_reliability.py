@@ -245,7 +245,8 @@ def test_wrong_types_in_a_config_file_name_the_key(tmp_path, text: str, key: str
 # -- faults ----------------------------------------------------------------------------------
 
 @pytest.mark.anyio
-async def test_diverging_physics_aborts_goals_and_reports_without_hanging() -> None:
+async def test_diverging_physics_aborts_goals_and_reports_without_hanging(monkeypatch, tmp_path) -> None:
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs its divergence warning to ./MUJOCO_LOG.TXT
     async with sim_arm(monitor=False) as arm:
         handle = await arm.start_move(3.0, 3.0)
         await arm.sleep(0.2)
@@ -266,7 +267,8 @@ async def test_diverging_physics_aborts_goals_and_reports_without_hanging() -> N
 
 
 @pytest.mark.anyio
-async def test_a_huge_injected_force_is_caught() -> None:
+async def test_a_huge_injected_force_is_caught(monkeypatch, tmp_path) -> None:
+    monkeypatch.chdir(tmp_path)
     async with sim_arm(monitor=False) as arm:
         handle = await arm.start_move(1.0, 1.0)
 

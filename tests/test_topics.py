@@ -1,0 +1,66 @@
+"""Topics: bounded drop-oldest queues, closing, unsubscribing, abandoned subscriptions."""
+
+from __future__ import annotations
+
+import gc
+
+import anyio
+import pytest
+
+from arm_async.topics import Topic
+
+pytestmark = pytest.mark.anyio
+
+
+async def test_a_full_queue_drops_its_oldest_items_only_for_that_subscriber() -> None:
+    topic: Topic[int] = Topic("t")
+    slow, fast = topic.subscribe(2), topic.subscribe(10)
+    for i in range(5):
+        topic.publish(i)
+    assert [slow.receive_nowait() for _ in range(2)] == [3, 4] and slow.dropped == 3
+    assert [await fast.receive() for _ in range(5)] == [0, 1, 2, 3, 4] and fast.dropped == 0
+    assert topic.published == 5
+
+
+async def test_close_ends_iteration_after_the_queue_drains() -> None:
+    topic: Topic[int] = Topic("t")
+    sub = topic.subscribe(5)
+    topic.publish(1)
+    topic.close()
+    assert [x async for x in sub] == [1]
+    late = topic.subscribe(1)
+    with pytest.raises(anyio.EndOfStream):
+        await late.receive()
+
+
+async def test_a_waiting_receiver_is_woken_by_publish() -> None:
+    topic: Topic[str] = Topic("t")
+    got = []
+    async with anyio.create_task_group() as tg:
+        async def receiver() -> None:
+            async with topic.subscribe(1) as sub:
+                got.append(await sub.receive())
+
+        tg.start_soon(receiver)
+        await anyio.wait_all_tasks_blocked()
+        topic.publish("hello")
+    assert got == ["hello"]
+
+
+async def test_unsubscribing_and_dropping_a_subscription_stop_delivery() -> None:
+    topic: Topic[int] = Topic("t")
+    sub = topic.subscribe(1)
+    assert topic.subscribed
+    await sub.aclose()
+    assert not topic.subscribed
+    abandoned = topic.subscribe(1)
+    del abandoned
+    gc.collect()
+    assert not topic.subscribed  # nobody holds it: the camera would stop rendering
+
+
+def test_queue_size_is_validated() -> None:
+    topic: Topic[int] = Topic("t")
+    for bad in (0, -1, 1.5, True, "2"):
+        with pytest.raises(ValueError, match="queue_size must be an int >= 1"):
+            topic.subscribe(bad)  # type: ignore[arg-type]

@@ -73,10 +73,9 @@ class Statistics:
 
 
 class _Sleeper:
-    __slots__ = ("error", "event", "tick")
+    __slots__ = ("error", "event")
 
-    def __init__(self, tick: int) -> None:
-        self.tick = tick
+    def __init__(self) -> None:
         self.event = anyio.Event()
         self.error: BaseException | None = None
 
@@ -208,7 +207,7 @@ class Core:
         if tick <= self.tick:
             await anyio.lowlevel.checkpoint()
             return
-        sleeper = _Sleeper(tick)
+        sleeper = _Sleeper()
         self._seq += 1
         heapq.heappush(self._sleepers, (tick, self._seq, sleeper))
         await sleeper.event.wait()
@@ -329,9 +328,12 @@ class Core:
             if vel_act is not None:
                 ctrl[vel_act] = v
             mj_step(m, d)
-            self.tick += 1
-            for hook in hooks:
-                hook(self, p, v, a)
+            if hooks:  # the safety monitor reads the tick: keep it current
+                self.tick += 1
+                for hook in hooks:
+                    hook(self, p, v, a)
+        if not hooks:
+            self.tick += n
 
     # -- between batches ---------------------------------------------------------------------
 

@@ -24,7 +24,7 @@ import mujoco
 import numpy as np
 import ruckig
 
-from .arm import open_arm
+from .arm import Arm, open_arm
 from .camera import CameraConfig, Renderer
 from .goals import GoalStatus
 from .nodes import look_away
@@ -104,17 +104,19 @@ def bare_loop(targets: list[tuple[float, float]], camera: CameraConfig | None) -
     return ticks * scene.timestep, wall
 
 
+async def drain_frames(arm: Arm) -> None:
+    """Read and discard every camera frame, so the arm renders at the camera rate."""
+    async with arm.frames() as frames:
+        async for _ in frames:
+            pass
+
+
 async def ours(targets: list[tuple[float, float]], camera: CameraConfig | None) -> tuple[float, float]:
     """The workload through arm_async: safe_move goals, fast mode (+ a frame subscriber)."""
     async with open_arm(camera=camera or False) as arm:
         async with anyio.create_task_group() as tg:
             if camera is not None:
-                async def drain() -> None:
-                    async with arm.frames() as frames:
-                        async for _ in frames:
-                            pass
-
-                tg.start_soon(drain)
+                tg.start_soon(drain_frames, arm)
             start = time.perf_counter()
             for target in targets:
                 await arm.safe_move(*target)
@@ -237,7 +239,8 @@ async def _cancel(n: int) -> dict[str, Any]:
             latencies.append(first - tick)
             lim = arm.params
             optimum = v / lim["max_acceleration"] + lim["max_acceleration"] / lim["max_jerk"]
-            brake = next(k for k in (core.stepper.plan,) if k.kind == "brake")
+            brake = core.stepper.plan  # a canceled goal leaves the brake it ended with
+            assert brake.kind == "brake"
             brake_ratios.append(brake.duration / optimum)
             stop_times.append(arm.time - canceled_time)
     return {

@@ -8,6 +8,7 @@ import time
 import anyio
 
 import arm_async
+from arm_async.bench import drain_frames
 
 
 async def main() -> None:
@@ -19,12 +20,7 @@ async def main() -> None:
     for camera in (False, True):
         async with arm_async.open_arm(camera=camera) as arm, anyio.create_task_group() as tg:
             if camera:
-                async def drain() -> None:
-                    async with arm.frames() as frames:
-                        async for _ in frames:
-                            pass
-
-                tg.start_soon(drain)
+                tg.start_soon(drain_frames, arm)
             start = time.perf_counter()
             await arm.sleep(10)
             wall = time.perf_counter() - start

@@ -49,6 +49,11 @@ def position(name: str, values: object, n: int) -> tuple[float, ...]:
     return vector(name, values, n, -MAX_POSITION, MAX_POSITION)
 
 
+def signed(name: str, values: object, n: int) -> tuple[float, ...]:
+    """Return a velocity or acceleration per joint, each finite and within ±``MAX_LIMIT``."""
+    return vector(name, values, n, -MAX_LIMIT, MAX_LIMIT)
+
+
 def limit(name: str, values: object, n: int) -> tuple[float, ...]:
     """Return positive kinematic limits, each in ``[MIN_LIMIT, MAX_LIMIT]``."""
     return vector(name, values, n, MIN_LIMIT, MAX_LIMIT)

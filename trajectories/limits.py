@@ -124,8 +124,8 @@ class State(NamedTuple):
         """This state checked for ``dofs`` joints and finite values, as float tuples."""
         return State(
             v.position("position", self.position, dofs),
-            v.vector("velocity", self.velocity, dofs, -v.MAX_LIMIT, v.MAX_LIMIT),
-            v.vector("acceleration", self.acceleration, dofs, -v.MAX_LIMIT, v.MAX_LIMIT),
+            v.signed("velocity", self.velocity, dofs),
+            v.signed("acceleration", self.acceleration, dofs),
         )
 
 

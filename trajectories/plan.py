@@ -131,23 +131,26 @@ class Plan:
 
 
 def _profile_jerk(profile: ruckig.Profile, t: float) -> float:
-    """Jerk of one joint's ruckig profile at ``t`` [s]: brake phase, seven segments, accel phase."""
-    for d, j in _phases(profile):
+    """Jerk of one joint's ruckig profile at ``t`` [s]."""
+    for *_, j, d in _pieces(profile):
         if t < d:
             return j
         t -= d
     return 0.0
 
 
-def _phases(profile: ruckig.Profile) -> list[tuple[float, float]]:
-    """(duration [s], jerk [rad/s³]) pieces of one joint's profile, in time order."""
+def _pieces(profile: ruckig.Profile) -> list[tuple[float, float, float, float, float]]:
+    """The constant-jerk pieces of one joint's profile in time order, each as its start position
+    [rad], velocity [rad/s], acceleration [rad/s²], jerk [rad/s³] and duration [s]: the brake
+    pre-profile, then the seven main segments (ruckig's ``accel`` post-profile is never used)."""
     pieces = []
-    for phase in (profile.brake, None, profile.accel):
-        if phase is None:
-            pieces.extend(zip(profile.t, profile.j))
-        elif phase.duration > 0.0:
-            pieces.extend(zip(phase.t, phase.j))
-    return [(float(d), float(j)) for d, j in pieces if d > 0.0]
+    brake = profile.brake
+    if brake.duration > 0.0:
+        bp, bv, ba, bj, bt = brake.p, brake.v, brake.a, brake.j, brake.t
+        pieces += [(bp[k], bv[k], ba[k], bj[k], bt[k]) for k in (0, 1) if bt[k] > 0.0]
+    p, vel, acc, jerk, dur = profile.p, profile.v, profile.a, profile.j, profile.t
+    pieces += [(p[k], vel[k], acc[k], jerk[k], dur[k]) for k in range(7) if dur[k] > 0.0]
+    return pieces
 
 
 def _segment_extrema(seg: ruckig.Trajectory) -> list[tuple[float, float]]:
@@ -155,20 +158,13 @@ def _segment_extrema(seg: ruckig.Trajectory) -> list[tuple[float, float]]:
 
     ruckig's own ``position_extrema`` is not a safe bound (wrong for velocity-interface brakes,
     and short of the sampled maximum for some plans that start moving), so the extrema are found
-    here from the profiles' piece boundary states: at every boundary, and where the velocity
-    crosses zero inside a piece (velocity is quadratic in time there).
+    here from the pieces' boundary states: at every boundary, and where the velocity crosses zero
+    inside a piece (velocity is quadratic in time there).
     """
     out = []
     for profile in seg.profiles[0]:
-        pieces = []
-        brake = profile.brake
-        if brake.duration > 0.0:
-            bp, bv, ba, bj, bt = brake.p, brake.v, brake.a, brake.j, brake.t
-            pieces += [(bp[k], bv[k], ba[k], bj[k], bt[k]) for k in (0, 1) if bt[k] > 0.0]
-        p, vel, acc, jerk, dur = profile.p, profile.v, profile.a, profile.j, profile.t
-        pieces += [(p[k], vel[k], acc[k], jerk[k], dur[k]) for k in range(7) if dur[k] > 0.0]
-        lo = hi = p[7]
-        for p0, v0, a0, j, d in pieces:
+        lo = hi = profile.p[7]
+        for p0, v0, a0, j, d in _pieces(profile):
             lo, hi = min(lo, p0), max(hi, p0)
             if j != 0.0:
                 disc = a0 * a0 - 2.0 * j * v0
@@ -312,7 +308,7 @@ def plan_pass(
     start = start.validated(n)
     goal = v.position("target", target, n)
     lim = limits.scaled(speed)
-    vel = v.vector("velocity", velocity, n, -v.MAX_LIMIT, v.MAX_LIMIT)
+    vel = v.signed("velocity", velocity, n)
     for i, (x, vmax) in enumerate(zip(vel, lim.max_velocity)):
         if abs(x) > vmax:
             raise InvalidInput(f"velocity[{i}] = {x!r} exceeds max_velocity[{i}] = {vmax!r}")

@@ -110,7 +110,7 @@ class Stepper:
         """
         n = self._limits.dofs
         goal = v.position("target", target, n)
-        vel = (0.0,) * n if velocity is None else v.vector("velocity", velocity, n, -v.MAX_LIMIT, v.MAX_LIMIT)
+        vel = (0.0,) * n if velocity is None else v.signed("velocity", velocity, n)
         plan = self._plan
         if goal == plan.target and vel == plan.end_velocity and plan.kind in ("move", "pass"):
             return plan

@@ -9,7 +9,7 @@ from __future__ import annotations
 import logging
 import math
 import os
-from collections.abc import AsyncIterator, Callable, Mapping
+from collections.abc import AsyncIterator, Callable, Mapping, Sequence
 from contextlib import asynccontextmanager
 from typing import TypeVar
 
@@ -17,8 +17,11 @@ import anyio
 import mujoco
 
 import scenes
+from trajectories import MAX_DURATION, MAX_POSITION
+from trajectories.validate import number
 
-from ._core import Core, Statistics
+from ._core import Core, GoalRequest, Statistics
+from ._core.clock import SimCancelScope
 from .camera import CameraConfig
 from .errors import (
     GoalRejected,
@@ -29,10 +32,11 @@ from .errors import (
     MovePreempted,
     RenderError,
 )
+from .events import Observer
 from .goals import GoalHandle, GoalStatus, MoveResult
 from .messages import Frame, JointState
 from .params import Params
-from .scene import JOINTS, load_scene
+from .scene import load_scene
 from .topics import Subscription
 
 __all__ = ("Arm", "open_arm")
@@ -40,9 +44,6 @@ __all__ = ("Arm", "open_arm")
 log = logging.getLogger("arm_async.arm_mover")
 
 T = TypeVar("T")
-
-#: Largest joint angle accepted in a request [rad].
-MAX_ANGLE = 1000.0
 
 _OUTCOME_ERRORS: Mapping[GoalStatus, type[MoveError]] = {
     GoalStatus.ABORTED: MoveAborted,
@@ -57,8 +58,8 @@ async def open_arm(
     *,
     realtime: bool = False,
     camera: bool | CameraConfig = True,
-    params: Mapping[str, float] | None = None,
-    start: tuple[float, float] | None = None,
+    params: Mapping[str, object] | None = None,
+    start: Sequence[float] | None = None,
 ) -> AsyncIterator[Arm]:
     """Open a simulated arm; its stepping task runs exactly as long as the block.
 
@@ -72,16 +73,19 @@ async def open_arm(
         start: Initial joint angles [rad]; default the scene's ``home`` keyframe.
 
     Leaving the block cancels every goal, brakes the arm to a stop, then stops the physics,
-    whether the block ends normally, by an exception or by cancellation.
+    whether the block ends normally, by an exception or by cancellation. If the stepping task
+    fails while the block raises an exception of its own, both are raised in an exception group.
     """
     cam = CameraConfig() if camera is True else (camera or None)
     if cam is not None and not isinstance(cam, CameraConfig):
         raise TypeError(f"camera must be a bool or a CameraConfig, got {camera!r}")
+    loaded = load_scene(scene)
     live = Params(params)
-    first = None if start is None else _angles("start", start)
-    core = Core(load_scene(scene), params=live, realtime=bool(realtime), camera=cam, start=first)
+    first = None if start is None else _vector("start", start, loaded.joints, InvalidCommand)
+    core = Core(loaded, params=live, realtime=bool(realtime), camera=cam, start=first)
     core.start_camera()
     body_error: BaseException | None = None
+    after_crash = False  # the block failed because the stepping task already had
     try:
         async with anyio.create_task_group() as tg:
             await tg.start(core.run)
@@ -90,47 +94,53 @@ async def open_arm(
             try:
                 yield arm
             except BaseException as exc:  # noqa: BLE001 - re-raised below, unwrapped by the task group
-                body_error = exc
+                body_error, after_crash = exc, core.crashed
             finally:
                 with anyio.CancelScope(shield=True):
                     await core.shutdown()
     except BaseExceptionGroup as group:
-        # The stepping task failed (e.g. a SafetyViolation): raise its error itself.
-        if len(group.exceptions) == 1:
-            raise group.exceptions[0] from None
-        raise
+        # The stepping task failed (e.g. a SafetyViolation): raise its error itself. The block's
+        # own error rides along as its context when it only followed from that failure, or in a
+        # group with it when it came first.
+        failure = group.exceptions[0] if len(group.exceptions) == 1 else group
+        if body_error is None or after_crash:
+            if body_error is not None:
+                failure.__context__ = body_error
+            raise failure from None
+        raise BaseExceptionGroup(
+            "the open_arm block and the arm's stepping task both failed", [body_error, failure]
+        ) from None
     if body_error is not None:
         raise body_error
 
 
-def _angles(what: str, values: object, error: type[ValueError] = InvalidCommand) -> tuple[float, float]:
-    try:
-        items = list(values)  # type: ignore[call-overload]
-    except TypeError:
-        raise error(f"{what} must be two joint angles [rad], got {values!r}") from None
-    if len(items) != 2:
-        raise error(f"{what} must be two joint angles [rad] (joint_1, joint_2), got {len(items)} values")
-    return _angle(f"{what} joint_1", items[0], error), _angle(f"{what} joint_2", items[1], error)
+def _joint(name: str, value: object, error: type[ValueError]) -> float:
+    return number(name, value, -MAX_POSITION, MAX_POSITION, unit="rad", error=error)
 
 
-def _angle(what: str, value: object, error: type[ValueError] = InvalidCommand) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise error(f"{what} must be a number of radians, got {value!r} ({type(value).__name__})")
-    x = float(value)
-    if not math.isfinite(x) or abs(x) > MAX_ANGLE:
-        raise error(f"{what} must be finite and within ±{MAX_ANGLE:g} rad, got {x!r}")
-    return x
+def _is_vector(value: object) -> bool:
+    """A sequence of numbers (a tuple, a list, a NumPy array), not a string or a mapping."""
+    return hasattr(value, "__len__") and hasattr(value, "__getitem__") and not isinstance(value, (str, bytes, Mapping))
+
+
+def _vector(what: str, values: object, joints: tuple[str, ...], error: type[ValueError]) -> tuple[float, ...]:
+    if not _is_vector(values):
+        raise error(f"{what} must be {len(joints)} joint angles [rad] ({', '.join(joints)}), got {values!r}")
+    items = list(values)  # type: ignore[call-overload]
+    if len(items) != len(joints):
+        raise error(f"{what} must be {len(joints)} joint angles [rad] ({', '.join(joints)}), got {len(items)} values")
+    return tuple(_joint(f"{what} {name}", x, error) for name, x in zip(joints, items))
 
 
 class Arm:
-    """A simulated simple_arm: streams, commands, the safe_move action, parameters, sim time."""
+    """A simulated arm: streams, commands, the safe_move action, parameters, sim time."""
 
     def __init__(self, core: Core) -> None:
         self._core = core
 
     def __repr__(self) -> str:
         mode = "realtime" if self._core.realtime else "fast"
-        return f"<Arm scene={self._core.scene.name!r} {mode} t={self.time:.3f}s>"
+        return f"<Arm scene={self._core.scene.name!r} joints={len(self.joint_names)} {mode} t={self.time:.3f}s>"
 
     # -- time --------------------------------------------------------------------------------
 
@@ -151,25 +161,47 @@ class Arm:
 
     async def sleep(self, seconds: float) -> None:
         """Wait ``seconds`` [s] of sim time (rounded up to whole control ticks)."""
-        s = _nonnegative("seconds", seconds)
-        await self._core.sleep_until(self._core.tick + math.ceil(s / self.dt - 1e-9))
+        s = _seconds("seconds", seconds)
+        clock = self._core.clock
+        await self._core.sleep_until(clock.tick + clock.ticks_for(s))
 
     async def wait_until(self, t: float) -> None:
         """Wait until sim time ``t`` [s] (returns at once when it has passed)."""
-        s = _nonnegative("t", t)
-        await self._core.sleep_until(math.ceil(s / self.dt - 1e-9))
+        s = _seconds("t", t)
+        await self._core.sleep_until(self._core.clock.ticks_for(s))
+
+    def move_on_at(self, t: float) -> SimCancelScope:
+        """A cancel scope cancelled at sim time ``t`` [s]; like ``anyio.move_on_after`` but on
+        the arm's clock, so a timeout reads the same in fast and realtime mode."""
+        self._core.check_open()
+        clock = self._core.clock
+        return SimCancelScope(clock, clock.ticks_for(_seconds("t", t)), fail=False)
+
+    def move_on_after(self, seconds: float) -> SimCancelScope:
+        """A cancel scope cancelled ``seconds`` [s] of sim time from now."""
+        return self.move_on_at(self.time + _seconds("seconds", seconds))
+
+    def fail_at(self, t: float) -> SimCancelScope:
+        """Like ``move_on_at``, but leaving the scope by its deadline raises ``TimeoutError``."""
+        self._core.check_open()
+        clock = self._core.clock
+        return SimCancelScope(clock, clock.ticks_for(_seconds("t", t)), fail=True)
+
+    def fail_after(self, seconds: float) -> SimCancelScope:
+        """Like ``move_on_after``, but leaving the scope by its deadline raises ``TimeoutError``."""
+        return self.fail_at(self.time + _seconds("seconds", seconds))
 
     # -- state and streams ---------------------------------------------------------------------
 
     @property
     def joint_names(self) -> tuple[str, ...]:
-        """``("joint_1", "joint_2")``."""
-        return JOINTS
+        """The arm's joints, in the order of every tuple the arm takes and gives."""
+        return self._core.scene.joints
 
     @property
     def joint_state(self) -> JointState:
         """The latest published joint state."""
-        return self._core.latest
+        return self._core.joint_states.latest
 
     @property
     def fault(self) -> Exception | None:
@@ -179,21 +211,29 @@ class Arm:
     @property
     def camera(self) -> CameraConfig | None:
         """Camera settings, or None when the camera is off."""
-        return self._core.camera
+        return self._core.camera.config
 
     def joint_states(self, queue_size: int = 10) -> Subscription[JointState]:
         """Joint states at 50 Hz of sim time; keeps the newest ``queue_size`` unread."""
-        return self._core.joint_states.subscribe(queue_size)
+        return self._core.joint_states.topic.subscribe(queue_size)
 
     def frames(self, queue_size: int = 1) -> Subscription[Frame]:
         """Camera frames at the camera rate; rendered only while somebody subscribes."""
-        if self._core.camera is None:
+        if self._core.camera.config is None:
             raise RenderError("the camera is off: open the arm with camera=True to get frames")
-        return self._core.frames.subscribe(queue_size)
+        return self._core.camera.topic.subscribe(queue_size)
 
     def statistics(self) -> Statistics:
         """Counters and realtime lateness of the stepping task."""
         return self._core.statistics()
+
+    def add_observer(self, observer: Observer) -> Callable[[], None]:
+        """Watch every control tick and every change of plan (``arm_async.events``).
+
+        Observers run inside the stepping task and must be quick; one that raises stops the arm.
+        Returns the function that detaches the observer.
+        """
+        return self._core.add_observer(observer)
 
     # -- parameters ----------------------------------------------------------------------------
 
@@ -204,71 +244,111 @@ class Arm:
 
     # -- commands and goals --------------------------------------------------------------------
 
-    def command(self, joint_1: float, joint_2: float) -> None:
+    def _targets(self, values: tuple[object, ...], what: str, error: type[ValueError]) -> tuple[float, ...]:
+        """Joint targets from N positional values, one sequence of N, or a mapping by name (the
+        joints it does not name keep the reference's current target)."""
+        joints = self.joint_names
+        if len(values) == 1 and isinstance(values[0], Mapping):
+            current = list(self._core.envelope.plan.target)
+            for name, x in values[0].items():
+                if name not in joints:
+                    raise error(f"{what}: unknown joint {name!r}; this arm's joints are {', '.join(joints)}")
+                current[joints.index(name)] = _joint(name, x, error)
+            return tuple(current)
+        if len(values) == 1 and _is_vector(values[0]):
+            values = tuple(values[0])  # type: ignore[arg-type]
+        if len(values) != len(joints):
+            raise error(
+                f"{what} takes {len(joints)} joint angles [rad] ({', '.join(joints)}) or a mapping by joint "
+                f"name, got {len(values)} values"
+            )
+        return tuple(_joint(name, x, error) for name, x in zip(joints, values))
+
+    def command(self, *target: float | Mapping[str, float]) -> None:
         """Stream a position target [rad] (the lesson's ``joint_N_position_controller/command``).
 
-        The arm follows it through ruckig within the kinematic limits: jerk-limited, never a step.
-        It is not clamped to the safe zone (that is safe_move's job) and preempts a running goal
-        at the next tick. Raises ``InvalidCommand`` (a ``ValueError``) for a non-finite or
-        non-numeric value, changing nothing.
+        ``arm.command(q1, q2, ...)`` in joint order, or ``arm.command({"joint_2": 0.5})`` (the
+        joints not named keep their current target). The arm follows it through ruckig within
+        the kinematic limits: jerk-limited, never a step. It is not clamped to the safe zone
+        (that is safe_move's job) and preempts a running goal at the next tick.
+
+        Raises:
+            InvalidCommand: (a ``ValueError``) a value that is not a finite number within
+                ±1000 rad, the wrong number of values, an unknown joint name, a target too far to
+                reach within the longest plan at the live ``max_velocity``, or the previous
+                command's planning failure. Nothing is changed.
         """
-        target = (_angle("joint_1", joint_1), _angle("joint_2", joint_2))
-        self._core.submit_command(target)
+        core = self._core
+        core.check_open()
+        q = self._targets(target, "command", InvalidCommand)
+        reference = core.envelope.state.position
+        limits = core.params.snapshot().limits
+        for name, x, p, vmax in zip(self.joint_names, q, reference, limits.max_velocity):
+            least = abs(x - p) / vmax
+            if least > 0.99 * MAX_DURATION:
+                raise InvalidCommand(
+                    f"command {name} = {x:g} rad is {abs(x - p):g} rad from the reference: at max_velocity "
+                    f"{vmax:g} rad/s that takes {least:.4g} s, longer than the longest plan ({MAX_DURATION:g} s)"
+                )
+        core.submit_command(q)
 
     async def start_move(
-        self, joint_1: float, joint_2: float, *, clamp: bool = True, speed: float = 1.0
+        self, *target: float | Mapping[str, float], clamp: bool = True, speed: float = 1.0
     ) -> GoalHandle:
-        """Send a safe_move goal; returns its handle once the stepping task has started it.
+        """Send a safe_move goal; returns its handle once the stepping task has accepted it.
 
         Args:
-            joint_1: Target angle of joint_1 [rad].
-            joint_2: Target angle of joint_2 [rad].
+            target: The target angles [rad]: N values in joint order (``start_move(1.57, 1.57)``),
+                or a mapping by joint name whose missing joints keep their current target.
             clamp: Clamp an out-of-zone target into the safe zone (the lesson's behaviour); with
                 False such a target is rejected.
             speed: Fraction in (0, 1] of the kinematic limits to use for this goal.
 
         Raises:
-            GoalRejected: a non-finite or non-numeric target or speed, or with ``clamp=False`` a
-                target outside the safe zone. Nothing running is disturbed.
+            GoalRejected: a value that is not a finite number within ±1000 rad, the wrong number
+                of values or an unknown joint name, a bad ``speed`` or ``clamp``, with
+                ``clamp=False`` a target outside the safe zone, or a goal that cannot be planned
+                (too long, or the arm moves too fast toward a bound of the zone to stop inside it).
+                Nothing running is disturbed.
         """
         core = self._core
         core.check_open()
-        requested = (_angle("joint_1", joint_1, GoalRejected), _angle("joint_2", joint_2, GoalRejected))
-        if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not 0 < speed <= 1:
-            raise GoalRejected(f"speed must be a number in (0, 1], got {speed!r}")
+        requested = self._targets(target, "start_move", GoalRejected)
+        speed = number("speed", speed, 0.0, 1.0, open_low=True, error=GoalRejected)
         if not isinstance(clamp, bool):
             raise GoalRejected(f"clamp must be True or False, got {clamp!r}")
         params = core.params.snapshot()
         stamp = {"sim_time": core.time}
-        log.info("GoToPositionRequest Received - j1:%s, j2:%s", requested[0], requested[1], extra=stamp)
+        listed = ", ".join(f"j{i + 1}:{x}" for i, x in enumerate(requested))
+        log.info("GoToPositionRequest Received - %s", listed, extra=stamp)
         zone = params.zone
-        target, clamped = zone.clamp(requested)
+        goal, clamped = zone.clamp(requested)
         for j, was in enumerate(clamped):
             if not was:
                 continue
             lo, hi = zone.lower[j], zone.upper[j]
             if not clamp:
                 raise GoalRejected(
-                    f"joint_{j + 1} target {requested[j]:g} rad is outside the safe zone "
+                    f"{self.joint_names[j]} target {requested[j]:g} rad is outside the safe zone "
                     f"[{lo:g}, {hi:g}] rad (clamp=False)"
                 )
-            log.warning(
-                "j%d is out of bounds, valid range (%g,%g), clamping to: %g",
-                j + 1, lo, hi, target[j], extra=stamp,
-            )
-        handle = GoalHandle(
-            core.next_goal_id(), requested, target, clamped, float(speed), core.time  # type: ignore[arg-type]
-        )
-        core.submit_goal(handle, params)
+            log.warning("j%d is out of bounds, valid range (%g,%g), clamping to: %g", j + 1, lo, hi, goal[j], extra=stamp)
+        request = GoalRequest(core.next_goal_id(), requested, goal, clamped, speed, params)
+        core.submit_goal(request)
         try:
-            await handle._started.wait()
+            await request.decided.wait()
         except BaseException:
-            handle.cancel()
+            request.withdrawn = True
+            if request.handle is not None:  # accepted while this task was being cancelled
+                request.handle.cancel()
             raise
-        return handle
+        if request.error is not None:
+            raise request.error
+        assert request.handle is not None
+        return request.handle
 
     async def safe_move(
-        self, joint_1: float, joint_2: float, *, clamp: bool = True, speed: float = 1.0
+        self, *target: float | Mapping[str, float], clamp: bool = True, speed: float = 1.0
     ) -> MoveResult:
         """Move to the target (clamped into the safe zone) and return when the arm is there.
 
@@ -277,7 +357,7 @@ class Arm:
         cancelled task group), the goal is cancelled, the arm brakes, and the cancellation
         propagates. Arguments as ``start_move``.
         """
-        handle = await self.start_move(joint_1, joint_2, clamp=clamp, speed=speed)
+        handle = await self.start_move(*target, clamp=clamp, speed=speed)
         try:
             result = await handle.wait()
         except BaseException:
@@ -297,7 +377,7 @@ class Arm:
         await call.event.wait()
         if call.error is not None:
             raise call.error
-        return call.result
+        return call.result  # type: ignore[no-any-return]
 
     async def aclose(self) -> None:
         """Cancel every goal, brake, stop the physics (idempotent; the block's end does it too)."""
@@ -305,11 +385,5 @@ class Arm:
             await self._core.shutdown()
 
 
-def _nonnegative(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"{name} must be a number of sim seconds, got {value!r}")
-    x = float(value)
-    if not (math.isfinite(x) and x >= 0):
-        raise ValueError(f"{name} must be finite and >= 0 s, got {x!r}")
-    return x
-
+def _seconds(name: str, value: object) -> float:
+    return number(name, value, 0.0, math.inf, unit="s", error=ValueError)

@@ -24,6 +24,7 @@ import mujoco
 import numpy as np
 import ruckig
 
+from ._bench_args import DESCRIPTION, add_arguments
 from .arm import Arm, open_arm
 from .camera import CameraConfig, Renderer
 from .goals import GoalStatus
@@ -82,25 +83,27 @@ def bare_loop(targets: list[tuple[float, float]], camera: CameraConfig | None) -
     pos, vel = scene.position_actuators, scene.velocity_actuators
     ctrl, step, update, finished = d.ctrl, mujoco.mj_step, otg.update, ruckig.Result.Finished
     ticks, frame_k, frame_tick = 0, 0, 0
-    start = time.perf_counter()
-    for target in targets:
-        inp.target_position = list(target)
-        while True:
-            result = update(inp, out)
-            ctrl[pos] = out.new_position
-            ctrl[vel] = out.new_velocity
-            step(m, d)
-            ticks += 1
-            if renderer is not None and ticks >= frame_tick:
-                renderer.render(d)
-                frame_k += 1
-                frame_tick = round(frame_k / (camera.rate * scene.timestep))  # type: ignore[union-attr]
-            out.pass_to_input(inp)
-            if result == finished:
-                break
-    wall = time.perf_counter() - start
-    if renderer is not None:
-        renderer.close()
+    try:
+        start = time.perf_counter()
+        for target in targets:
+            inp.target_position = list(target)
+            while True:
+                result = update(inp, out)
+                ctrl[pos] = out.new_position
+                ctrl[vel] = out.new_velocity
+                step(m, d)
+                ticks += 1
+                if renderer is not None and ticks >= frame_tick:
+                    renderer.render(d)
+                    frame_k += 1
+                    frame_tick = round(frame_k / (camera.rate * scene.timestep))  # type: ignore[union-attr]
+                out.pass_to_input(inp)
+                if result == finished:
+                    break
+        wall = time.perf_counter() - start
+    finally:
+        if renderer is not None:
+            renderer.close()
     return ticks * scene.timestep, wall
 
 
@@ -219,33 +222,36 @@ async def _optimality(n: int, seed: int) -> dict[str, Any]:
 # -- 4. cancel latency ---------------------------------------------------------------------------
 
 async def _cancel(n: int) -> dict[str, Any]:
+    from .events import Cause
+
     latencies, brake_ratios, stop_times = [], [], []
     async with open_arm(camera=False) as arm:
-        core = arm._core
-        kinds: list[tuple[int, str]] = []
-        core.hooks.append(lambda c, p, v, a: kinds.append((c.tick, c.stepper.plan.kind)))
+        monitor = SafetyMonitor.attach(arm)  # records every tick's reference and every plan
         for i in range(n):
             target = (3.0, 3.0) if i % 2 == 0 else (0.0, 0.0)
             handle = await arm.start_move(*target)
             await arm.sleep(1.2)  # at full speed (1 rad/s) by now
-            kinds.clear()
-            tick = core.tick
-            v = max(abs(x) for x in core.stepper.state.velocity)
+            monitor.plans.clear()
+            monitor.commanded.clear()
+            tick = round(arm.time / arm.dt)
             handle.cancel()
             canceled_time = arm.time
             result = await handle.wait()
             assert result.status is GoalStatus.CANCELED
-            first = next(t for t, kind in kinds if kind == "brake")
-            latencies.append(first - tick)
+            brake = next(e for e in monitor.plans if e.cause is Cause.BRAKE)
+            latencies.append(brake.tick + 1 - tick)  # its first setpoint is the next tick's
+            ref = np.array(monitor.commanded)
+            speed = np.abs(ref[:, 3:5]).max(axis=1)  # commanded |velocity| per tick
+            v = float(speed[0])
+            stopped = float(ref[np.flatnonzero(speed <= 1e-9)[0], 0]) - canceled_time
             lim = arm.params
             optimum = v / lim["max_acceleration"] + lim["max_acceleration"] / lim["max_jerk"]
-            brake = core.stepper.plan  # a canceled goal leaves the brake it ended with
-            assert brake.kind == "brake"
-            brake_ratios.append(brake.duration / optimum)
+            brake_ratios.append(stopped / optimum)
             stop_times.append(arm.time - canceled_time)
     return {
-        "how": f"{n} goals canceled at full speed: control ticks from cancel() to the first braking setpoint "
-               "(tick hook), and the brake's duration against the optimum v/a + a/j",
+        "how": f"{n} goals canceled at full speed: control ticks from cancel() to the first braking setpoint, "
+               "and the time the commanded velocity takes to reach 0 against the optimum v/a + a/j "
+               "(both from the safety monitor's record of every tick)",
         "ticks_to_brake_max": max(latencies), "ticks_to_brake_median": statistics.median(latencies),
         "brake_over_optimum_max": max(brake_ratios), "canceled_after_s_median": statistics.median(stop_times),
     }
@@ -320,12 +326,11 @@ def _lesson_way(target: tuple[float, float], horizon: float) -> dict[str, Any]:
 
 async def _our_way(target: tuple[float, float], horizon: float) -> dict[str, Any]:
     async with open_arm(camera=False) as arm:
-        core = arm._core
-        qs: list[np.ndarray] = []
-        core.hooks.append(lambda c, p, v, a: qs.append(c.data.qpos[list(c.scene.qpos)].copy()))
+        monitor = SafetyMonitor.attach(arm)
         result = await arm.safe_move(*target)
         await arm.wait_until(horizon)
-    figures = _motion_figures(np.array(qs), core.dt, np.array(target), result.time_elapsed)
+    qs = monitor.arrays()[1][:, 1:3]  # measured joint positions, every tick
+    figures = _motion_figures(qs, arm.dt, np.array(target), result.time_elapsed)
     figures["time_to_goal_s"] = result.time_elapsed
     return figures
 
@@ -512,9 +517,9 @@ def run_cli(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m arm_async.bench [--quick] [--json FILE] [--no-camera]``."""
-    from .cli import main as cli_main
-
-    return cli_main(["bench", *(sys.argv[1:] if argv is None else argv)])
+    parser = argparse.ArgumentParser(prog="python -m arm_async.bench", description=DESCRIPTION)
+    add_arguments(parser)
+    return run_cli(parser.parse_args(argv))
 
 
 if __name__ == "__main__":

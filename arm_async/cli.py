@@ -17,6 +17,8 @@ from typing import NoReturn
 
 import anyio
 
+from ._bench_args import DESCRIPTION
+from ._bench_args import add_arguments as add_bench_arguments
 from .arm import open_arm
 from .config import LaunchConfig
 from .errors import ArmError, MoveError
@@ -89,10 +91,8 @@ def _parser() -> argparse.ArgumentParser:
     params.add_argument("--config", metavar="FILE", help="show the values this config file sets")
 
     bench = sub.add_parser("bench", help="measure the async design against the bare loop and the lesson's way",
-                           description="Run every benchmark figure side by side and print a table.")
-    bench.add_argument("--quick", action="store_true", help="short runs (a smoke test, figures are rough)")
-    bench.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
-    bench.add_argument("--no-camera", action="store_true", help="skip the figures that need the camera")
+                           description=DESCRIPTION)
+    add_bench_arguments(bench)
     return parser
 
 

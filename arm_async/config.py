@@ -9,13 +9,12 @@ key, or a value of the wrong type, raises ``ConfigError`` naming the file and th
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from os import PathLike
 from pathlib import Path
-from typing import Any
 
+from ._toml import read_toml
 from .camera import CameraConfig
 from .errors import ConfigError, ParameterError
 from .params import PARAMS, Params
@@ -32,20 +31,6 @@ _KEYS: dict[str, tuple[str, ...]] = {
     "nodes": ("look_away", "simple_mover"),
     "look_away": ("target", "tolerance"),
 }
-
-
-def read_toml(path: str | PathLike[str]) -> dict[str, Any]:
-    """Parse a TOML file; ``ConfigError`` names the file and what is wrong."""
-    p = Path(path)
-    try:
-        with p.open("rb") as f:
-            return tomllib.load(f)
-    except FileNotFoundError:
-        raise ConfigError(f"{p}: no such config file") from None
-    except OSError as exc:
-        raise ConfigError(f"{p}: cannot read it ({exc.strerror})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{p}: not valid TOML ({exc})") from None
 
 
 @dataclass(frozen=True)

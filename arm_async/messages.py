@@ -53,9 +53,11 @@ class Frame:
         return int(self.image.shape[1])
 
     def is_uniform(self, tolerance: int = 0) -> bool:
-        """Whether every pixel equals the first one, within ``tolerance`` per channel (0..255)."""
-        img = self.image
-        first = img[0, 0]
+        """The lesson's ``uniform_image``: whether every byte of the image equals its first byte,
+        within ``tolerance`` (0..255). A uniform grey is uniform; a uniform red is not (its bytes
+        differ), exactly as in the lesson."""
+        data = self.image.reshape(-1)
+        first = data[0]
         if tolerance <= 0:
-            return bool((img == first).all())
-        return bool((np.abs(img.astype(np.int16) - first) <= tolerance).all())
+            return bool((data == first).all())
+        return bool((np.abs(data.astype(np.int16) - int(first)) <= tolerance).all())

@@ -17,10 +17,14 @@ from .errors import ArmError, MoveError
 from .goals import MoveResult
 from .messages import JointState
 
-__all__ = ("STILL_THRESHOLD", "look_away", "simple_mover")
+__all__ = ("STILL_THRESHOLD", "STILL_VELOCITY", "look_away", "simple_mover")
 
-#: A joint that changed by more than this between joint-state samples is moving [rad].
+#: The lesson's ``coord_equal`` tolerance: a joint that moved more than this since the last joint
+#: state taken while moving is moving [rad].
 STILL_THRESHOLD = 0.0005
+#: A joint measured faster than this is moving [rad/s]. The lesson had no such rule; without it a
+#: jerk-limited start looks still for its first ~70 ms (it moves less than ``STILL_THRESHOLD``).
+STILL_VELOCITY = 1e-3
 
 
 async def simple_mover(
@@ -47,8 +51,12 @@ async def simple_mover(
         await arm.wait_until(start + k / rate)
 
 
-def _moved(a: JointState, b: JointState, threshold: float) -> bool:
-    return any(abs(x - y) > threshold for x, y in zip(a.position, b.position))
+def _moved(state: JointState, last_moving: JointState) -> bool:
+    """Whether the arm moves: a joint moved more than ``STILL_THRESHOLD`` since ``last_moving``
+    (the lesson's rule), or is measured faster than ``STILL_VELOCITY``."""
+    return any(abs(x - y) > STILL_THRESHOLD for x, y in zip(state.position, last_moving.position)) or any(
+        abs(v) > STILL_VELOCITY for v in state.velocity
+    )
 
 
 async def look_away(
@@ -62,25 +70,29 @@ async def look_away(
     """Look away from a uniform image (the sky) by calling ``safe_move(*target)``.
 
     Waits first for a joint state and a frame (the lesson's ``wait_for_message`` start-up fix).
-    The arm is moving while a joint changed by more than ``STILL_THRESHOLD`` between two joint
-    states. When it is still and a frame is uniform (every pixel equal to the first, within
-    ``tolerance`` per channel), one goal is sent and awaited: frames arriving meanwhile are
-    dropped, never queued into a burst of goals. A failed or preempted move is logged and watching
-    goes on. Runs until cancelled, or returns the results after ``max_moves`` moves.
+    As in the lesson, the watcher starts as "not moving", and the arm is moving while a joint
+    state differs by more than ``STILL_THRESHOLD`` from the last joint state taken while moving;
+    unlike the lesson, a joint measured faster than ``STILL_VELOCITY`` also counts as moving, so
+    a slow jerk-limited start is not mistaken for stillness. When the arm is still and a frame is
+    uniform (``Frame.is_uniform``: every byte equal to the first, within ``tolerance``), one goal
+    is sent and awaited: frames arriving meanwhile are dropped, never queued into a burst of goals.
+    A failed or preempted move is logged and watching goes on. Runs until cancelled, or returns
+    the results after ``max_moves`` moves.
     """
     log = logging.getLogger("arm_async.look_away")
     results: list[MoveResult] = []
     async with arm.joint_states(queue_size=1) as states, arm.frames(queue_size=1) as frames:
-        last = await states.receive()
+        last_moving = await states.receive()
         await frames.receive()  # the first frame may predate the first state: judge a fresh one
-        moving = True
+        moving = False
         seen_after = arm.time
 
         async def watch_states() -> None:
-            nonlocal last, moving
+            nonlocal last_moving, moving
             async for state in states:
-                moving = _moved(state, last, STILL_THRESHOLD)
-                last = state
+                moving = _moved(state, last_moving)
+                if moving:
+                    last_moving = state
 
         async with anyio.create_task_group() as tg:
             tg.start_soon(watch_states)
@@ -106,7 +118,6 @@ async def look_away(
                 if on_result is not None:
                     on_result(result)
                 seen_after = arm.time  # frames rendered during the move are stale
-                moving = True  # until a fresh pair of joint states says otherwise
                 if max_moves is not None and len(results) >= max_moves:
                     break
             tg.cancel_scope.cancel()

@@ -14,8 +14,10 @@ from dataclasses import dataclass
 from os import PathLike
 from typing import Any, NamedTuple
 
-from trajectories import JointLimits, SafeZone
+from trajectories import MAX_POSITION, JointLimits, SafeZone
+from trajectories.validate import number
 
+from ._toml import read_toml
 from .errors import ParameterError
 
 __all__ = ("PARAMS", "ParamSet", "ParamSpec", "Params")
@@ -31,7 +33,7 @@ class ParamSpec(NamedTuple):
     doc: str
 
 
-_ANGLE = (-1000.0, 1000.0)
+_ANGLE = (-MAX_POSITION, MAX_POSITION)
 
 #: Every parameter, in display order.
 PARAMS: Mapping[str, ParamSpec] = {
@@ -81,15 +83,7 @@ def _check(name: str, value: object) -> float:
     spec = PARAMS.get(name)
     if spec is None:
         raise ParameterError(f"unknown parameter {name!r}; valid names: {', '.join(PARAMS)}")
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(
-            f"{name} must be a number in [{spec.low:g}, {spec.high:g}] {spec.unit}, "
-            f"got {value!r} ({type(value).__name__})"
-        )
-    x = float(value)
-    if not (math.isfinite(x) and spec.low <= x <= spec.high):
-        raise ParameterError(f"{name} must be finite and in [{spec.low:g}, {spec.high:g}] {spec.unit}, got {x!r}")
-    return x
+    return number(name, value, spec.low, spec.high, unit=spec.unit, error=ParameterError)
 
 
 def _check_all(values: Mapping[str, float]) -> None:
@@ -150,9 +144,7 @@ class Params(Mapping[str, float]):
 
     def load(self, path: str | PathLike[str]) -> None:
         """Set parameters from a TOML file: a flat table, or the ``[arm_mover]`` table of a config."""
-        from .config import read_toml  # the launch config owns the file format
-
-        data = read_toml(path)
+        data = read_toml(path, ParameterError)
         table: Any = data.get("arm_mover", data)
         if not isinstance(table, Mapping):
             raise ParameterError(f"{path}: [arm_mover] must be a table of parameters")

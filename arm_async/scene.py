@@ -34,6 +34,7 @@ class Scene:
     Attributes:
         name: Scene name or file path it came from.
         model: The compiled ``MjModel`` (only the stepping task's ``MjData`` uses it).
+        joints: Names of the arm's joints, in order.
         qpos: Index of each joint in ``qpos``.
         dof: Index of each joint in ``qvel``.
         position_actuators: Slice of ``ctrl`` for the position servos, in joint order.
@@ -43,8 +44,9 @@ class Scene:
 
     name: str
     model: mujoco.MjModel
-    qpos: tuple[int, ...]
-    dof: tuple[int, ...]
+    joints: tuple[str, ...]
+    qpos: np.ndarray
+    dof: np.ndarray
     position_actuators: slice
     velocity_actuators: slice | None
     camera: int
@@ -58,7 +60,7 @@ class Scene:
         """Joint angles of the ``home`` keyframe (zeros when there is none) [rad]."""
         key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "home")
         qpos = self.model.key_qpos[key] if key >= 0 else self.model.qpos0
-        return tuple(float(qpos[i]) for i in self.qpos)
+        return tuple(qpos[self.qpos].tolist())
 
 
 def load_scene(scene: str | os.PathLike[str] | mujoco.MjModel = scenes.DEFAULT) -> Scene:
@@ -105,7 +107,7 @@ def _index(name: str, model: mujoco.MjModel) -> Scene:
     # Let divergence show instead of being silently reset, so goals can abort with the reason.
     model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
     camera = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, CAMERA)
-    return Scene(name, model, tuple(qpos), tuple(dof), positions, velocities, int(camera))
+    return Scene(name, model, JOINTS, np.array(qpos), np.array(dof), positions, velocities, int(camera))
 
 
 def _actuators(name: str, model: mujoco.MjModel, kind: str, *, required: bool) -> slice | None:

@@ -3,6 +3,10 @@
 The publisher (the stepping task) never waits: ``Topic.publish`` is synchronous and, when a
 subscriber's queue is full, drops that subscriber's oldest item. A stalled subscriber therefore
 never slows the physics, and holds at most ``queue_size`` items.
+
+A ``Subscription`` may be shared by several receiving tasks, like an anyio memory object stream:
+each item goes to one receiver, in the order they started waiting, and every receiver ends when the
+topic (or the subscription) closes. Nothing here is global: two arms never share state.
 """
 
 from __future__ import annotations
@@ -13,18 +17,9 @@ from typing import Generic, TypeVar
 
 import anyio
 
-__all__ = ("Subscription", "Topic", "wakeups")
+__all__ = ("Subscription", "Topic")
 
 T = TypeVar("T")
-
-#: Waiting receivers woken so far, process-wide: the stepping task reads it to know whether
-#: anybody became ready during a batch (and so must run before the physics goes on).
-_wakeups = [0]
-
-
-def wakeups() -> int:
-    """How many waiting receivers have been woken in this process."""
-    return _wakeups[0]
 
 
 class Topic(Generic[T]):
@@ -34,7 +29,7 @@ class Topic(Generic[T]):
 
     def __init__(self, name: str) -> None:
         self.name = name
-        # Weak references, in subscription order (wake-up order is part of determinism): a
+        # Weak references, in subscription order (delivery order is part of determinism): a
         # subscription nobody holds any more stops receiving, and stops the camera rendering.
         self._subs: list[weakref.ref[Subscription[T]]] = []
         self._closed = False
@@ -45,6 +40,11 @@ class Topic(Generic[T]):
     def subscribed(self) -> bool:
         """Whether anybody listens (the camera renders only then)."""
         return bool(self._subs)
+
+    @property
+    def subscribers(self) -> int:
+        """How many subscriptions are open."""
+        return len(self._subs)
 
     @property
     def closed(self) -> bool:
@@ -77,14 +77,13 @@ class Topic(Generic[T]):
                 sub._push(item)
 
     def close(self) -> None:
-        """End the topic: every subscriber's iteration stops once its queue is drained."""
+        """End the topic: every receiver's iteration stops once its queue is drained."""
         self._closed = True
         subs, self._subs = self._subs, []
         for ref in subs:
             sub = ref()
             if sub is not None:
-                sub._closed = True
-                sub._wake()
+                sub._end()
 
     def _drop(self, sub: Subscription[T]) -> None:
         self._subs = [ref for ref in self._subs if ref() is not sub and ref() is not None]
@@ -96,12 +95,12 @@ class Subscription(Generic[T]):
     Iteration ends when the topic closes. ``dropped`` counts items lost to a full queue.
     """
 
-    __slots__ = ("__weakref__", "_closed", "_event", "_queue", "_topic", "dropped")
+    __slots__ = ("__weakref__", "_closed", "_queue", "_topic", "_waiters", "dropped")
 
     def __init__(self, topic: Topic[T], queue_size: int) -> None:
         self._topic = topic
         self._queue: deque[T] = deque(maxlen=queue_size)
-        self._event: anyio.Event | None = None
+        self._waiters: deque[anyio.Event] = deque()
         self._closed = False
         self.dropped = 0
 
@@ -109,18 +108,24 @@ class Subscription(Generic[T]):
         state = "closed" if self._closed else "open"
         return f"<Subscription {self._topic.name!r} {state} queued={len(self._queue)} dropped={self.dropped}>"
 
+    @property
+    def closed(self) -> bool:
+        """Whether no more items will arrive (the queue may still hold some)."""
+        return self._closed
+
     def _push(self, item: T) -> None:
         q = self._queue
         if len(q) == q.maxlen:
             self.dropped += 1
         q.append(item)
-        self._wake()
+        if self._waiters:
+            self._waiters.popleft().set()
 
-    def _wake(self) -> None:
-        if self._event is not None:
-            self._event.set()
-            self._event = None
-            _wakeups[0] += 1
+    def _end(self) -> None:
+        self._closed = True
+        waiters, self._waiters = self._waiters, deque()
+        for event in waiters:
+            event.set()
 
     def receive_nowait(self) -> T | None:
         """The oldest unread item, or None when there is none."""
@@ -131,8 +136,18 @@ class Subscription(Generic[T]):
         while not self._queue:
             if self._closed:
                 raise anyio.EndOfStream
-            event = self._event = anyio.Event()
-            await event.wait()
+            event = anyio.Event()
+            self._waiters.append(event)
+            try:
+                await event.wait()
+            except BaseException:
+                if event.is_set():
+                    # Woken for an item but cancelled before taking it: pass the wake-up on.
+                    if self._queue and self._waiters:
+                        self._waiters.popleft().set()
+                else:
+                    self._waiters.remove(event)
+                raise
         return self._queue.popleft()
 
     def __aiter__(self) -> Subscription[T]:
@@ -145,10 +160,9 @@ class Subscription(Generic[T]):
             raise StopAsyncIteration from None
 
     def close(self) -> None:
-        """Unsubscribe (synchronous, idempotent)."""
-        self._closed = True
+        """Unsubscribe (synchronous, idempotent); every waiting receiver ends."""
         self._topic._drop(self)
-        self._wake()
+        self._end()
 
     async def aclose(self) -> None:
         """Unsubscribe."""
@@ -159,4 +173,3 @@ class Subscription(Generic[T]):
 
     async def __aexit__(self, *exc: object) -> None:
         self.close()
-

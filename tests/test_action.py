@@ -7,6 +7,7 @@ import math
 from importlib import resources
 
 import anyio
+import numpy as np
 import pytest
 
 import scenes
@@ -17,6 +18,7 @@ from arm_async import (
     MovePreempted,
     ParameterError,
 )
+from arm_async.events import Cause
 from arm_async.testing import sim_arm
 
 pytestmark = pytest.mark.anyio
@@ -69,16 +71,15 @@ async def test_feedback_runs_until_the_goal_ends() -> None:
 
 async def test_cancel_from_another_task_brakes_at_the_next_tick() -> None:
     async with sim_arm() as arm:
-        kinds: list[tuple[int, str]] = []
-        arm._core.hooks.append(lambda core, p, v, a: kinds.append((core.tick, core.stepper.plan.kind)))
         handle = await arm.start_move(3.0, 3.0)
         canceled_at: list[int] = []
 
         async def canceller() -> None:
             await arm.sleep(1.0)
-            canceled_at.append(arm._core.tick)
-            handle.cancel()
-            handle.cancel()  # idempotent
+            canceled_at.append(round(arm.time / arm.dt))
+            assert handle.cancel() is True
+            assert handle.status is GoalStatus.CANCELING  # at once, not at the next tick
+            assert handle.cancel() is False  # already requested
 
         async with anyio.create_task_group() as tg:
             tg.start_soon(canceller)
@@ -86,11 +87,15 @@ async def test_cancel_from_another_task_brakes_at_the_next_tick() -> None:
         result = await handle.wait()
         assert GoalStatus.CANCELING in statuses
         assert result.status is GoalStatus.CANCELED and "braked to a stop" in result.message
-        first_brake = next(t for t, kind in kinds if kind == "brake")
-        assert first_brake - canceled_at[0] == 1  # the very next control tick
+        brake = next(e for e in arm.monitor.plans if e.cause is Cause.BRAKE)
+        assert brake.tick == canceled_at[0]  # planned at that boundary: its first setpoint is the next tick's
+        commanded = np.array(arm.monitor.commanded)
+        k = int(np.flatnonzero(np.isclose(commanded[:, 0], (brake.tick + 1) * arm.dt))[0])
+        speeds = np.abs(commanded[k - 1 :, 3:5]).max(axis=1)
+        assert speeds[1] < speeds[0]  # the commanded speed falls from the very next tick on
         assert arm.joint_state.velocity == pytest.approx((0.0, 0.0), abs=0.02)
         assert result.position[0] < 3.0 - 0.5  # stopped short of the target
-        handle.cancel()  # harmless after the end
+        assert handle.cancel() is False  # harmless after the end
         assert handle.result is result
 
 
@@ -133,12 +138,17 @@ async def test_preemption_is_continuous_and_ends_the_old_goal_when_the_new_start
     async with sim_arm() as arm:
         first = await arm.start_move(3.0, 0.2)
         await arm.sleep(0.8)  # at full speed now
-        state_before = arm._core.stepper.state
         second = await arm.start_move(0.5, 2.0)
-        old = await first.wait()
+        assert first.done  # ended at the tick the new goal started
+        old = first.result
         assert old.status is GoalStatus.PREEMPTED and old.message == f"preempted by goal #{second.id}"
-        plan_start = arm._core.stepper.plan.at(0.0)
-        assert plan_start.velocity == pytest.approx(state_before.velocity, abs=2 * 2.0 * 0.001 + 1e-9)
+        assert old.time_elapsed == pytest.approx(0.8)
+        await arm.sleep(0.01)
+        commanded = np.array(arm.monitor.commanded)
+        k = int(np.flatnonzero(np.isclose(commanded[:, 0], 0.8))[0])
+        before, after = commanded[k, 3:5], commanded[k + 1, 3:5]  # velocity at the switch
+        assert np.abs(after - before).max() <= 2.0 * arm.dt + 1e-9  # no jump: within a_max * dt
+        assert before[0] == pytest.approx(1.0, abs=1e-6)  # it was at full speed
         result = await second.wait()
         assert result.status is GoalStatus.SUCCEEDED
         # The monitor checked every tick for jumps in position, velocity and acceleration.
@@ -192,9 +202,11 @@ async def test_cancelling_the_awaiting_task_cancels_the_goal_and_propagates() ->
         assert arm.joint_state.velocity == pytest.approx((0.0, 0.0), abs=0.01)
         assert arm.joint_state.position[0] < 2.0  # braked, did not carry on to the target
 
+        start = arm.time
         with pytest.raises(TimeoutError):
-            with anyio.fail_after(0.05):  # wall-clock timeout around a slow sim move
+            with arm.fail_after(1.0):  # a sim-time timeout around a slow move
                 await arm.safe_move(0.0, 0.0, speed=0.01)
+        assert arm.time == pytest.approx(start + 1.0)  # exactly at the deadline
         await arm.sleep(2.0)
         assert arm.joint_state.velocity == pytest.approx((0.0, 0.0), abs=0.01)
 
@@ -208,11 +220,14 @@ async def test_rejected_inputs_leave_the_running_goal_untouched(bad) -> None:
         handle = await arm.start_move(1.5, 1.5)
         planned = handle.planned_duration
         params = dict(arm.params)
+        if isinstance(bad, list):  # a one-value sequence: the wrong number of joint angles
+            with pytest.raises(GoalRejected, match="takes 2 joint angles"):
+                await arm.safe_move(bad)
         with pytest.raises(GoalRejected, match="joint_1 must be"):
             await arm.safe_move(bad, 0.0)
         with pytest.raises(GoalRejected, match="joint_2 must be"):
             await arm.start_move(0.0, bad)
-        with pytest.raises(GoalRejected, match=r"speed must be a number in \(0, 1\]"):
+        with pytest.raises(GoalRejected, match=r"speed must be (a number|finite and) in \(0, 1\]"):
             await arm.start_move(0.0, 0.0, speed=bad if not isinstance(bad, float) or math.isfinite(bad) else 0.0)
         assert handle.status is GoalStatus.EXECUTING
         result = await handle.wait()
@@ -286,12 +301,13 @@ async def test_parameters_apply_to_the_next_goal_not_the_running_one() -> None:
 
 async def test_a_tighter_zone_while_moving_fast_is_refused_not_overshot() -> None:
     async with sim_arm() as arm:
-        await arm.start_move(3.0, 0.0)
+        running = await arm.start_move(3.0, 0.0)
         await arm.sleep(1.3)  # about 1 rad, at full speed toward 3
         arm.params["max_joint_1_angle"] = arm.joint_state.position[0] + 0.05
-        handle = await arm.start_move(0.5, 0.0)
-        result = await handle.wait()
-        assert result.status is GoalStatus.ABORTED and "too fast" in result.message
+        with pytest.raises(GoalRejected, match="too fast toward a bound"):
+            await arm.start_move(0.5, 0.0)
+        assert running.status is GoalStatus.EXECUTING  # the refused goal disturbed nothing
+        assert (await running.wait()).succeeded
 
 
 def test_params_validation_is_atomic_and_names_the_range() -> None:

@@ -85,7 +85,7 @@ def test_params_lists_names_defaults_and_units(capsys, tmp_path) -> None:
         (["move", "1", "1", "--param", "max_velocity"], "--param needs NAME=VALUE"),
         (["move", "nan", "1"], "joint_1 must be finite"),
         (["mover", "--duration", "-1"], "--duration must be a positive number"),
-        (["demo", "--config", "/nonexistent.toml"], "no such config file"),
+        (["demo", "--config", "/nonexistent.toml"], "no such file"),
         (["demo", "--log-level", "LOUD"], "unknown log level 'LOUD'"),
         (["frobnicate"], "invalid choice: 'frobnicate'"),
         ([], "the following arguments are required: COMMAND"),

@@ -2,17 +2,11 @@
 
 from __future__ import annotations
 
-import contextlib
 import math
-import os
 import subprocess
-import threading
 
 import anyio
 import pytest
-from hypothesis import settings
-from hypothesis import strategies as st
-from hypothesis.stateful import RuleBasedStateMachine, initialize, rule
 
 from arm_async import (
     ArmClosed,
@@ -22,151 +16,27 @@ from arm_async import (
     GoalStatus,
     InvalidCommand,
     LaunchConfig,
-    MoveError,
     ParameterError,
     SceneError,
     SimulationError,
     open_arm,
 )
-from arm_async.testing import SafetyMonitor, sim_arm
-
-angles = st.floats(-0.5, 3.5)
-
-
-class ArmMachine(RuleBasedStateMachine):
-    """Goals, cancels, preemptions, parameter changes, streaming and cancelled awaiting tasks, in
-    any order. The rules write a script; teardown runs it on one arm in fast mode (so every run is
-    deterministic and shrinks) and checks the invariants during and after it."""
-
-    @initialize()
-    def start(self) -> None:
-        self.ops: list[tuple] = []
-
-    @rule(j1=angles, j2=angles, speed=st.sampled_from([1.0, 0.5, 0.1]), clamp=st.booleans(),
-          watch=st.booleans())
-    def start_goal(self, j1: float, j2: float, speed: float, clamp: bool, watch: bool) -> None:
-        self.ops.append(("goal", j1, j2, speed, clamp, watch))
-
-    @rule(index=st.integers(0, 50))
-    def cancel(self, index: int) -> None:
-        self.ops.append(("cancel", index))
-
-    @rule(seconds=st.floats(0.001, 1.5))
-    def run(self, seconds: float) -> None:
-        self.ops.append(("run", seconds))
-
-    @rule(j1=angles, j2=angles, samples=st.integers(1, 5))
-    def command(self, j1: float, j2: float, samples: int) -> None:
-        self.ops.append(("command", j1, j2, samples))
-
-    @rule(lo=st.floats(-0.5, 1.5), width=st.floats(0.0, 3.0), joint=st.sampled_from([1, 2]),
-          vmax=st.floats(0.05, 1.0))
-    def set_params(self, lo: float, width: float, joint: int, vmax: float) -> None:
-        values = {f"min_joint_{joint}_angle": lo, f"max_joint_{joint}_angle": lo + width, "max_velocity": vmax}
-        self.ops.append(("params", values))
-
-    @rule(bad=st.sampled_from([math.nan, math.inf, "1", None, True, 1e300]))
-    def bad_goal(self, bad: object) -> None:
-        self.ops.append(("bad", bad))
-
-    @rule(j1=angles, j2=angles, after=st.floats(0.0, 0.5))
-    def cancelled_awaiting_task(self, j1: float, j2: float, after: float) -> None:
-        self.ops.append(("awaiting", j1, j2, after))
-
-    def teardown(self) -> None:
-        threads = threading.active_count()
-        anyio.run(self.execute)
-        assert threading.active_count() == threads
-
-    async def execute(self) -> None:
-        handles, feedback = [], []
-        async with anyio.create_task_group() as tasks:
-            async with open_arm(camera=CameraConfig(width=32, height=24)) as arm:
-                monitor = SafetyMonitor.attach(arm, record=False)  # raises from the stepping task
-                frames = arm.frames()  # keep the camera rendering throughout
-                for op in self.ops:
-                    kind, args = op[0], op[1:]
-                    if kind == "goal":
-                        j1, j2, speed, clamp, watch = args
-                        try:
-                            handle = await arm.start_move(j1, j2, speed=speed, clamp=clamp)
-                        except GoalRejected:
-                            assert not clamp
-                            continue
-                        handles.append(handle)
-                        if watch:
-                            sub = handle.feedback()
-                            feedback.append(sub)
-                            tasks.start_soon(_drain, sub)
-                    elif kind == "cancel" and handles:
-                        handles[args[0] % len(handles)].cancel()
-                    elif kind == "run":
-                        await arm.sleep(args[0])
-                    elif kind == "command":
-                        j1, j2, samples = args
-                        for k in range(samples):
-                            arm.command(j1 * (k + 1) / samples, j2)
-                            await arm.sleep(0.1)
-                    elif kind == "params":
-                        arm.params.update(args[0])
-                    elif kind == "bad":
-                        params, active = dict(arm.params), arm._core._active
-                        with pytest.raises(GoalRejected):
-                            await arm.start_move(args[0], 0.0)
-                        assert dict(arm.params) == params and arm._core._active is active
-                    elif kind == "awaiting":
-                        tasks.start_soon(_cancelled_move, arm, *args)
-                    assert arm.fault is None
-                await arm.sleep(0.5)
-            frames.close()
-            assert monitor.ticks > 0
-        # Every goal reached exactly one terminal status, with a result that says so.
-        for handle in handles:
-            assert handle.done and handle.status.terminal and handle.result.status is handle.status
-        # Feedback streams ended; no GL context outlives open_arm.
-        assert all(sub._closed for sub in feedback)
-        core = arm._core
-        assert core._renderer is None and not core._running and core.fault is None
-
-
-async def _drain(sub) -> None:
-    async for _ in sub:
-        pass
-
-
-async def _cancelled_move(arm, j1: float, j2: float, after: float) -> None:
-    with anyio.CancelScope() as scope:
-        async with anyio.create_task_group() as tg:
-            async def stop_later() -> None:
-                await arm.sleep(after)
-                scope.cancel()
-
-            tg.start_soon(stop_later)
-            # Preempted, canceled or closed: any outcome will do, the invariants are what matter.
-            with contextlib.suppress(MoveError, ArmClosed):
-                await arm.safe_move(j1, j2)
-            tg.cancel_scope.cancel()
-
-
-ArmMachine.TestCase.settings = settings(
-    max_examples=400 if os.environ.get("HYPOTHESIS_PROFILE") == "soak" else 25,
-    stateful_step_count=20,
-    deadline=None,
-)
-TestArmMachine = ArmMachine.TestCase
-
+from arm_async.testing import sim_arm
 
 # -- bad input, table-driven ------------------------------------------------------------------
 
 BAD_CALLS = [
     ("start_move nan", lambda arm: arm.start_move(math.nan, 0.0), GoalRejected, "joint_1 must be finite"),
     ("start_move inf", lambda arm: arm.start_move(0.0, -math.inf), GoalRejected, "joint_2 must be finite"),
-    ("start_move 1e300", lambda arm: arm.start_move(1e300, 0.0), GoalRejected, "within ±1000 rad"),
+    ("start_move 1e300", lambda arm: arm.start_move(1e300, 0.0), GoalRejected, r"in \[-1000, 1000\] rad"),
     ("start_move None", lambda arm: arm.start_move(None, 0.0), GoalRejected, "must be a number"),
     ("start_move str", lambda arm: arm.start_move("1", 0.0), GoalRejected, "must be a number"),
     ("start_move bool", lambda arm: arm.start_move(True, 0.0), GoalRejected, "must be a number"),
-    ("start_move arity", lambda arm: arm.start_move(1.0), TypeError, "joint_2"),
-    ("speed 0", lambda arm: arm.start_move(1.0, 1.0, speed=0), GoalRejected, r"speed must be a number in \(0, 1\]"),
+    ("start_move arity", lambda arm: arm.start_move(1.0), GoalRejected, r"takes 2 joint angles \[rad\] \(joint_1, joint_2\)"),
+    ("start_move unknown joint", lambda arm: arm.start_move({"elbow": 1.0}), GoalRejected, "unknown joint 'elbow'"),
+    ("command arity", lambda arm: arm.command(1.0, 2.0, 3.0), InvalidCommand, "takes 2 joint angles"),
+    ("command unknown joint", lambda arm: arm.command({"joint_3": 1.0}), InvalidCommand, "unknown joint 'joint_3'"),
+    ("speed 0", lambda arm: arm.start_move(1.0, 1.0, speed=0), GoalRejected, r"speed must be finite and in \(0, 1\]"),
     ("speed 2", lambda arm: arm.start_move(1.0, 1.0, speed=2.0), GoalRejected, r"speed must"),
     ("clamp str", lambda arm: arm.start_move(1.0, 1.0, clamp="no"), GoalRejected, "clamp must be True or False"),
     ("command nan", lambda arm: arm.command(math.nan, 0.0), InvalidCommand, "joint_1 must be finite"),
@@ -178,7 +48,8 @@ BAD_CALLS = [
     ("param None", lambda arm: arm.params.update(max_velocity=None), ParameterError, "must be a number"),
     ("param bool", lambda arm: arm.params.update(goal_tolerance=True), ParameterError, "must be a number"),
     ("param str", lambda arm: arm.params.update(goal_tolerance="0.1"), ParameterError, "must be a number"),
-    ("sleep negative", lambda arm: arm.sleep(-1.0), ValueError, "must be finite and >= 0"),
+    ("sleep negative", lambda arm: arm.sleep(-1.0), ValueError, r"must be finite and in \[0, inf\] s"),
+    ("deadline negative", lambda arm: arm.move_on_after(-1.0), ValueError, r"must be finite and in \[0, inf\] s"),
     ("queue size", lambda arm: arm.joint_states(queue_size=0), ValueError, "queue_size must be an int >= 1"),
 ]
 
@@ -206,7 +77,7 @@ async def test_bad_open_arm_arguments() -> None:
     with pytest.raises(InvalidCommand, match="start joint_1 must be finite"):
         async with open_arm(start=(math.nan, 0.0), camera=False):
             pass
-    with pytest.raises(InvalidCommand, match="start must be two joint angles"):
+    with pytest.raises(InvalidCommand, match=r"start must be 2 joint angles \[rad\] \(joint_1, joint_2\)"):
         async with open_arm(start=(0.0,), camera=False):
             pass
     with pytest.raises(ParameterError, match="unknown parameter"):

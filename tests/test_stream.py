@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from arm_async._stream import STREAM_GAP, CommandStream
+from arm_async._core.follower import STREAM_GAP, CommandStream
 
 DT = 0.001
 

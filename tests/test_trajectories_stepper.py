@@ -7,7 +7,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from test_trajectories_plan import REL, inside, limits, zones
 
-from trajectories import InvalidInput, JointLimits, SafeZone, Stepper
+from trajectories import InvalidInput, JointLimits, PlanKind, SafeZone, Stepper
 
 DT = 0.001
 
@@ -91,7 +91,7 @@ def test_brake_is_as_fast_as_the_limits_allow() -> None:
     while s.state.velocity[0] < 1.0 - 1e-12:
         s.step()
     plan = s.brake()
-    assert plan.kind == "brake"
+    assert plan.kind is PlanKind.BRAKE
     assert plan.duration == pytest.approx(1.0 / 2.0 + 2.0 / 10.0, abs=1e-9)
 
 

@@ -8,15 +8,21 @@ from __future__ import annotations
 
 from .errors import InvalidInput, PlanningError, TrajectoryError
 from .limits import Clamped, JointLimits, SafeZone, State
-from .plan import MAX_DURATION, Plan, Sample, plan_brake, plan_hold, plan_move, plan_pass
+from .plan import MAX_DURATION, ZONE_TOLERANCE, Plan, PlanKind, Sample, plan_brake, plan_hold, plan_move, plan_pass
 from .stepper import Stepper
+from .validate import MAX_LIMIT, MAX_POSITION, MIN_LIMIT
 
 __all__ = (
     "MAX_DURATION",
+    "MAX_LIMIT",
+    "MAX_POSITION",
+    "MIN_LIMIT",
+    "ZONE_TOLERANCE",
     "Clamped",
     "InvalidInput",
     "JointLimits",
     "Plan",
+    "PlanKind",
     "PlanningError",
     "SafeZone",
     "Sample",

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from . import _validate as v
+from . import validate as v
 from .errors import InvalidInput
 
 __all__ = ("Clamped", "JointLimits", "SafeZone", "State")
@@ -46,11 +46,53 @@ class JointLimits:
 
     def scaled(self, speed: float) -> JointLimits:
         """These limits with velocity, acceleration and jerk multiplied by ``speed`` in (0, 1]."""
-        s = v.real("speed", speed, 0.0, 1.0, open_low=True)
+        s = v.number("speed", speed, 0.0, 1.0, open_low=True)
         if s == 1.0:
             return self
         scale = lambda xs: tuple(max(x * s, v.MIN_LIMIT) for x in xs)
         return JointLimits(scale(self.max_velocity), scale(self.max_acceleration), scale(self.max_jerk))
+
+    def admits(self, state: State) -> bool:
+        """Whether a motion can start from ``state`` within these limits.
+
+        For every joint: ``|v| <= max_velocity``, ``|a| <= max_acceleration``, and, when the
+        acceleration pushes the velocity further from zero, the velocity reached when that
+        acceleration is cut at the jerk limit, ``|v + a·|a| / (2·max_jerk)|``, stays below
+        ``max_velocity·(1 - 1e-6)``. A state that fails this (the limits were lowered under a
+        moving arm) must first brake within limits that cover it (``covering``).
+        """
+        for v0, a0, vmax, amax, jmax in zip(
+            state.velocity, state.acceleration, self.max_velocity, self.max_acceleration, self.max_jerk
+        ):
+            if abs(v0) > vmax or abs(a0) > amax:
+                return False
+            if a0 * v0 > 0.0 and abs(v0 + a0 * abs(a0) / (2 * jmax)) > vmax * (1 - 1e-6):
+                return False
+        return True
+
+    def covering(self, state: State) -> JointLimits:
+        """These limits widened just enough to contain ``state`` and its jerk-limited run-out:
+        velocity to ``|v| + a²/(2·max_jerk)``, acceleration to ``|a|``; jerk unchanged."""
+        grow = 1 + 1e-12  # rounding room, so ruckig sees the state strictly inside
+        vmax = tuple(
+            max(m, (abs(v0) + a0 * a0 / (2 * j)) * grow)
+            for m, v0, a0, j in zip(self.max_velocity, state.velocity, state.acceleration, self.max_jerk)
+        )
+        amax = tuple(max(m, abs(a0) * grow) for m, a0 in zip(self.max_acceleration, state.acceleration))
+        if vmax == self.max_velocity and amax == self.max_acceleration:
+            return self
+        return JointLimits(vmax, amax, self.max_jerk)
+
+    def widest(self, other: JointLimits) -> JointLimits:
+        """The componentwise larger of these limits and ``other`` (same joints)."""
+        if other.dofs != self.dofs:
+            raise InvalidInput(f"limits have {self.dofs} joints, other limits {other.dofs}")
+        pick = lambda a, b: tuple(map(max, a, b))
+        return JointLimits(
+            pick(self.max_velocity, other.max_velocity),
+            pick(self.max_acceleration, other.max_acceleration),
+            pick(self.max_jerk, other.max_jerk),
+        )
 
 
 class Clamped(NamedTuple):
@@ -116,7 +158,7 @@ class State(NamedTuple):
     @classmethod
     def at_rest(cls, position: object) -> State:
         """A state at ``position`` [rad] with zero velocity and acceleration."""
-        p = v.vector("position", position, _length("position", position), -v.MAX_POSITION, v.MAX_POSITION)
+        p = v.position("position", position, _length("position", position))
         zero = (0.0,) * len(p)
         return cls(p, zero, zero)
 

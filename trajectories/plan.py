@@ -24,18 +24,34 @@ cloud service).
 
 from __future__ import annotations
 
+import enum
 from typing import NamedTuple
 
 import ruckig
 
-from . import _validate as v
+from . import validate as v
 from .errors import InvalidInput, PlanningError
 from .limits import JointLimits, SafeZone, State
 
-__all__ = ("MAX_DURATION", "Plan", "Sample", "plan_brake", "plan_hold", "plan_move", "plan_pass")
+__all__ = ("MAX_DURATION", "ZONE_TOLERANCE", "Plan", "PlanKind", "Sample", "plan_brake", "plan_hold", "plan_move", "plan_pass")
 
 #: Longest plan accepted [s]; ruckig's numerics break down somewhere past ~7e3 s.
 MAX_DURATION = 3600.0
+#: Rounding allowance of the zone check [rad]: plans that end exactly on a bound land within it.
+ZONE_TOLERANCE = 1e-10
+
+
+class PlanKind(enum.Enum):
+    """What a plan does."""
+
+    MOVE = "move"
+    """To a target at rest (``plan_move``)."""
+    BRAKE = "brake"
+    """To rest as fast as the limits allow, wherever that is (``plan_brake``)."""
+    HOLD = "hold"
+    """At rest where it is (``plan_hold``)."""
+    PASS = "pass"
+    """Through a target at a velocity, then on at that velocity (``plan_pass``)."""
 
 
 class Sample(NamedTuple):
@@ -62,7 +78,7 @@ class Plan:
         segments: list[ruckig.Trajectory],
         target: tuple[float, ...],
         *,
-        kind: str,
+        kind: PlanKind,
         leaves_zone: bool = False,
         end_velocity: tuple[float, ...] | None = None,
     ) -> None:
@@ -78,15 +94,15 @@ class Plan:
         """Where the plan ends, at rest [rad]."""
         self.leaves_zone: bool = leaves_zone
         """True only for the unstoppable case of the module's safe-zone rule."""
-        self.kind: str = kind
-        """``"move"``, ``"brake"``, ``"hold"`` or ``"pass"`` (see ``plan_pass``)."""
+        self.kind: PlanKind = kind
+        """What the plan does (``PlanKind``)."""
         zero = (0.0,) * len(target)
         self.end_velocity: tuple[float, ...] = end_velocity or zero
-        """Velocity at the end [rad/s]: zero except for ``"pass"`` plans, which go on at it."""
+        """Velocity at the end [rad/s]: zero except for ``PASS`` plans, which go on at it."""
         self._end = (list(target), list(self.end_velocity), list(zero))
 
     def __repr__(self) -> str:
-        return f"Plan(kind={self.kind!r}, target={self.target}, duration={self.duration:.6f})"
+        return f"Plan(kind={self.kind.name}, target={self.target}, duration={self.duration:.6f})"
 
     @property
     def dofs(self) -> int:
@@ -96,7 +112,7 @@ class Plan:
     def sample(self, t: float) -> tuple[list[float], list[float], list[float]]:
         """Position, velocity and acceleration lists at ``t`` [s] (the fast path: no jerk)."""
         if t >= self.duration:
-            if self.kind == "pass":
+            if self.kind is PlanKind.PASS:
                 dt = t - self.duration
                 return [p + v * dt for p, v in zip(self.target, self.end_velocity)], self._end[1], self._end[2]
             return self._end
@@ -187,16 +203,23 @@ def _segment_extrema(seg: ruckig.Trajectory) -> list[tuple[float, float]]:
 def plan_hold(position: object) -> Plan:
     """A plan that stays at rest at ``position`` [rad]."""
     p = v.position("position", position, len(position))  # type: ignore[arg-type]
-    return Plan([], p, kind="hold")
+    return Plan([], p, kind=PlanKind.HOLD)
 
 
 def plan_brake(start: State, limits: JointLimits) -> Plan:
-    """Stop as fast as the limits allow, each joint on its own (velocity interface, target 0)."""
+    """Stop as fast as the limits allow, each joint on its own (velocity interface, target 0).
+
+    A state beyond ``limits`` (faster or harder accelerating than they allow, see
+    ``JointLimits.admits``) brakes within ``limits.covering(start)``: the limits widened just
+    enough to contain it, never past them. ruckig alone would plan such a brake badly (it can run
+    away by hundreds of radians).
+    """
     start = start.validated(limits.dofs)
     if not any(start.velocity) and not any(start.acceleration):
         return plan_hold(start.position)
-    seg = _brake_segment(start, limits)
-    return Plan([seg], _end_position(seg), kind="brake")
+    lim = limits if limits.admits(start) else limits.covering(start)
+    seg = _brake_segment(start, lim)
+    return Plan([seg], _end_position(seg), kind=PlanKind.BRAKE)
 
 
 def plan_move(
@@ -238,53 +261,24 @@ def plan_move(
     lower = tuple(min(lo, p) for lo, p in zip(zone.lower, start.position))
     upper = tuple(max(hi, p) for hi, p in zip(zone.upper, start.position))
 
-    if _beyond(start, lim):
+    if not lim.admits(start):
         # The limits were just lowered below the motion: brake within limits that cover the
         # current state (ruckig's own braking into new limits fails on some such inputs), then
         # move from rest within the new limits.
-        brake = _brake_segment(start, _covering(start, brake_limits or limits))
+        brake = _brake_segment(start, (brake_limits or limits).covering(start))
         rest = _move_segment(State.at_rest(_end_position(brake)), goal, lim)
-        plan = Plan([brake, rest], goal, kind="move")
+        plan = Plan([brake, rest], goal, kind=PlanKind.MOVE)
         plan.leaves_zone = not _within(plan, lower, upper)
         return plan
-    direct = Plan([_move_segment(start, goal, lim)], goal, kind="move")
+    direct = Plan([_move_segment(start, goal, lim)], goal, kind=PlanKind.MOVE)
     if _within(direct, lower, upper):
         return direct
     brake = _brake_segment(start, lim)
     stop = _end_position(brake)
     rest = _move_segment(State.at_rest(stop), goal, lim)
-    fallback = Plan([brake, rest], goal, kind="move")
+    fallback = Plan([brake, rest], goal, kind=PlanKind.MOVE)
     fallback.leaves_zone = not _within(fallback, lower, upper)
     return fallback
-
-
-def _beyond(start: State, lim: JointLimits) -> bool:
-    """Whether the state exceeds the limits, or accelerates so that it must reach (or pass) the
-    velocity limit even when the jerk cuts its acceleration at once: ruckig's brake pre-profile
-    overshoots the velocity limit on some such inputs, so those states brake explicitly."""
-    for v0, a0, vmax, amax, jmax in zip(
-        start.velocity, start.acceleration, lim.max_velocity, lim.max_acceleration, lim.max_jerk
-    ):
-        if abs(v0) > vmax or abs(a0) > amax:
-            return True
-        if a0 * v0 > 0.0 and abs(v0 + a0 * abs(a0) / (2 * jmax)) > vmax * (1 - 1e-6):
-            return True
-    return False
-
-
-def _covering(start: State, lim: JointLimits) -> JointLimits:
-    """``lim`` widened just enough to contain ``start`` and its jerk-limited run-out."""
-    grow = 1 + 1e-12  # rounding room, so ruckig sees the state strictly inside
-    vmax = tuple(
-        max(m, (abs(v0) + a0 * a0 / (2 * j)) * grow)
-        for m, v0, a0, j in zip(lim.max_velocity, start.velocity, start.acceleration, lim.max_jerk)
-    )
-    amax = tuple(max(m, abs(a0) * grow) for m, a0 in zip(lim.max_acceleration, start.acceleration))
-    return JointLimits(vmax, amax, lim.max_jerk)
-
-
-#: Rounding allowance of the zone check [rad]: plans that end exactly on a bound land within it.
-ZONE_TOLERANCE = 1e-10
 
 
 def plan_pass(
@@ -312,7 +306,7 @@ def plan_pass(
     for i, (x, vmax) in enumerate(zip(vel, lim.max_velocity)):
         if abs(x) > vmax:
             raise InvalidInput(f"velocity[{i}] = {x!r} exceeds max_velocity[{i}] = {vmax!r}")
-    if _beyond(start, lim):  # brake into the new limits first
+    if not lim.admits(start):  # brake into the new limits first
         return plan_move(start, goal, limits, None, speed, brake_limits=brake_limits)
     reachable = []
     for x, p0, v0, vmax_a, target_v in zip(goal, start.position, start.velocity, lim.max_acceleration, vel):
@@ -332,7 +326,7 @@ def plan_pass(
     inp.target_velocity = list(vel)
     inp.target_acceleration = [0.0] * n
     seg = _calculate(inp, n, f"pass through {goal} at {vel} from {start} within {lim}")
-    return Plan([seg], goal, kind="pass", end_velocity=vel)
+    return Plan([seg], goal, kind=PlanKind.PASS, end_velocity=vel)
 
 
 def _within(plan: Plan, lower: tuple[float, ...], upper: tuple[float, ...]) -> bool:

@@ -8,9 +8,9 @@ discontinuity in position, velocity or acceleration. Every new plan obeys the sa
 
 from __future__ import annotations
 
-from . import _validate as v
+from . import validate as v
 from .limits import JointLimits, SafeZone, State
-from .plan import Plan, plan_brake, plan_hold, plan_move, plan_pass
+from .plan import Plan, PlanKind, plan_brake, plan_hold, plan_move, plan_pass
 
 __all__ = ("Stepper",)
 
@@ -28,7 +28,7 @@ class Stepper:
 
     def __init__(self, limits: JointLimits, dt: float, position: object) -> None:
         self._limits = limits
-        self._dt = v.real("dt", dt, 0.0, 1.0, open_low=True)
+        self._dt = v.number("dt", dt, 0.0, 1.0, open_low=True)
         self._plan = plan_hold(v.position("position", position, limits.dofs))
         self._tick = 0
         self._end_tick = 0
@@ -61,7 +61,7 @@ class Stepper:
     @property
     def done(self) -> bool:
         """True when the reference is at rest at the plan's target (never for a moving pass)."""
-        return self._tick >= self._end_tick and self._plan.kind != "pass"
+        return self._tick >= self._end_tick and self._plan.kind is not PlanKind.PASS
 
     @property
     def state(self) -> State:
@@ -112,7 +112,7 @@ class Stepper:
         goal = v.position("target", target, n)
         vel = (0.0,) * n if velocity is None else v.signed("velocity", velocity, n)
         plan = self._plan
-        if goal == plan.target and vel == plan.end_velocity and plan.kind in ("move", "pass"):
+        if goal == plan.target and vel == plan.end_velocity and plan.kind in (PlanKind.MOVE, PlanKind.PASS):
             return plan
         if any(vel):
             lim = limits or self._limits

@@ -1,0 +1,17 @@
+"""The arguments of ``arm-async bench`` (shared by the CLI and ``python -m arm_async.bench``
+without either importing the other)."""
+
+from __future__ import annotations
+
+import argparse
+
+__all__ = ("DESCRIPTION", "add_arguments")
+
+DESCRIPTION = "Run every benchmark figure side by side and print a table."
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the bench's options to ``parser``."""
+    parser.add_argument("--quick", action="store_true", help="short runs (a smoke test, figures are rough)")
+    parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    parser.add_argument("--no-camera", action="store_true", help="skip the figures that need the camera")

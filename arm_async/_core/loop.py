@@ -1,0 +1,482 @@
+"""The stepping task: the only code that touches ``MjData``.
+
+It advances physics in batches of control ticks. Each tick it steps the reference (the motion
+envelope's ruckig stepper), writes the servo setpoints and calls ``mj_step``. At each tick boundary
+between batches it applies what other tasks asked for (``call_in_sim`` calls, goals, commands,
+cancels), then, after the batch, publishes joint states, feedback and frames, supervises the goal
+and wakes sim-time sleepers. Other tasks reach it only through synchronous, non-blocking calls
+that queue a request; the request applies at the next tick boundary.
+
+Pacing. In realtime mode each batch waits for the wall clock. In fast mode the physics advances
+only while every other task is blocked (``settle``), which makes fast mode deterministic.
+"""
+
+from __future__ import annotations
+
+import enum
+import logging
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import anyio
+import anyio.abc
+import anyio.lowlevel
+import mujoco
+import numpy as np
+
+from ..camera import CameraConfig
+from ..errors import ArmClosed, SimulationError
+from ..events import Cause, GoalChanged, Observer, PlanStarted
+from ..params import Params
+from ..scene import Scene
+from .clock import SimClock
+from .envelope import Envelope
+from .follower import Follower
+from .publishers import Camera, JointStates
+from .settle import conductor
+from .supervisor import GoalRequest, Supervisor
+
+__all__ = ("FAST_BATCH", "MAX_CATCH_UP", "REALTIME_BATCH", "Core", "Statistics")
+
+log = logging.getLogger("arm_async.arm_mover")
+
+#: Longest batch of control ticks between two tick boundaries, fast and realtime.
+FAST_BATCH = 20
+REALTIME_BATCH = 5
+#: How far behind the wall clock realtime pacing may fall before it gives up catching up [s].
+MAX_CATCH_UP = 0.5
+#: Rounds of request → reply at one tick boundary before the physics goes on regardless.
+MAX_ROUNDS = 8
+
+
+@dataclass(frozen=True, slots=True)
+class Statistics:
+    """What the stepping task has done so far (``Arm.statistics()``).
+
+    Attributes:
+        ticks: Control ticks stepped.
+        sim_time: Sim time [s].
+        batches: Batches of ticks between tick boundaries.
+        frames_rendered: Camera images rendered.
+        realtime: Whether the arm is paced to the wall clock.
+        lateness_p50: Median lateness of a batch's first tick behind the wall clock [s] (realtime).
+        lateness_p99: 99th percentile of that lateness [s] (realtime).
+        lateness_max: Largest lateness [s] (realtime).
+        resyncs: Times realtime pacing fell more than ``MAX_CATCH_UP`` behind and re-anchored.
+        busy_waits: Fast-mode boundaries where a task that never blocked held the clock back for
+            ``settle.MAX_WAIT`` of wall time (0 in a well-behaved program).
+        command_errors: Commands that could not be planned (the arm braked instead).
+    """
+
+    ticks: int
+    sim_time: float
+    batches: int
+    frames_rendered: int
+    realtime: bool
+    lateness_p50: float
+    lateness_p99: float
+    lateness_max: float
+    resyncs: int
+    busy_waits: int
+    command_errors: int
+
+
+class RequestKind(enum.Enum):
+    """What another task asked the stepping task for."""
+
+    GOAL = "goal"
+    COMMAND = "command"
+
+
+class Call:
+    """``fn(model, data)`` to run in the stepping task (``Arm.call_in_sim``)."""
+
+    __slots__ = ("error", "event", "fn", "result")
+
+    def __init__(self, fn: Callable[[mujoco.MjModel, mujoco.MjData], Any]) -> None:
+        self.fn = fn
+        self.event = anyio.Event()
+        self.result: Any = None
+        self.error: BaseException | None = None
+
+
+class Core:
+    """Owner of ``MjData``; see the module docstring. Created and run by ``open_arm``."""
+
+    def __init__(
+        self,
+        scene: Scene,
+        *,
+        params: Params,
+        realtime: bool,
+        camera: CameraConfig | None,
+        start: tuple[float, ...] | None,
+    ) -> None:
+        self.scene = scene
+        self.model = scene.model
+        self.data = mujoco.MjData(self.model)
+        self.params = params
+        self.realtime = realtime
+        self.clock = SimClock(scene.timestep)
+        q0 = scene.home() if start is None else start
+        data = self.data
+        data.qpos[scene.qpos] = q0
+        data.ctrl[scene.position_actuators] = q0
+        mujoco.mj_forward(self.model, data)
+        self.envelope = Envelope(params.snapshot().limits, self.clock.dt, tuple(q0))
+        self.joint_states = JointStates(scene, data)
+        self.camera = Camera(scene, camera)
+        self.observers: list[Observer] = []
+        self.supervisor = Supervisor(self.clock, self.envelope, self._measured, self._emit)
+        self.follower = Follower(self.clock.dt)
+        self.fault: SimulationError | None = None
+        self._requests: deque[tuple[RequestKind, Any]] = deque()
+        self._calls: list[Call] = []
+        self._goal_ids = 0
+        self._closing = False
+        self._running = False
+        self._stopped = anyio.Event()
+        self._go = anyio.Event()
+        self._crash: BaseException | None = None
+        self._batches = 0
+        self._busy_waits = 0
+        self._lateness: deque[float] = deque(maxlen=100_000)
+        self._lateness_max = 0.0
+        self._resyncs = 0
+
+    # -- requests from other tasks (synchronous, non-blocking) ---------------------------------
+
+    @property
+    def dt(self) -> float:
+        """Control period [s]."""
+        return self.clock.dt
+
+    @property
+    def tick(self) -> int:
+        """Control ticks stepped."""
+        return self.clock.tick
+
+    @property
+    def time(self) -> float:
+        """Sim time [s]."""
+        return self.clock.time
+
+    @property
+    def crashed(self) -> bool:
+        """Whether the stepping task failed (an observer raised, or a bug)."""
+        return self._crash is not None
+
+    @property
+    def closed(self) -> bool:
+        """Whether the arm stopped (or is stopping) stepping."""
+        return self._closing or self._stopped.is_set()
+
+    def check_open(self) -> None:
+        """Raise the fault, or ``ArmClosed``, when the arm can take no more requests."""
+        if self.fault is not None:
+            raise self.fault
+        if self._crash is not None:
+            raise ArmClosed(f"the stepping task failed: {self._crash!r}")
+        if self.closed:
+            raise ArmClosed("the arm is closed: its open_arm block has ended")
+
+    def next_goal_id(self) -> int:
+        self._goal_ids += 1
+        return self._goal_ids
+
+    def submit_goal(self, request: GoalRequest) -> None:
+        """Queue a goal; it is decided (and started, preempting any goal) at the next tick."""
+        self.check_open()
+        self._requests.append((RequestKind.GOAL, request))
+
+    def submit_command(self, target: tuple[float, ...]) -> None:
+        """Queue a streamed position target; it preempts any goal at the next tick. Raises the
+        previous command's planning failure, if one has not been raised yet."""
+        self.check_open()
+        error = self.follower.take_error()
+        if error is not None:
+            raise error
+        self._requests.append((RequestKind.COMMAND, target))
+
+    def submit_call(self, fn: Callable[[mujoco.MjModel, mujoco.MjData], Any]) -> Call:
+        """Queue ``fn(model, data)`` to run in the stepping task at the next tick boundary."""
+        self.check_open()
+        call = Call(fn)
+        self._calls.append(call)
+        return call
+
+    async def sleep_until(self, tick: int) -> None:
+        """Wait until the control tick ``tick`` has been stepped."""
+        self.check_open()
+        await self.clock.sleep_until(tick)
+
+    def add_observer(self, observer: Observer) -> Callable[[], None]:
+        """Attach ``observer`` from now on; returns the function that detaches it."""
+        self.check_open()
+        self.observers.append(observer)
+        observer.on_attach(self.clock.tick, self.envelope.state, self.params.snapshot())
+
+        def remove() -> None:
+            if observer in self.observers:
+                self.observers.remove(observer)
+
+        return remove
+
+    def _emit(self, event: PlanStarted | GoalChanged) -> None:
+        for observer in self.observers:
+            observer.on_event(event)
+
+    def go(self) -> None:
+        """Let the stepping loop begin (the block's body starts at sim time 0)."""
+        self._go.set()
+
+    async def shutdown(self) -> None:
+        """Cancel every goal, brake to a stop, stop stepping (idempotent)."""
+        self._closing = True
+        self._go.set()
+        if self._running:
+            await self._stopped.wait()
+
+    def statistics(self) -> Statistics:
+        lat = np.fromiter(self._lateness, float) if self._lateness else np.zeros(1)
+        return Statistics(
+            ticks=self.clock.tick,
+            sim_time=self.clock.time,
+            batches=self._batches,
+            frames_rendered=self.camera.rendered,
+            realtime=self.realtime,
+            lateness_p50=float(np.percentile(lat, 50)),
+            lateness_p99=float(np.percentile(lat, 99)),
+            lateness_max=self._lateness_max,
+            resyncs=self._resyncs,
+            busy_waits=self._busy_waits,
+            command_errors=self.follower.errors,
+        )
+
+    # -- the task --------------------------------------------------------------------------------
+
+    def start_camera(self) -> None:
+        """Create the renderer (on the event loop's thread, where it will be used); may raise
+        ``RenderError``. Synchronous, so a failure reaches ``open_arm``'s caller unwrapped."""
+        self.camera.start()
+
+    async def run(self, *, task_status: anyio.abc.TaskStatus[None] = anyio.TASK_STATUS_IGNORED) -> None:
+        """Step until ``shutdown`` (or a fault); ``start_camera`` must have run first."""
+        try:
+            self._running = True
+            task_status.started()
+            await self._go.wait()  # open_arm lets the physics start when its block begins
+            # Shielded: only shutdown() ends the loop, so leaving open_arm through a cancellation
+            # still brakes the arm before the physics stops.
+            with anyio.CancelScope(shield=True):
+                if self.realtime:
+                    await self._loop()
+                else:
+                    self._conductor = conductor()
+                    self._conductor.join()
+                    try:
+                        await self._loop()
+                    finally:
+                        self._conductor.leave()
+        except BaseException as exc:
+            self._crash = exc
+            raise
+        finally:
+            self._close()
+
+    async def _settle(self) -> None:
+        if not await self._conductor.settle():
+            self._busy_waits += 1
+
+    async def _loop(self) -> None:
+        clock = anyio.current_time
+        wall0, tick0 = clock(), self.clock.tick
+        dt = self.clock.dt
+        realtime = self.realtime
+        while True:
+            if realtime:
+                wait = wall0 + (self.clock.tick - tick0) * dt - clock()
+                if wait > 0:
+                    await anyio.sleep(wait)
+                else:
+                    await anyio.lowlevel.checkpoint()
+            else:
+                await self._settle()
+            for _ in range(MAX_ROUNDS):
+                if not self._apply():
+                    break
+                if realtime:
+                    await anyio.lowlevel.checkpoint()
+                else:
+                    await self._settle()
+            if self.fault is not None:
+                return
+            if self._closing and not self.supervisor.busy and self.envelope.stepper.done:
+                return
+            if realtime:
+                lateness = clock() - (wall0 + (self.clock.tick - tick0) * dt)
+                if lateness > MAX_CATCH_UP:
+                    wall0, tick0 = clock(), self.clock.tick
+                    self._resyncs += 1
+                self._lateness.append(max(lateness, 0.0))
+                self._lateness_max = max(self._lateness_max, lateness)
+            self._advance(self._batch_size())
+            self._batches += 1
+            self._after_batch()
+
+    def _batch_size(self) -> int:
+        tick = self.clock.tick
+        end = min(tick + (REALTIME_BATCH if self.realtime else FAST_BATCH), self.joint_states.next_tick(tick))
+        for due in (self.clock.next_tick, self.supervisor.next_tick, self.follower.next_tick):
+            if due is not None:
+                end = min(end, due)
+        if self.camera.wanted:
+            end = min(end, self.camera.next_tick)
+        return max(end - tick, 1)
+
+    def _advance(self, n: int) -> None:
+        """Step ``n`` control ticks: reference, servo setpoints, ``mj_step``."""
+        m, d = self.model, self.data
+        stepper = self.envelope.stepper
+        observers = self.observers
+        if stepper.done and not observers:
+            mujoco.mj_step(m, d, n)  # holding still: setpoints are already written
+            self.clock.tick += n
+            return
+        ctrl = d.ctrl
+        scene = self.scene
+        pos_act, vel_act = scene.position_actuators, scene.velocity_actuators
+        step, mj_step = stepper.step, mujoco.mj_step
+        clock = self.clock
+        for _ in range(n):
+            p, v, a = step()
+            ctrl[pos_act] = p
+            if vel_act is not None:
+                ctrl[vel_act] = v
+            mj_step(m, d)
+            if observers:
+                clock.tick += 1
+                q, qd = d.qpos[scene.qpos].tolist(), d.qvel[scene.dof].tolist()
+                for observer in observers:
+                    observer.on_tick(clock.tick, (p, v, a), q, qd)
+        if not observers:
+            clock.tick += n
+
+    # -- at tick boundaries ------------------------------------------------------------------
+
+    def _apply(self) -> bool:
+        """Apply what other tasks asked for since the last boundary; returns whether a waiting
+        task was woken (so it may ask for more at this same tick)."""
+        woke = False
+        if self.fault is not None:
+            return False
+        calls, self._calls = self._calls, []
+        for call in calls:
+            if self.fault is not None:  # an earlier call made the physics diverge
+                call.error = self.fault
+            else:
+                try:
+                    call.result = call.fn(self.model, self.data)
+                except Exception as exc:  # noqa: BLE001 - handed back to the awaiting caller
+                    call.error = exc
+                if not self._finite():
+                    self._diverged()
+            call.event.set()
+            woke = True
+        if self.fault is not None:
+            return woke
+        tick = self.clock.tick
+        supervisor, follower, envelope = self.supervisor, self.follower, self.envelope
+        if self._closing:  # what arrived before the block ended, but after it began to end
+            closing = ArmClosed("the arm is closing: its open_arm block has ended")
+            for kind, payload in self._requests:
+                if kind is RequestKind.GOAL:
+                    supervisor.submit(payload)
+            self._requests.clear()
+            woke = supervisor.reject_pending(closing) or woke
+        while self._requests:
+            kind, payload = self._requests.popleft()
+            if kind is RequestKind.GOAL:
+                supervisor.submit(payload)
+                woke = supervisor.apply() or woke
+                if supervisor.active is not None:
+                    follower.stop()
+            else:
+                supervisor.preempt("preempted by a joint command")
+                self._note(follower.follow(tick, payload, self.params.snapshot(), envelope))
+        woke = supervisor.apply() or woke
+        self._note(follower.check_stopped(tick, self.params.snapshot(), envelope))
+        if self._closing:
+            supervisor.cancel_all()
+            woke = supervisor.apply() or woke
+            if follower.active:
+                follower.stop()
+                self._note(self._brake("shutdown"))
+        return woke
+
+    def _note(self, event: PlanStarted | None) -> None:
+        if event is not None:
+            self._emit(event)
+
+    def _brake(self, why: str) -> PlanStarted:
+        plan = self.envelope.brake()
+        return PlanStarted(self.clock.tick, Cause.BRAKE, plan.kind, None, None, 1.0, plan.target, why)
+
+    def _finite(self) -> bool:
+        d = self.data
+        return bool(np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()) and not d.warning[
+            mujoco.mjtWarning.mjWARN_BADQACC
+        ].number
+
+    def _after_batch(self) -> None:
+        d = self.data
+        if not self._finite():
+            self._diverged()
+            return
+        tick = self.clock.tick
+        publish = self.joint_states.due(tick)
+        if publish:
+            self.joint_states.publish(self.clock.time)
+        self.supervisor.supervise(publish)
+        self.camera.after_batch(tick, self.clock.dt, d)
+        self.clock.wake_due()
+
+    def _diverged(self) -> None:
+        self.fault = SimulationError(
+            f"the physics diverged at t={self.clock.time:.3f} s (non-finite or bad acceleration); "
+            "the arm stopped stepping"
+        )
+        log.error("%s", self.fault, extra={"sim_time": self.clock.time})
+        self.supervisor.fail(f"simulation error: {self.fault}")
+
+    def _close(self) -> None:
+        self._closing = True
+        if self.fault is not None:
+            error: BaseException = self.fault
+        elif self._crash is not None:
+            error = ArmClosed(f"the stepping task failed: {self._crash!r}")
+        else:
+            error = ArmClosed("the arm closed before this moment came")
+        for kind, payload in self._requests:
+            if kind is RequestKind.GOAL:
+                self.supervisor.submit(payload)
+        self._requests.clear()
+        self.supervisor.reject_pending(error if isinstance(error, Exception) else ArmClosed(str(error)))
+        self.supervisor.fail(f"the arm stopped: {error}")
+        for call in self._calls:
+            call.error = error
+            call.event.set()
+        self._calls.clear()
+        self.clock.close(error)
+        self.joint_states.topic.close()
+        self.camera.close()
+        self._running = False
+        self._stopped.set()
+
+    # -- reading MjData ----------------------------------------------------------------------
+
+    def _measured(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        d, s = self.data, self.scene
+        return tuple(d.qpos[s.qpos].tolist()), tuple(d.qvel[s.dof].tolist())

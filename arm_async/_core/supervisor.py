@@ -1,0 +1,297 @@
+"""The goal supervisor: accepting, running and ending safe_move goals.
+
+It owns the goal state machine (``arm_async.goals``): a goal request is planned at the next tick
+boundary and either rejected (``GoalRejected``: it cannot be planned, or the arm moves too fast
+toward a bound of its zone) or accepted and EXECUTING at once, preempting the goal before it.
+Between batches it publishes feedback and decides how the executing goal ends. It plans nothing
+itself: every plan comes from the motion envelope.
+"""
+
+from __future__ import annotations
+
+import enum
+import logging
+from collections import deque
+from collections.abc import Callable
+
+import anyio
+
+from trajectories import TrajectoryError
+
+from ..errors import GoalRejected
+from ..events import Cause, GoalChanged, PlanStarted
+from ..goals import Feedback, GoalHandle, GoalStatus, MoveResult
+from ..params import ParamSet
+from .clock import SimClock
+from .envelope import Envelope
+
+__all__ = ("LESSON_TOLERANCE", "GoalRequest", "Supervisor")
+
+log = logging.getLogger("arm_async.arm_mover")
+
+#: The lesson's ``at_goal`` tolerance [rad], for ``MoveResult.lesson_time_elapsed``.
+LESSON_TOLERANCE = 0.05
+
+Measure = Callable[[], tuple[tuple[float, ...], tuple[float, ...]]]
+Emit = Callable[[PlanStarted | GoalChanged], None]
+
+
+class GoalRequest:
+    """A validated, clamped goal on its way to the stepping task (not yet accepted)."""
+
+    __slots__ = ("decided", "error", "handle", "id", "params", "requested", "speed", "target", "clamped", "withdrawn")
+
+    def __init__(
+        self,
+        goal_id: int,
+        requested: tuple[float, ...],
+        target: tuple[float, ...],
+        clamped: tuple[bool, ...],
+        speed: float,
+        params: ParamSet,
+    ) -> None:
+        self.id = goal_id
+        self.requested = requested
+        self.target = target
+        self.clamped = clamped
+        self.speed = speed
+        self.params = params
+        self.decided = anyio.Event()
+        self.handle: GoalHandle | None = None
+        self.error: Exception | None = None
+        self.withdrawn = False
+        """Set by the sender when it stopped waiting before the decision: never start it."""
+
+
+class Phase(enum.Enum):
+    """What the active goal's reference is doing."""
+
+    MOVING = "moving"
+    BRAKING = "braking"
+
+
+class _Active:
+    __slots__ = ("announced", "end_tick", "handle", "lesson_elapsed", "phase", "progress")
+
+    def __init__(self, handle: GoalHandle, end_tick: int) -> None:
+        self.announced = False
+        self.handle = handle
+        self.end_tick = end_tick
+        self.phase = Phase.MOVING
+        self.progress = 0.0
+        self.lesson_elapsed: float | None = None
+
+
+class Supervisor:
+    """Goals of one arm; driven by the stepping task between batches."""
+
+    def __init__(self, clock: SimClock, envelope: Envelope, measure: Measure, emit: Emit) -> None:
+        self._clock = clock
+        self._envelope = envelope
+        self._measure = measure
+        self._emit = emit
+        self._pending: deque[GoalRequest] = deque()
+        self._active: _Active | None = None
+
+    # -- from other tasks ------------------------------------------------------------------------
+
+    def submit(self, request: GoalRequest) -> None:
+        """Queue ``request``; it is decided at the next tick boundary."""
+        self._pending.append(request)
+
+    # -- from the stepping task ------------------------------------------------------------------
+
+    @property
+    def active(self) -> GoalHandle | None:
+        """The goal executing or canceling, if any."""
+        return None if self._active is None else self._active.handle
+
+    @property
+    def busy(self) -> bool:
+        """Whether a request waits or a goal is active."""
+        return bool(self._pending) or self._active is not None
+
+    @property
+    def next_tick(self) -> int | None:
+        """The tick a batch must stop at for the active goal (its plan's end), or None."""
+        active = self._active
+        if active is None:
+            return None
+        return max(active.end_tick, self._clock.tick + 1)
+
+    def apply(self) -> bool:
+        """Decide queued requests and start the brake of a goal canceled since the last tick.
+
+        Returns whether any waiting task was woken.
+        """
+        woke = False
+        while self._pending:
+            request = self._pending.popleft()
+            if not request.withdrawn:
+                self._decide(request)
+                woke = True
+        active = self._active
+        if active is not None and active.handle.status is GoalStatus.CANCELING and active.phase is Phase.MOVING:
+            self._brake(active, "canceled")
+        return woke
+
+    def _announce_cancel(self, active: _Active) -> None:
+        """Tell observers, once, that the goal turned CANCELING (its owner did it at once)."""
+        if not active.announced:
+            active.announced = True
+            self._emit(GoalChanged(self._clock.tick, active.handle.id, GoalStatus.CANCELING, "cancel requested"))
+
+    def _decide(self, request: GoalRequest) -> None:
+        ps, clock = request.params, self._clock
+        try:
+            motion = self._envelope.plan_goal(request.target, ps.limits, ps.zone, request.speed)
+        except TrajectoryError as exc:
+            request.error = GoalRejected(f"goal #{request.id} to {request.target} cannot be planned: {exc}")
+        else:
+            if motion.plan.leaves_zone:
+                request.error = GoalRejected(
+                    f"goal #{request.id}: the arm is moving too fast toward a bound of this goal's safe "
+                    "zone to stop inside it; retry once it has slowed down (the current motion goes on)"
+                )
+        if request.error is not None:
+            log.warning("%s", request.error, extra={"sim_time": clock.time})
+            request.decided.set()
+            return
+        handle = GoalHandle(
+            request.id, request.requested, request.target, request.clamped, request.speed, ps,
+            clock.time, motion.plan.duration,
+        )
+        if self._active is not None:
+            self.preempt(f"preempted by goal #{request.id}")
+        plan = self._envelope.start(motion)
+        self._emit(PlanStarted(clock.tick, Cause.GOAL, plan.kind, request.id, ps, request.speed, plan.target))
+        self._active = _Active(handle, clock.tick + self._envelope.stepper.ticks_remaining)
+        handle._transition(GoalStatus.EXECUTING)
+        self._emit(GoalChanged(clock.tick, handle.id, GoalStatus.EXECUTING, "accepted"))
+        request.handle = handle
+        request.decided.set()
+
+    def _brake(self, active: _Active, why: str) -> None:
+        if active.handle.status is GoalStatus.CANCELING:
+            self._announce_cancel(active)
+        stepper = self._envelope.stepper
+        duration = active.handle.planned_duration
+        active.progress = 1.0 if duration <= 0 else min(max(1.0 - stepper.remaining / duration, 0.0), 1.0)
+        plan = self._envelope.brake()
+        active.phase = Phase.BRAKING
+        active.end_tick = self._clock.tick + stepper.ticks_remaining
+        self._emit(PlanStarted(self._clock.tick, Cause.BRAKE, plan.kind, active.handle.id, None, 1.0, plan.target, why))
+
+    def preempt(self, message: str) -> None:
+        """End the active goal because something else takes over the arm: PREEMPTED, or
+        CANCELED when a cancel had been requested (that is what its owner asked for)."""
+        active = self._active
+        if active is None:
+            return
+        if active.handle.status is GoalStatus.CANCELING:
+            self._end(GoalStatus.CANCELED, f"canceled; {message} before it stopped")
+        else:
+            self._end(GoalStatus.PREEMPTED, message)
+
+    def supervise(self, publish: bool) -> bool:
+        """Publish feedback (when ``publish``) and end the active goal if its time has come.
+
+        Returns whether a waiting task was woken (the goal ended).
+        """
+        active = self._active
+        if active is None:
+            return False
+        handle, ps, clock = active.handle, active.handle.params, self._clock
+        assert isinstance(ps, ParamSet)
+        q, qd = self._measure()
+        desired = self._envelope.state.position
+        error = max(abs(a - b) for a, b in zip(q, desired))
+        status = handle.status
+        if publish:
+            if active.lesson_elapsed is None and all(
+                abs(a - b) <= LESSON_TOLERANCE for a, b in zip(q, handle.target)
+            ):
+                active.lesson_elapsed = clock.time - handle.accepted_at
+            remaining = self._envelope.stepper.remaining
+            if active.phase is Phase.MOVING:
+                duration = handle.planned_duration
+                progress = 1.0 if duration <= 0 else min(max(1.0 - remaining / duration, 0.0), 1.0)
+            else:
+                progress = active.progress
+            handle._feedback.publish(Feedback(clock.time, status, q, qd, desired, error, progress, remaining))
+        still = all(abs(v) <= ps.stopped_velocity for v in qd)
+        late = clock.tick - active.end_tick
+        if status is GoalStatus.EXECUTING:
+            if late < 0:
+                if error > ps.path_tolerance:
+                    joint = max(range(len(q)), key=lambda i: abs(q[i] - desired[i]))
+                    self.abort(
+                        f"tracking error {error:.4f} rad on joint {joint + 1} exceeds path_tolerance "
+                        f"{ps.path_tolerance:g} rad: the arm is obstructed"
+                    )
+                    return True
+                return False
+            if all(abs(a - b) <= ps.goal_tolerance for a, b in zip(q, handle.target)) and still:
+                self._end(GoalStatus.SUCCEEDED, "reached the target")
+                return True
+            if late * clock.dt > ps.goal_time_tolerance:
+                self.abort(
+                    f"not within goal_tolerance {ps.goal_tolerance:g} rad of {handle.target} "
+                    f"{ps.goal_time_tolerance:g} s after the planned end (at {q})"
+                )
+                return True
+        elif active.phase is Phase.BRAKING and late >= 0 and (still or late * clock.dt > ps.goal_time_tolerance):
+            self._end(GoalStatus.CANCELED, f"canceled; braked to a stop at {q}")
+            return True
+        return False
+
+    def abort(self, message: str) -> None:
+        """Brake and end the active goal ABORTED (obstructed, late)."""
+        active = self._active
+        if active is None:
+            return
+        if active.phase is Phase.MOVING:
+            self._brake(active, "abort")
+        self._end(GoalStatus.ABORTED, message)
+
+    def fail(self, message: str) -> None:
+        """End the active goal ABORTED without braking (the physics is gone)."""
+        if self._active is not None:
+            self._end(GoalStatus.ABORTED, message)
+
+    def cancel_all(self) -> None:
+        """Cancel the active goal (the arm is closing)."""
+        if self._active is not None:
+            self._active.handle.cancel()
+
+    def reject_pending(self, error: Exception) -> bool:
+        """Decide every queued request as ``error`` (the arm is closing or failed)."""
+        woke = bool(self._pending)
+        while self._pending:
+            request = self._pending.popleft()
+            request.error = error
+            request.decided.set()
+        return woke
+
+    def _end(self, status: GoalStatus, message: str) -> None:
+        active, self._active = self._active, None
+        assert active is not None
+        if active.handle.status is GoalStatus.CANCELING:
+            self._announce_cancel(active)
+        handle, clock = active.handle, self._clock
+        q, _ = self._measure()
+        result = MoveResult(
+            goal_id=handle.id,
+            status=status,
+            requested=handle.requested,
+            target=handle.target,
+            clamped=handle.clamped,
+            position=q,
+            time_elapsed=clock.time - handle.accepted_at,
+            planned_duration=handle.planned_duration,
+            message=message,
+            lesson_time_elapsed=active.lesson_elapsed,
+        )
+        log.debug("goal #%d %s: %s", handle.id, status.name, message, extra={"sim_time": clock.time})
+        handle._finish(result)
+        self._emit(GoalChanged(clock.tick, handle.id, status, message))

@@ -1,0 +1,92 @@
+"""What the stepping task tells observers: each control tick, and each change of motion.
+
+An observer (``Arm.add_observer``) sees the arm the way an outside oracle would: the reference the
+servos are commanded with and the measured joints on every tick, and, at tick boundaries, the
+public facts that decide what the reference may do: which plan started, for which goal or command,
+under which parameter snapshot. ``arm_async.testing.SafetyMonitor`` is one; a recorder or a live
+view is another. Observers run inside the stepping task: they must be quick and must not await.
+An exception raised by an observer stops the arm and ends its ``open_arm`` block with it.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
+
+from trajectories import PlanKind, State
+
+if TYPE_CHECKING:
+    from .goals import GoalStatus
+    from .params import ParamSet
+
+__all__ = ("Cause", "GoalChanged", "Observer", "PlanStarted")
+
+
+class Cause(enum.Enum):
+    """Why a plan started."""
+
+    GOAL = "goal"
+    """A safe_move goal was accepted (it obeys the goal's parameter snapshot and speed)."""
+    COMMAND = "command"
+    """A joint command sample (it obeys the parameters live at that tick)."""
+    STREAM_END = "stream end"
+    """The command stream stopped: come to rest on its last sample (live parameters)."""
+    BRAKE = "brake"
+    """Cancel, abort, shutdown or a failed command: brake within what is in force."""
+
+
+@dataclass(frozen=True, slots=True)
+class PlanStarted:
+    """A new plan replaces the reference's plan; its first sample is the next tick's.
+
+    Attributes:
+        tick: The last tick stepped under the old plan (the new plan starts from its state).
+        cause: Why.
+        kind: What the plan does.
+        goal_id: The goal it serves (GOAL, and BRAKE of a goal), else None.
+        params: The parameter snapshot it was planned with (None for BRAKE).
+        speed: Fraction of the kinematic limits (GOAL); 1 otherwise.
+        target: Where it ends [rad] (where a pass goes through, for a moving command).
+        message: Why a brake started (cancel, abort, shutdown, ...), else "".
+    """
+
+    tick: int
+    cause: Cause
+    kind: PlanKind
+    goal_id: int | None
+    params: ParamSet | None
+    speed: float
+    target: tuple[float, ...]
+    message: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class GoalChanged:
+    """A goal changed status at a tick boundary (accepted goals start EXECUTING at once)."""
+
+    tick: int
+    goal_id: int
+    status: GoalStatus
+    message: str
+
+
+class Observer(Protocol):
+    """What ``Arm.add_observer`` takes. All three are called from the stepping task."""
+
+    def on_attach(self, tick: int, reference: State, params: ParamSet) -> None:
+        """Once, when attached: the current tick, reference and live parameters."""
+
+    def on_event(self, event: PlanStarted | GoalChanged) -> None:
+        """At a tick boundary, for each change of plan or of goal status."""
+
+    def on_tick(
+        self,
+        tick: int,
+        reference: tuple[list[float], list[float], list[float]],
+        position: list[float],
+        velocity: list[float],
+    ) -> None:
+        """After each control tick: the reference commanded for it (position [rad], velocity
+        [rad/s], acceleration [rad/s²]) and the measured joint position and velocity after
+        ``mj_step``."""

@@ -1,0 +1,267 @@
+"""The stateful fuzzer: random interleavings of everything a user can do to an arm, on both
+backends, with the independent safety monitor checking every control tick.
+
+The rules write a script; teardown runs it on one fast-mode arm (so each example is
+deterministic and shrinks) and checks the invariants during and after it. ``pytest -m soak`` (or
+``HYPOTHESIS_PROFILE=soak``) runs 2,000 examples per backend instead of 50.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import threading
+
+import anyio
+import pytest
+from hypothesis import settings
+from hypothesis import strategies as st
+from hypothesis.stateful import RuleBasedStateMachine, initialize, rule, run_state_machine_as_test
+
+from arm_async import (
+    ArmClosed,
+    CameraConfig,
+    GoalRejected,
+    GoalStatus,
+    InvalidCommand,
+    MoveError,
+    ParameterError,
+    open_arm,
+)
+from arm_async.events import GoalChanged
+from arm_async.testing import SafetyMonitor
+from trajectories import MAX_POSITION
+
+SOAK = os.environ.get("HYPOTHESIS_PROFILE") == "soak"
+EXAMPLES = 2000 if SOAK else 50
+
+A, E, C = GoalStatus.ACCEPTED, GoalStatus.EXECUTING, GoalStatus.CANCELING
+ROS2 = {
+    (A, E), (A, C), (E, C), (E, GoalStatus.SUCCEEDED), (E, GoalStatus.ABORTED), (E, GoalStatus.PREEMPTED),
+    (C, GoalStatus.SUCCEEDED), (C, GoalStatus.ABORTED), (C, GoalStatus.CANCELED), (C, GoalStatus.PREEMPTED),
+}
+
+offsets = st.floats(-1.0, 3.0)
+BAD = [math.nan, math.inf, -math.inf, 1e300, 1000.5, "1", None, True, [1.0]]
+
+
+class Transitions:
+    """Records each goal's announced statuses; checks them against ROS 2's state machine."""
+
+    def __init__(self) -> None:
+        self.seen: dict[int, list[GoalStatus]] = {}
+
+    def on_attach(self, tick, reference, params) -> None:
+        pass
+
+    def on_event(self, event) -> None:
+        if isinstance(event, GoalChanged):
+            statuses = self.seen.setdefault(event.goal_id, [A])
+            assert (statuses[-1], event.status) in ROS2, (event.goal_id, statuses, event.status)
+            statuses.append(event.status)
+
+    def on_tick(self, *args) -> None:
+        pass
+
+
+class ArmMachine(RuleBasedStateMachine):
+    backend = "asyncio"
+
+    @initialize(base=st.sampled_from([0.0, 0.0, 997.5, -997.5]), camera=st.booleans())
+    def start(self, base: float, camera: bool) -> None:
+        self.base = base  # near ±1000 rad for some examples
+        self.camera = camera
+        self.ops: list[tuple] = []
+
+    def at(self, offset: float) -> float:
+        return min(max(self.base + offset, -MAX_POSITION), MAX_POSITION)
+
+    @rule(j1=offsets, j2=offsets, speed=st.sampled_from([1.0, 0.5, 0.1, 0.02]), clamp=st.booleans(),
+          watch=st.booleans())
+    def goal(self, j1: float, j2: float, speed: float, clamp: bool, watch: bool) -> None:
+        self.ops.append(("goal", self.at(j1), self.at(j2), speed, clamp, watch))
+
+    @rule(index=st.integers(0, 50), twice=st.booleans())
+    def cancel(self, index: int, twice: bool) -> None:
+        self.ops.append(("cancel", index, twice))
+
+    @rule(seconds=st.floats(0.001, 1.5))
+    def run(self, seconds: float) -> None:
+        self.ops.append(("run", seconds))
+
+    @rule(j1=offsets, j2=offsets, samples=st.integers(1, 6), period=st.sampled_from([0.0, 0.01, 0.1, 0.3]))
+    def command(self, j1: float, j2: float, samples: int, period: float) -> None:
+        self.ops.append(("command", self.at(j1), self.at(j2), samples, period))
+
+    @rule(lo1=offsets, w1=st.floats(0.0, 3.0), lo2=offsets, w2=st.floats(0.0, 3.0),
+          vmax=st.floats(0.01, 1.0), amax=st.floats(0.01, 100.0), jmax=st.floats(0.01, 10000.0),
+          goal_tolerance=st.floats(1e-4, 1.0), stopped=st.floats(1e-4, 1.0),
+          path_tolerance=st.floats(1e-3, 10.0), goal_time=st.floats(0.0, 60.0))
+    def params(self, lo1, w1, lo2, w2, vmax, amax, jmax, goal_tolerance, stopped, path_tolerance, goal_time) -> None:
+        values = {
+            "min_joint_1_angle": self.at(lo1), "max_joint_1_angle": self.at(lo1 + w1),
+            "min_joint_2_angle": self.at(lo2), "max_joint_2_angle": self.at(lo2 + w2),
+            "max_velocity": vmax, "max_acceleration": amax, "max_jerk": jmax,
+            "goal_tolerance": goal_tolerance, "stopped_velocity": stopped,
+            "path_tolerance": path_tolerance, "goal_time_tolerance": goal_time,
+        }
+        self.ops.append(("params", values))
+
+    @rule(bad=st.sampled_from(BAD), command=st.booleans())
+    def bad_request(self, bad: object, command: bool) -> None:
+        self.ops.append(("bad", bad, command))
+
+    @rule(j1=offsets, j2=offsets, after=st.floats(0.0, 0.5), sim_scope=st.booleans())
+    def cancelled_awaiting_task(self, j1: float, j2: float, after: float, sim_scope: bool) -> None:
+        self.ops.append(("awaiting", self.at(j1), self.at(j2), after, sim_scope))
+
+    @rule(after=st.floats(0.0, 2.0))
+    def close(self, after: float) -> None:
+        self.ops.append(("close", after))
+
+    def teardown(self) -> None:
+        threads = threading.active_count()
+        anyio.run(self.execute, backend=self.backend)
+        assert threading.active_count() == threads
+
+    async def execute(self) -> None:
+        handles, feedback = [], []
+        transitions = Transitions()
+        camera = CameraConfig(width=16, height=16) if self.camera else False
+        start = (self.at(0.0), self.at(0.0))
+        async with anyio.create_task_group() as tasks:
+            async with open_arm(camera=camera, start=start) as arm:
+                monitor = SafetyMonitor.attach(arm, record=False)  # raises from the stepping task
+                arm.add_observer(transitions)
+                frames = arm.frames() if self.camera else None  # keep the camera rendering
+                for op in self.ops:
+                    try:
+                        await self.apply(arm, op, tasks, handles, feedback)
+                    except ArmClosed:
+                        assert arm._core.closed  # a close op ended the arm: the script ends too
+                        break
+                    assert arm.fault is None
+                try:
+                    await arm.sleep(0.5)
+                except ArmClosed:
+                    assert arm._core.closed
+            if frames is not None:
+                frames.close()
+            assert monitor.ticks == round(arm.time / arm.dt)  # it checked every tick
+        # Every goal reached exactly one terminal status, with a result that says so, through
+        # transitions ROS 2 allows.
+        for handle in handles:
+            assert handle.done and handle.status.terminal and handle.result.status is handle.status
+            assert transitions.seen[handle.id][-1] is handle.status
+        assert all(sub.closed for sub in feedback)
+        core = arm._core
+        assert not core._running and core.fault is None
+        assert core.envelope.stepper.done  # braked to a stop before the physics stopped
+
+    async def apply(self, arm, op, tasks, handles, feedback) -> None:
+        kind, args = op[0], op[1:]
+        if kind == "goal":
+            j1, j2, speed, clamp, watch = args
+            try:
+                handle = await arm.start_move(j1, j2, speed=speed, clamp=clamp)
+            except GoalRejected:
+                return  # out of the zone with clamp=False, too long, or too fast toward a bound
+            handles.append(handle)
+            if watch:
+                sub = handle.feedback()
+                feedback.append(sub)
+                tasks.start_soon(_drain, sub)
+        elif kind == "cancel" and handles:
+            index, twice = args
+            handle = handles[index % len(handles)]
+            was = handle.status
+            assert handle.cancel() is (was in (A, E))
+            if twice:
+                assert handle.cancel() is False
+        elif kind == "run":
+            await arm.sleep(args[0])
+        elif kind == "command":
+            j1, j2, samples, period = args
+            p1 = arm.joint_state.position[0]
+            for k in range(samples):
+                try:
+                    arm.command(p1 + (j1 - p1) * (k + 1) / samples, j2)
+                except InvalidCommand as exc:
+                    assert "longer than the longest plan" in str(exc) or "could not be followed" in str(exc)
+                    return
+                if period:
+                    await arm.sleep(period)
+        elif kind == "params":
+            before = dict(arm.params)
+            try:
+                arm.params.update(args[0])
+            except ParameterError:
+                assert dict(arm.params) == before  # all or nothing
+        elif kind == "bad":
+            bad, command = args
+            params, active = dict(arm.params), arm._core.supervisor.active
+            if command:
+                with pytest.raises(InvalidCommand):
+                    arm.command(bad, 0.0)
+            else:
+                with pytest.raises(GoalRejected):
+                    await arm.start_move(bad, 0.0)
+            assert dict(arm.params) == params and arm._core.supervisor.active is active
+        elif kind == "awaiting":
+            tasks.start_soon(_cancelled_move, arm, *args)
+        elif kind == "close":
+            async def close_later(after: float) -> None:
+                try:
+                    await arm.sleep(after)
+                except ArmClosed:
+                    return  # an earlier close came first
+                await arm.aclose()
+
+            tasks.start_soon(close_later, args[0])
+
+
+async def _drain(sub) -> None:
+    async for _ in sub:
+        pass
+
+
+async def _cancelled_move(arm, j1: float, j2: float, after: float, sim_scope: bool) -> None:
+    async def move() -> None:
+        try:
+            await arm.safe_move(j1, j2)
+        except (MoveError, ArmClosed, GoalRejected):
+            pass  # any outcome will do: the invariants are what matter
+
+    if sim_scope:
+        with arm.move_on_after(after):
+            await move()
+        return
+    with anyio.CancelScope() as scope:
+        async with anyio.create_task_group() as tg:
+            async def stop_later() -> None:
+                try:
+                    await arm.sleep(after)
+                except ArmClosed:
+                    return
+                scope.cancel()
+
+            tg.start_soon(stop_later)
+            await move()
+            tg.cancel_scope.cancel()
+
+
+class TrioMachine(ArmMachine):
+    backend = "trio"
+
+
+_settings = settings(max_examples=EXAMPLES, stateful_step_count=20, deadline=None)
+ArmMachine.TestCase.settings = _settings
+TrioMachine.TestCase.settings = _settings
+TestFuzzAsyncio = ArmMachine.TestCase
+TestFuzzTrio = TrioMachine.TestCase
+
+
+@pytest.mark.soak
+@pytest.mark.parametrize("machine", [ArmMachine, TrioMachine], ids=["asyncio", "trio"])
+def test_fuzz_soak(machine) -> None:
+    run_state_machine_as_test(machine, settings=settings(_settings, max_examples=2000))

@@ -1,0 +1,144 @@
+"""Safety regressions: brakes within the envelope, commands that cannot kill the arm.
+
+Each test here failed on the code before the envelope existed (the defects of the issue "Safety
+that is proven, not assumed"). Every arm carries the independent ``SafetyMonitor``; the tests also
+recompute what they assert from the recorded motion, never from the core's own fields.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from arm_async import GoalStatus, InvalidCommand, PlanningError
+from arm_async.events import Cause
+from arm_async.testing import sim_arm
+
+pytestmark = pytest.mark.anyio
+
+
+def commanded(arm) -> np.ndarray:
+    """Every tick's commanded (t, p1, p2, v1, v2, a1, a2), from the monitor's record."""
+    return np.array(arm.monitor.commanded)
+
+
+async def cruise_then_lower_the_limits(arm, a: float, j: float) -> None:
+    """Cruise toward (3, 0) at 1 rad/s, then lower the limits and the zone under the moving arm and
+    send a goal inside the new zone (the issue's scenario)."""
+    await arm.start_move(3.0, 0.0)
+    await arm.sleep(2.0)  # joint_1 near 1.65 rad, at 1 rad/s
+    arm.params.update(max_velocity=0.5, max_acceleration=a, max_jerk=j, max_joint_1_angle=2.2)
+
+
+@pytest.mark.parametrize("a,j", [(0.5, 10.0), (0.05, 0.05)])
+async def test_a_cancel_after_lowering_the_limits_brakes_inside_the_zone(a: float, j: float) -> None:
+    async with sim_arm() as arm:
+        await cruise_then_lower_the_limits(arm, a, j)
+        handle = await arm.start_move(2.1, 0.0)
+        await arm.sleep(0.1)
+        assert handle.cancel()
+        result = await handle.wait()
+        await arm.sleep(1.0)
+        assert result.status is GoalStatus.CANCELED
+        ref = commanded(arm)
+        assert ref[:, 1].max() <= 2.2 + 1e-9  # never past the zone the motion was allowed
+        assert np.abs(ref[:, 3]).max() <= 1.0 + 1e-9  # never faster than the old limit
+        assert abs(arm.joint_state.velocity[0]) <= 0.01
+
+
+async def test_leaving_open_arm_after_lowering_the_limits_brakes_inside_the_zone() -> None:
+    async with sim_arm() as arm:
+        await cruise_then_lower_the_limits(arm, 0.05, 0.05)
+        await arm.start_move(2.1, 0.0)
+        await arm.sleep(0.1)
+    ref = commanded(arm)
+    assert ref[:, 1].max() <= 2.2 + 1e-9
+    assert abs(ref[-1, 3]) == 0.0 and arm.joint_state.velocity[0] == pytest.approx(0.0, abs=0.01)
+
+
+async def test_an_abort_after_lowering_the_limits_brakes_inside_the_zone() -> None:
+    async with sim_arm() as arm:
+        await cruise_then_lower_the_limits(arm, 0.05, 0.05)
+        arm.params["path_tolerance"] = 0.01
+        handle = await arm.start_move(2.1, 0.0)
+
+        def hold_back(model, data, torque: float = -40.0) -> None:  # more than the 30 N·m servo
+            data.qfrc_applied[0] = torque
+
+        await arm.call_in_sim(hold_back)
+        result = await handle.wait()
+        await arm.call_in_sim(lambda m, d: hold_back(m, d, 0.0))
+        await arm.sleep(2.0)
+        assert result.status is GoalStatus.ABORTED and "path_tolerance" in result.message
+        assert commanded(arm)[:, 1].max() <= 2.2 + 1e-9
+
+
+async def test_commands_at_the_bound_never_end_the_arm() -> None:
+    async with sim_arm(start=(999.5, 0.0)) as arm:
+        arm.command(999.99, 0.0)
+        await arm.sleep(0.1)
+        arm.command(1000.0, 0.0)  # the stream would aim past +1000
+        await arm.sleep(0.1)
+        arm.command(1000.0, 0.0)
+        await arm.sleep(2.0)
+        assert arm.statistics().command_errors == 0
+        # A fast stream straight at the bound stops at it instead of passing through.
+        for k in range(20):
+            arm.command(999.4 + 0.03 * k, 0.0)
+            await arm.sleep(0.1)
+        await arm.sleep(3.0)
+        ref = commanded(arm)
+        assert ref[:, 1].max() <= 1000.0
+        assert arm.joint_state.position[0] == pytest.approx(999.97, abs=1e-3)
+        arm.params.update(min_joint_1_angle=990.0, max_joint_1_angle=1000.0)
+        assert (await arm.safe_move(999.0, 0.0)).succeeded  # the arm is alive and controllable
+
+
+async def test_a_command_that_cannot_be_followed_is_rejected_at_call_time_changing_nothing() -> None:
+    async with sim_arm() as arm:
+        arm.command(0.3, 0.3)
+        await arm.sleep(0.2)
+        arm.params["max_velocity"] = 0.01  # 2000 rad at 0.01 rad/s: far past the longest plan
+        with pytest.raises(InvalidCommand, match="longer than the longest plan"):
+            arm.command(-999.0, 0.0)
+        await arm.sleep(3.0)
+        assert arm.joint_state.position == pytest.approx((0.3, 0.3), abs=0.002)
+
+
+async def test_a_planning_failure_on_the_command_path_brakes_and_is_raised_by_the_next_command(monkeypatch) -> None:
+    from arm_async._core.envelope import Envelope
+
+    async with sim_arm() as arm:
+        arm.command(2.0, 2.0)
+        await arm.sleep(1.0)  # moving
+        real = Envelope.plan_command
+
+        def failing(self, aim, velocity, limits):
+            raise PlanningError("simulated ruckig failure")
+
+        monkeypatch.setattr(Envelope, "plan_command", failing)
+        arm.command(0.5, 0.5)
+        await arm.sleep(1.5)
+        monkeypatch.setattr(Envelope, "plan_command", real)
+        assert arm.statistics().command_errors == 1
+        assert arm.joint_state.velocity == pytest.approx((0.0, 0.0), abs=0.01)  # it braked
+        brakes = [e for e in arm.monitor.plans if e.cause is Cause.BRAKE]
+        assert brakes and brakes[-1].message == "command failed"
+        with pytest.raises(InvalidCommand, match="could not be followed .*simulated ruckig failure.*braked"):
+            arm.command(0.5, 0.5)
+        arm.command(0.5, 0.5)  # raised once: the arm takes commands again
+        await arm.sleep(3.0)
+        assert arm.joint_state.position == pytest.approx((0.5, 0.5), abs=0.002)
+
+
+async def test_two_commands_in_one_tick_count_as_one_sample_of_the_stream() -> None:
+    async with sim_arm() as arm:
+        arm.command(0.0, 0.0)
+        await arm.sleep(0.1)
+        arm.command(0.02, 0.0)
+        arm.command(0.05, 0.0)  # same tick: replaces the sample above
+        await arm.sleep(0.001)
+        passes = [e for e in arm.monitor.plans if e.cause is Cause.COMMAND]
+        assert passes[-1].kind.name == "PASS"  # still one stream: it passes through
+        # at the stream's velocity (0.05 rad in 0.1 s), aiming one period ahead.
+        assert passes[-1].target == pytest.approx((0.1, 0.0))

@@ -5,8 +5,9 @@ subscriber's queue is full, drops that subscriber's oldest item. A stalled subsc
 never slows the physics, and holds at most ``queue_size`` items.
 
 A ``Subscription`` may be shared by several receiving tasks, like an anyio memory object stream:
-each item goes to one receiver, in the order they started waiting, and every receiver ends when the
-topic (or the subscription) closes. Nothing here is global: two arms never share state.
+each item goes to one receiver (handed straight to the one waiting longest, if any), and every
+receiver ends when the topic (or the subscription) closes. Nothing here is global: two arms never
+share state.
 """
 
 from __future__ import annotations
@@ -89,6 +90,15 @@ class Topic(Generic[T]):
         self._subs = [ref for ref in self._subs if ref() is not sub and ref() is not None]
 
 
+class _Waiter(Generic[T]):
+    __slots__ = ("event", "has_item", "item")
+
+    def __init__(self) -> None:
+        self.event = anyio.Event()
+        self.has_item = False
+        self.item: T | None = None
+
+
 class Subscription(Generic[T]):
     """An async iterator over a topic's items; ``async with`` (or ``aclose``) unsubscribes.
 
@@ -100,7 +110,7 @@ class Subscription(Generic[T]):
     def __init__(self, topic: Topic[T], queue_size: int) -> None:
         self._topic = topic
         self._queue: deque[T] = deque(maxlen=queue_size)
-        self._waiters: deque[anyio.Event] = deque()
+        self._waiters: deque[_Waiter[T]] = deque()
         self._closed = False
         self.dropped = 0
 
@@ -114,18 +124,24 @@ class Subscription(Generic[T]):
         return self._closed
 
     def _push(self, item: T) -> None:
+        if self._waiters:
+            self._hand(item)
+            return
         q = self._queue
         if len(q) == q.maxlen:
             self.dropped += 1
         q.append(item)
-        if self._waiters:
-            self._waiters.popleft().set()
+
+    def _hand(self, item: T) -> None:
+        waiter = self._waiters.popleft()
+        waiter.item, waiter.has_item = item, True
+        waiter.event.set()
 
     def _end(self) -> None:
         self._closed = True
         waiters, self._waiters = self._waiters, deque()
-        for event in waiters:
-            event.set()
+        for waiter in waiters:
+            waiter.event.set()
 
     def receive_nowait(self) -> T | None:
         """The oldest unread item, or None when there is none."""
@@ -133,22 +149,26 @@ class Subscription(Generic[T]):
 
     async def receive(self) -> T:
         """Wait for the next item; raises ``anyio.EndOfStream`` once the topic has closed."""
-        while not self._queue:
-            if self._closed:
-                raise anyio.EndOfStream
-            event = anyio.Event()
-            self._waiters.append(event)
-            try:
-                await event.wait()
-            except BaseException:
-                if event.is_set():
-                    # Woken for an item but cancelled before taking it: pass the wake-up on.
-                    if self._queue and self._waiters:
-                        self._waiters.popleft().set()
+        if self._queue:
+            return self._queue.popleft()
+        if self._closed:
+            raise anyio.EndOfStream
+        waiter: _Waiter[T] = _Waiter()
+        self._waiters.append(waiter)
+        try:
+            await waiter.event.wait()
+        except BaseException:
+            if waiter.has_item:  # handed an item, then cancelled before taking it: pass it on
+                if self._waiters:
+                    self._hand(waiter.item)  # type: ignore[arg-type]
                 else:
-                    self._waiters.remove(event)
-                raise
-        return self._queue.popleft()
+                    self._queue.appendleft(waiter.item)  # type: ignore[arg-type]
+            elif not waiter.event.is_set():
+                self._waiters.remove(waiter)
+            raise
+        if waiter.has_item:
+            return waiter.item  # type: ignore[return-value]
+        raise anyio.EndOfStream  # woken by the end of the subscription
 
     def __aiter__(self) -> Subscription[T]:
         return self

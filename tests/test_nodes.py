@@ -6,9 +6,11 @@ import logging
 import math
 
 import anyio
+import numpy as np
 import pytest
 
-from arm_async import CameraConfig, GoalStatus, look_away, simple_mover
+from arm_async import CameraConfig, Frame, GoalStatus, look_away, simple_mover
+from arm_async.events import Cause
 from arm_async.testing import sim_arm
 
 pytestmark = pytest.mark.anyio
@@ -76,19 +78,39 @@ async def test_look_away_moves_the_arm_off_the_sky_once(caplog: pytest.LogCaptur
         assert warnings[0].startswith("Camera detecting uniform image. Elapsed time to look at something nicer: 2.2")
 
 
-async def test_look_away_waits_while_the_arm_moves() -> None:
+async def test_look_away_waits_until_the_arm_has_stopped() -> None:
+    """A small move that keeps the sky in view: look_away must wait until the arm is still. When
+    that is is recomputed here from the measured joint states alone."""
     async with sim_arm(camera=SMALL_CAMERA) as arm:
-        arm.command(0.0, 0.05)  # a small move that still looks at the sky
-        started = []
-        async with anyio.create_task_group() as tg:
-            async def watch() -> None:
-                started.append(await look_away(arm, max_moves=1))
+        states = arm.joint_states(queue_size=10_000)
+        arm.command(0.0, 0.05)  # a jerk-limited start: almost no motion for the first ticks
+        results = await look_away(arm, max_moves=1)
+        goal = next(e for e in arm.monitor.plans if e.cause is Cause.GOAL)
+        log = [s for s in iter(states.receive_nowait, None) if s.stamp <= goal.tick * arm.dt]
+        assert any(max(abs(v) for v in s.velocity) > 0.01 for s in log)  # it moved before the goal,
+        last = log[-1]  # and when the goal came it had arrived and stopped
+        assert last.position == pytest.approx((0.0, 0.05), abs=1e-3)
+        assert max(abs(v) for v in last.velocity) <= 1e-3
+        assert results[0].succeeded
+        states.close()
 
-            tg.start_soon(watch)
-            await arm.sleep(0.1)
-            assert not started  # moving: no goal yet
-        result = started[0][0]
-        assert result.succeeded and result.time_elapsed > 1.0
+
+async def test_look_away_ignores_an_image_that_is_not_uniform() -> None:
+    async with sim_arm(camera=SMALL_CAMERA, start=(1.57, 1.57)) as arm:  # looking at the boards
+        with arm.move_on_after(2.0):
+            await look_away(arm, max_moves=1)
+        assert not [e for e in arm.monitor.plans if e.cause is Cause.GOAL]
+
+
+def test_uniform_is_the_lessons_every_byte_equals_the_first() -> None:
+    grey = np.full((4, 4, 3), 178, np.uint8)
+    red = np.zeros((4, 4, 3), np.uint8)
+    red[..., 0] = 255
+    assert Frame(0.0, 0, grey).is_uniform()
+    assert not Frame(0.0, 0, red).is_uniform()  # one colour, but its bytes differ: not uniform
+    almost = grey.copy()
+    almost[3, 3, 2] = 180
+    assert not Frame(0.0, 0, almost).is_uniform() and Frame(0.0, 0, almost).is_uniform(tolerance=2)
 
 
 async def test_look_away_logs_a_preempted_move_and_keeps_watching(caplog: pytest.LogCaptureFixture) -> None:

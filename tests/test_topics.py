@@ -64,3 +64,71 @@ def test_queue_size_is_validated() -> None:
     for bad in (0, -1, 1.5, True, "2"):
         with pytest.raises(ValueError, match="queue_size must be an int >= 1"):
             topic.subscribe(bad)  # type: ignore[arg-type]
+
+
+async def test_several_receivers_share_a_subscription_and_all_end_at_close() -> None:
+    topic: Topic[int] = Topic("t")
+    sub = topic.subscribe(100)
+    got: dict[str, list[int]] = {"a": [], "b": [], "c": []}
+
+    async def receiver(name: str) -> None:
+        async for item in sub:
+            got[name].append(item)
+            await anyio.sleep(0)
+
+    with anyio.fail_after(5):  # a receiver that never ends would hang here: fail instead
+        async with anyio.create_task_group() as tg:
+            for name in got:
+                tg.start_soon(receiver, name)
+            await anyio.wait_all_tasks_blocked()
+            for i in range(30):
+                topic.publish(i)
+                await anyio.sleep(0)
+            await anyio.wait_all_tasks_blocked()
+            topic.close()
+    items = sorted(x for xs in got.values() for x in xs)
+    assert items == list(range(30))  # each item to exactly one receiver
+    assert all(got.values())  # and every receiver got some: they were all woken
+
+
+async def test_closing_a_shared_subscription_ends_every_receiver() -> None:
+    topic: Topic[int] = Topic("t")
+    sub = topic.subscribe(1)
+    ended = []
+
+    async def receiver() -> None:
+        with pytest.raises(anyio.EndOfStream):
+            await sub.receive()
+        ended.append(True)
+
+    with anyio.fail_after(5):
+        async with anyio.create_task_group() as tg:
+            for _ in range(4):
+                tg.start_soon(receiver)
+            await anyio.wait_all_tasks_blocked()
+            sub.close()
+    assert ended == [True] * 4
+
+
+async def test_a_cancelled_receiver_leaves_the_queue_of_waiters() -> None:
+    topic: Topic[int] = Topic("t")
+    sub = topic.subscribe(5)
+    got = []
+    doomed = anyio.CancelScope()
+    async with anyio.create_task_group() as tg:
+        async def first() -> None:
+            with doomed:
+                got.append(("first", await sub.receive()))
+
+        async def second() -> None:
+            got.append(("second", await sub.receive()))
+
+        tg.start_soon(first)
+        await anyio.wait_all_tasks_blocked()
+        tg.start_soon(second)
+        await anyio.wait_all_tasks_blocked()
+        doomed.cancel()  # the longest waiter gives up ...
+        await anyio.wait_all_tasks_blocked()
+        topic.publish(7)  # ... so the item goes to the next one, not into the void
+    assert got == [("second", 7)]
+    assert not sub._waiters

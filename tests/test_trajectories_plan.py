@@ -19,6 +19,7 @@ from trajectories import (
     State,
     plan_brake,
     plan_move,
+    plan_pass,
 )
 
 REL = 1e-9
@@ -254,3 +255,68 @@ def test_never_uses_intermediate_waypoints(monkeypatch: pytest.MonkeyPatch) -> N
     plan_move(State((0.5, 0.5), (1.0, 0.0), (0.0, 0.0)), (0.6, 0.5), JointLimits.uniform(2, 1, 2, 10),
               SafeZone((0.0, 0.0), (1.0, 1.0)))
     assert seen and all(w == [] for w in seen)
+
+
+# -- states beyond the limits (the limits were lowered under a moving arm) --------------------------
+
+
+def feasible_brake_time(v0: float, a0: float, amax: float, jmax: float) -> float:
+    """An upper bound on the time-optimal stop, computed independently of ruckig: first cut the
+    acceleration to 0 at the jerk limit, then stop from the velocity reached with a symmetric
+    jerk-limited profile. The optimal brake can only be faster."""
+    t_cut = abs(a0) / jmax
+    v1 = abs(v0 + a0 * abs(a0) / (2 * jmax))
+    t_stop = v1 / amax + amax / jmax if v1 >= amax * amax / jmax else 2 * (v1 / jmax) ** 0.5
+    return t_cut + t_stop
+
+
+@st.composite
+def beyond(draw: st.DrawFn) -> tuple[State, JointLimits]:
+    """A 1-joint state and limits that do not admit it: faster or harder accelerating."""
+    lim = draw(limits(dofs=1))
+    vmax, amax = lim.max_velocity[0], lim.max_acceleration[0]
+    v0 = draw(st.floats(1.0, 4.0)) * vmax * draw(st.sampled_from([1, -1]))
+    a0 = draw(st.floats(-3.0, 3.0)) * amax
+    state = State((0.0,), (v0,), (a0,))
+    assume(not lim.admits(state))
+    return state, lim
+
+
+@given(case=beyond())
+def test_a_brake_from_beyond_the_limits_stays_within_limits_that_cover_it(case) -> None:
+    start, lim = case
+    plan = plan_brake(start, lim)
+    cover = lim.covering(start)
+    assert cover.max_jerk == lim.max_jerk  # the jerk limit is never widened
+    assert cover.max_acceleration[0] == pytest.approx(max(lim.max_acceleration[0], abs(start.acceleration[0])))
+    samples = dense_samples(plan, 2000)
+    assert_within_limits(samples, cover)
+    end = plan.at(plan.duration)
+    assert end.velocity == (0.0,) and end.acceleration == (0.0,)
+    v0, a0 = start.velocity[0], start.acceleration[0]
+    assert plan.duration <= feasible_brake_time(v0, a0, cover.max_acceleration[0], lim.max_jerk[0]) * (1 + 1e-9) + 1e-9
+
+
+@given(old=limits(dofs=1), fv=st.floats(-1.0, 1.0), fa=st.floats(-1.0, 1.0), target=st.floats(-5.0, 5.0),
+       velocity=st.floats(-1.0, 1.0), cut=st.floats(0.05, 0.9))
+def test_a_pass_from_beyond_the_limits_brakes_within_the_old_limits_then_obeys_the_new(
+    old, fv, fa, target, velocity, cut
+) -> None:
+    start = State((0.0,), (fv * old.max_velocity[0],), (fa * old.max_acceleration[0],))
+    assume(old.admits(start))  # a state the arm can be in under the old limits
+    new = JointLimits(tuple(v * cut for v in old.max_velocity), tuple(a * cut for a in old.max_acceleration),
+                      old.max_jerk)
+    assume(not new.admits(start))  # which the lowered limits do not admit
+    plan = plan_pass(start, (target,), (velocity * new.max_velocity[0],), new, brake_limits=old)
+    assert_within_limits(dense_samples(plan, 2000), old.covering(start).widest(new))
+    end = plan.at(plan.duration)
+    assert end.position == pytest.approx((target,), abs=1e-8) and end.velocity == (0.0,)  # rests: no pass
+
+
+@given(lim=limits(dofs=1), v=st.floats(-5.0, 5.0), a=st.floats(-20.0, 20.0))
+def test_admits_is_the_documented_rule(lim: JointLimits, v: float, a: float) -> None:
+    vmax, amax, jmax = lim.max_velocity[0], lim.max_acceleration[0], lim.max_jerk[0]
+    runout = abs(v + a * abs(a) / (2 * jmax))
+    bound = vmax * (1 - 1e-6) if a * v >= 0 else vmax  # pushing away from zero, or braking
+    expected = abs(v) <= vmax and abs(a) <= amax and (a == 0 or runout <= bound)
+    assert lim.admits(State((0.0,), (v,), (a,))) is expected

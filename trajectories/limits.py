@@ -55,19 +55,22 @@ class JointLimits:
     def admits(self, state: State) -> bool:
         """Whether a motion can start from ``state`` within these limits.
 
-        For every joint: ``|v| <= max_velocity``, ``|a| <= max_acceleration``, and, when the
-        acceleration pushes the velocity further from zero, the velocity reached when that
-        acceleration is cut at the jerk limit, ``|v + a·|a| / (2·max_jerk)|``, stays below
-        ``max_velocity·(1 - 1e-6)``. A state that fails this (the limits were lowered under a
-        moving arm) must first brake within limits that cover it (``covering``).
+        For every joint: ``|v| <= max_velocity``, ``|a| <= max_acceleration``, and the velocity
+        reached when the acceleration is cut to zero at the jerk limit, ``r = v + a·|a| / (2·max_jerk)``,
+        within the velocity limit: ``|r| <= max_velocity·(1 - 1e-6)`` when the acceleration
+        pushes the velocity away from zero (or from rest), ``|r| <= max_velocity`` when it brakes
+        it. A state that fails this (the limits were lowered under a moving arm) must first brake
+        within limits that cover it (``covering``).
         """
         for v0, a0, vmax, amax, jmax in zip(
             state.velocity, state.acceleration, self.max_velocity, self.max_acceleration, self.max_jerk
         ):
             if abs(v0) > vmax or abs(a0) > amax:
                 return False
-            if a0 * v0 > 0.0 and abs(v0 + a0 * abs(a0) / (2 * jmax)) > vmax * (1 - 1e-6):
-                return False
+            if a0 != 0.0:
+                runout = abs(v0 + a0 * abs(a0) / (2 * jmax))
+                if runout > (vmax * (1 - 1e-6) if a0 * v0 >= 0.0 else vmax):
+                    return False
         return True
 
     def covering(self, state: State) -> JointLimits:

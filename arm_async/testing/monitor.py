@@ -76,13 +76,16 @@ def zone_of(params: ParamSet, n: int) -> tuple[tuple[float, ...], tuple[float, .
 
 def admits(state: State, limits: Limits, band: float = 0.0) -> bool:
     """The README's rule: a motion can start from ``state`` within ``limits`` when every joint has
-    |v| <= v_max, |a| <= a_max and, when a pushes v away from zero, |v + a·|a|/(2 j_max)| below
-    v_max·(1 - 1e-6). ``band`` makes the test stricter by that relative amount."""
+    |v| <= v_max, |a| <= a_max, and the run-out r = v + a·|a|/(2 j_max) within v_max·(1 - 1e-6)
+    when a pushes v away from zero (or from rest), within v_max when it brakes it. ``band`` makes
+    the test stricter by that relative amount."""
     for v, a, vmax, amax, jmax in zip(state.velocity, state.acceleration, *limits):
         if abs(v) > vmax * (1 - band) or abs(a) > amax * (1 - band):
             return False
-        if a * v > 0.0 and abs(v + a * abs(a) / (2 * jmax)) > vmax * (1 - 1e-6 - band):
-            return False
+        if a != 0.0:
+            runout = abs(v + a * abs(a) / (2 * jmax))
+            if runout > vmax * ((1 - 1e-6) if a * v >= 0.0 else 1.0) * (1 - band):
+                return False
     return True
 
 

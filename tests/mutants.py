@@ -1,0 +1,269 @@
+"""Mutation check: every named, deliberately broken version of arm_async must fail its tests.
+
+Not part of the default run (pytest does not collect it). Run it from the repository root:
+
+    python tests/mutants.py            # every mutant
+    python tests/mutants.py clamp-off  # some, by name
+
+For each mutant the tree is copied to a temporary folder, one piece of source is replaced by its
+broken version (the script checks that the original text occurs exactly once, so a mutant can
+never silently apply nothing), and the tests that guard that piece run against the copy. A mutant
+is *killed* when those tests fail. The script prints a table and exits 1 if any mutant survives.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import NamedTuple
+
+ROOT = Path(__file__).resolve().parent.parent
+TIMEOUT = 600  # [s] per mutant; a hang counts as killed, and is reported as such
+
+
+class Mutant(NamedTuple):
+    name: str
+    what: str
+    path: str
+    old: str
+    new: str
+    tests: tuple[str, ...]
+
+
+MUTANTS = [
+    Mutant(
+        "brake-with-goal-limits",
+        "a motion obeys its own limits even from a state they do not admit, so brakes use them",
+        "arm_async/_core/envelope.py",
+        "return limits if limits.admits(state) else limits.widest(self.limits)",
+        "return limits",
+        ("tests/test_safety.py",),
+    ),
+    Mutant(
+        "clamp-off",
+        "safe_move does not clamp its target into the safe zone",
+        "arm_async/arm.py",
+        "goal, clamped = zone.clamp(requested)",
+        "goal, clamped = requested, (False,) * len(requested)",
+        ("tests/test_action.py::test_the_lessons_story",),
+    ),
+    Mutant(
+        "cancel-ignored",
+        "GoalHandle.cancel() does nothing",
+        "arm_async/goals.py",
+        "        if self._status in (GoalStatus.ACCEPTED, GoalStatus.EXECUTING):\n"
+        "            self._transition(GoalStatus.CANCELING)\n            return True",
+        "        if False:\n            return True",
+        ("tests/test_lifecycle.py", "tests/test_action.py"),
+    ),
+    Mutant(
+        "extrema-check-skipped",
+        "plan_move never checks the direct plan's position extrema against the zone",
+        "trajectories/plan.py",
+        "    lo, hi = plan.position_extrema()\n    tol = ZONE_TOLERANCE",
+        "    return True\n    lo, hi = plan.position_extrema()\n    tol = ZONE_TOLERANCE",
+        ("tests/test_trajectories_plan.py", "tests/test_trajectories_stepper.py"),
+    ),
+    Mutant(
+        "look-away-still-always",
+        "look_away's 'moving' test always says still",
+        "arm_async/nodes.py",
+        '    """Whether the arm moves: a joint moved more than ``STILL_THRESHOLD`` since ``last_moving``',
+        '    return False\n    """Whether the arm moves: a joint moved more than ``STILL_THRESHOLD`` since ``last_moving``',
+        ("tests/test_nodes.py",),
+    ),
+    Mutant(
+        "look-away-lesson-rule-only",
+        "look_away's 'moving' test without the velocity rule (misses jerk-limited starts)",
+        "arm_async/nodes.py",
+        ") or any(\n        abs(v) > STILL_VELOCITY for v in state.velocity\n    )",
+        ")",
+        ("tests/test_nodes.py",),
+    ),
+    Mutant(
+        "uniform-always",
+        "Frame.is_uniform always says uniform",
+        "arm_async/messages.py",
+        "        data = self.image.reshape(-1)",
+        "        return True\n        data = self.image.reshape(-1)",
+        ("tests/test_nodes.py",),
+    ),
+    Mutant(
+        "uniform-by-pixel",
+        "Frame.is_uniform compares pixels, not bytes (a uniform red counts as uniform)",
+        "arm_async/messages.py",
+        "        data = self.image.reshape(-1)",
+        "        data = self.image.reshape(-1, 3)",
+        ("tests/test_nodes.py",),
+    ),
+    Mutant(
+        "preempt-unmarked",
+        "a new goal takes over without ending the old one",
+        "arm_async/_core/supervisor.py",
+        '            self.preempt(f"preempted by goal #{request.id}")',
+        "            pass",
+        ("tests/test_action.py::test_preemption_is_continuous_and_ends_the_old_goal_when_the_new_starts",),
+    ),
+    Mutant(
+        "feedback-never",
+        "goal feedback is never published",
+        "arm_async/_core/supervisor.py",
+        "            handle._feedback.publish(Feedback(",
+        "            (lambda *a: None)(Feedback(",
+        ("tests/test_action.py::test_feedback_runs_until_the_goal_ends",),
+    ),
+    Mutant(
+        "no-settle",
+        "fast mode steps after one checkpoint instead of waiting for every other task to block",
+        "arm_async/_core/settle.py",
+        '    """``settle()`` for one member: returns once every task but the parked members is blocked."""',
+        '    """``settle()`` for one member."""\n        await anyio.lowlevel.checkpoint()\n        return True',
+        ("tests/test_determinism.py",),
+    ),
+    Mutant(
+        "one-waiter",
+        "a subscription remembers only its newest waiting receiver",
+        "arm_async/topics.py",
+        "        self._waiters.append(waiter)\n        try:",
+        "        self._waiters.clear()\n        self._waiters.append(waiter)\n        try:",
+        ("tests/test_topics.py",),
+    ),
+    Mutant(
+        "sleeper-left-behind",
+        "a cancelled sim-time sleep leaves its entry in the clock",
+        "arm_async/_core/clock.py",
+        "            if not entry.event.is_set():  # cancelled: leave the heap now\n                self._remove(entry)",
+        "            pass",
+        ("tests/test_lifecycle.py",),
+    ),
+    Mutant(
+        "brake-uncovered",
+        "plan_brake brakes within limits that do not cover the state",
+        "trajectories/plan.py",
+        "    lim = limits if limits.admits(start) else limits.covering(start)",
+        "    lim = limits",
+        ("tests/test_trajectories_plan.py",),
+    ),
+    Mutant(
+        "same-tick-new-stream",
+        "two commands in one tick start a new stream",
+        "arm_async/_core/follower.py",
+        "        if self._last is not None and self._last[0] == tick:",
+        "        if False:",
+        ("tests/test_safety.py", "tests/test_stream.py"),
+    ),
+    Mutant(
+        "canceled-then-preempted",
+        "a canceled goal that is then preempted ends PREEMPTED",
+        "arm_async/_core/supervisor.py",
+        "        if active.handle.status is GoalStatus.CANCELING:\n            self._end(GoalStatus.CANCELED,",
+        "        if False:\n            self._end(GoalStatus.CANCELED,",
+        ("tests/test_lifecycle.py",),
+    ),
+    Mutant(
+        "progress-one-while-canceling",
+        "feedback progress reads 1.0 while CANCELING",
+        "arm_async/_core/supervisor.py",
+        "            else:\n                progress = active.progress",
+        "            else:\n                progress = 1.0",
+        ("tests/test_lifecycle.py",),
+    ),
+    Mutant(
+        "command-unchecked",
+        "arm.command accepts a target it cannot reach within the longest plan",
+        "arm_async/arm.py",
+        "            if least > 0.99 * MAX_DURATION:",
+        "            if False:",
+        ("tests/test_safety.py",),
+    ),
+    Mutant(
+        "command-failure-kills",
+        "a planning failure on the command path propagates out of the stepping task",
+        "arm_async/_core/follower.py",
+        "        except TrajectoryError as exc:\n            self.errors += 1",
+        "        except ZeroDivisionError as exc:\n            self.errors += 1",
+        ("tests/test_safety.py",),
+    ),
+    Mutant(
+        "unplannable-goal-accepted",
+        "a goal whose plan fails is accepted (and never ends) instead of rejected",
+        "arm_async/_core/supervisor.py",
+        "        if request.error is not None:\n            log.warning",
+        "        if False:\n            log.warning",
+        ("tests/test_lifecycle.py", "tests/test_action.py"),
+    ),
+    Mutant(
+        "cancel-not-immediate",
+        "cancel() leaves the status EXECUTING until the stepping task gets to it",
+        "arm_async/goals.py",
+        "            self._transition(GoalStatus.CANCELING)\n            return True",
+        "            self.__dict__['_pending_cancel'] = True\n            return True",
+        ("tests/test_lifecycle.py",),
+    ),
+]
+
+
+def copy_tree(dest: Path) -> None:
+    for name in ("arm_async", "trajectories", "scenes", "tests", "pyproject.toml"):
+        src = ROOT / name
+        if src.is_dir():
+            shutil.copytree(src, dest / name, ignore=shutil.ignore_patterns("__pycache__", ".hypothesis"))
+        else:
+            shutil.copy2(src, dest / name)
+
+
+def run(mutant: Mutant) -> tuple[str, float]:
+    with tempfile.TemporaryDirectory(prefix=f"mutant-{mutant.name}-") as tmp:
+        work = Path(tmp)
+        copy_tree(work)
+        target = work / mutant.path
+        text = target.read_text()
+        count = text.count(mutant.old)
+        if count != 1:
+            return f"BROKEN (the original text occurs {count} times)", 0.0
+        target.write_text(text.replace(mutant.old, mutant.new))
+        env = dict(os.environ, PYTHONPATH=str(work), HYPOTHESIS_PROFILE="default")
+        check = subprocess.run([sys.executable, "-c", "import arm_async; print(arm_async.__file__)"],
+                               cwd=work, env=env, capture_output=True, text=True, check=True)
+        assert check.stdout.startswith(str(work)), check.stdout  # the copy, not the installed tree
+        start = time.perf_counter()
+        try:
+            out = subprocess.run(
+                [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *mutant.tests],
+                cwd=work, env=env, capture_output=True, text=True, timeout=TIMEOUT, check=False,
+            )
+        except subprocess.TimeoutExpired:
+            return "killed (hang)", time.perf_counter() - start
+        took = time.perf_counter() - start
+        if out.returncode == 0:
+            return "SURVIVED", took
+        if out.returncode in (1,):
+            failed = next((ln for ln in out.stdout.splitlines() if ln.startswith(("FAILED ", "ERROR tests"))), "")
+            return f"killed: {failed.split(' - ')[0].removeprefix('FAILED ').removeprefix('ERROR ')}", took
+        return f"killed (pytest exit {out.returncode})", took
+
+
+def main(names: list[str]) -> int:
+    chosen = [m for m in MUTANTS if not names or m.name in names]
+    rows, survived = [], 0
+    for mutant in chosen:
+        verdict, took = run(mutant)
+        survived += not verdict.startswith("killed")
+        rows.append((mutant.name, mutant.what, verdict, took))
+        print(f"{mutant.name:<30} {verdict} ({took:.1f} s)", flush=True)
+    print()
+    print("| mutant | what is broken | verdict | s |")
+    print("|---|---|---|---|")
+    for name, what, verdict, took in rows:
+        print(f"| {name} | {what} | {verdict} | {took:.0f} |")
+    print(f"\n{len(rows) - survived} of {len(rows)} mutants killed")
+    return 1 if survived else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -18,11 +18,11 @@ from typing import Any
 
 import anyio
 import anyio.lowlevel
-import mujoco
 import numpy as np
 
 from trajectories import JointLimits, PlanningError, SafeZone, Stepper, plan_move
 
+from ._mujoco import mujoco
 from ._stream import CommandStream
 from .camera import CameraConfig, Renderer
 from .errors import ArmClosed, SimulationError

@@ -14,11 +14,11 @@ from contextlib import asynccontextmanager
 from typing import TypeVar
 
 import anyio
-import mujoco
 
 import scenes
 
 from ._core import Core, Statistics
+from ._mujoco import mujoco
 from .camera import CameraConfig
 from .errors import (
     GoalRejected,

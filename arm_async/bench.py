@@ -20,10 +20,10 @@ from collections.abc import Callable
 from typing import Any
 
 import anyio
-import mujoco
 import numpy as np
 import ruckig
 
+from ._mujoco import mujoco
 from .arm import Arm, open_arm
 from .camera import CameraConfig, Renderer
 from .goals import GoalStatus

@@ -10,9 +10,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 
+from . import _mujoco
+from ._mujoco import mujoco
 from .errors import RenderError, SceneError
 from .scene import CAMERA, Scene
 
@@ -57,6 +58,8 @@ class Renderer:
         self._renderer: mujoco.Renderer | None = None
         if scene.camera < 0:
             raise SceneError(f"scene {scene.name!r} has no camera named {CAMERA!r}; use camera=False")
+        if _mujoco.GL_ERROR is not None:  # mujoco was imported without OpenGL: see arm_async._mujoco
+            raise RenderError(_mujoco.GL_ERROR)
         model = scene.model
         vis = model.vis.global_
         vis.offwidth = max(vis.offwidth, config.width)

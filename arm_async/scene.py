@@ -14,11 +14,11 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-import mujoco
 import numpy as np
 
 import scenes
 
+from ._mujoco import mujoco
 from .errors import SceneError
 
 __all__ = ("CAMERA", "JOINTS", "Scene", "load_scene")

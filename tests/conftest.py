@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import os
 
+# Test files import mujoco themselves, and mujoco picks its OpenGL backend when first imported:
+# select headless rendering as arm_async does before it imports mujoco.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
 from hypothesis import HealthCheck, settings
 
 settings.register_profile(

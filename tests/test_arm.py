@@ -20,13 +20,18 @@ def test_mujoco_gl_defaults_to_egl_before_mujoco_is_imported() -> None:
     import subprocess
     import sys
 
-    code = "import arm_async, os, sys; print(os.environ['MUJOCO_GL'], 'mujoco' in sys.modules)"
-    env = {k: v for k, v in __import__("os").environ.items() if k != "MUJOCO_GL"}
+    code = (
+        "import os, sys; import arm_async; "
+        "print(os.environ.get('MUJOCO_GL'), 'mujoco' in sys.modules); "  # importing arm_async loads nothing
+        "from arm_async import open_arm; "
+        "print(os.environ['MUJOCO_GL'], 'mujoco' in sys.modules)"
+    )
+    env = {k: v for k, v in __import__("os").environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
-    assert out.stdout.split() == ["egl", "True"]
+    assert out.stdout.split() == ["None", "False", "egl", "True"]
     env["MUJOCO_GL"] = "osmesa"
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
-    assert out.stdout.split()[0] == "osmesa"  # the user's choice wins
+    assert out.stdout.split()[2] == "osmesa"  # the user's choice wins
 
 
 async def test_joint_states_stream_at_50_hz_of_sim_time() -> None:

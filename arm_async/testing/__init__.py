@@ -2,18 +2,21 @@
 
 Fast mode (``realtime=False``) is deterministic, so tests of robot behaviour run in milliseconds
 of wall time and give exact, repeatable results. The pytest plugin (registered automatically
-when arm_async is installed) provides the fixtures ``arm`` and ``arm_factory``.
+when arm_async is installed) provides the fixtures ``arm`` and ``arm_factory``. The safety monitor
+and the arm are imported on first use, so loading the plugin imports neither MuJoCo nor arm_async's
+core.
 """
 
 from __future__ import annotations
 
 from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from ..arm import Arm, open_arm
-from ..messages import JointState
-from .monitor import SafetyMonitor, SafetyViolation
+if TYPE_CHECKING:
+    from ..arm import Arm
+    from ..messages import JointState
+    from .monitor import SafetyMonitor, SafetyViolation
 
 __all__ = ("ConditionTimeout", "SafetyMonitor", "SafetyViolation", "run_for", "sim_arm", "wait_for")
 
@@ -28,6 +31,9 @@ async def sim_arm(*, monitor: bool = True, camera: bool = False, **kwargs: Any) 
 
     Keyword arguments go to ``open_arm`` (scene, params, start, camera, realtime).
     """
+    from ..arm import open_arm
+    from .monitor import SafetyMonitor
+
     async with open_arm(camera=camera, **kwargs) as arm:
         arm.monitor = SafetyMonitor.attach(arm) if monitor else None  # type: ignore[attr-defined]
         yield arm
@@ -59,3 +65,13 @@ async def wait_for(
                     f"(last joint state at t={state.stamp:.3f} s: position={state.position})"
                 )
     raise ConditionTimeout(f"{what}: the arm closed before it held")
+
+
+def __getattr__(name: str) -> Any:
+    if name in ("SafetyMonitor", "SafetyViolation"):
+        from . import monitor
+
+        value = getattr(monitor, name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,8 +1,8 @@
 """The arm's camera: its settings and the offscreen renderer the stepping task owns.
 
 The renderer is created, used and closed by the stepping task only (an EGL context works only on
-the thread that created it). Rendering uses no shadows, reflections, haze or multisampling: the
-cheap settings on a CPU (llvmpipe) renderer.
+the thread that created it). Rendering uses no reflections, haze or multisampling, and no shadows
+unless ``CameraConfig.shadows``: the cheap settings on a CPU (llvmpipe) renderer.
 """
 
 from __future__ import annotations
@@ -29,26 +29,57 @@ class CameraConfig:
         height: Image height [px], 16..4096.
         rate: Frames per sim second [Hz], (0, 1000].
         fov: Horizontal field of view [rad], (0, π).
+        shadows: Render the sun's shadows, as Gazebo does. Off by default: the shadow pass about
+            doubles the render time on a CPU (llvmpipe) renderer.
     """
 
     width: int = 640
     height: int = 480
     rate: float = 30.0
     fov: float = 1.4
+    shadows: bool = False
 
     def __post_init__(self) -> None:
-        for name in ("width", "height"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or not 16 <= value <= 4096:
-                raise ValueError(f"camera {name} must be an int in [16, 4096] px, got {value!r}")
-        for name, high in (("rate", 1000.0), ("fov", math.pi)):
-            value = getattr(self, name)
-            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-            if not ok or not (0 < value < high or (name == "rate" and value == high)):
-                raise ValueError(f"camera {name} must be a number in (0, {high:g}], got {value!r}")
+        for name in FIELDS:
+            problem = field_problem(name, getattr(self, name))
+            if problem is not None:
+                raise ValueError(f"camera {name} {problem}")
+
+
+#: The settings, in order (the keys of the launch config's ``[camera]`` table besides ``enabled``).
+FIELDS = ("width", "height", "rate", "fov", "shadows")
+
+
+def field_problem(name: str, value: object) -> str | None:
+    """What is wrong with ``value`` for the setting ``name`` ("must be ..., got ..."), or None.
+
+    One rule for both callers: ``CameraConfig`` says "camera width must be ...", the launch config
+    says "robot.toml: [camera] width must be ...".
+    """
+    number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if name in ("width", "height"):
+        if not (number and isinstance(value, int) and 16 <= value <= 4096):
+            return f"must be an int in [16, 4096] px, got {value!r}"
+    elif name == "rate":
+        if not (number and 0 < value <= 1000):  # type: ignore[operator]
+            return f"must be a number in (0, 1000] Hz, got {value!r}"
+    elif name == "fov":
+        if not (number and 0 < value < math.pi):  # type: ignore[operator]
+            return f"must be a number in (0, π) rad, got {value!r}"
+    elif name == "shadows":
+        if not isinstance(value, bool):
+            return f"must be a bool, got {value!r}"
+    else:
+        raise KeyError(name)
+    return None
 
 
 _OFF = ("mjRND_SHADOW", "mjRND_REFLECTION", "mjRND_HAZE", "mjRND_FOG")
+
+#: Shadow map size [px] used with ``shadows=True`` when the scene has none (``shadowsize="0"``, as
+#: the embedded scene, to keep the default fast). MuJoCo reads it when the GL context is made, so
+#: setting it on the compiled model before the renderer starts is enough.
+SHADOW_SIZE = 2048
 
 
 class Renderer:
@@ -65,6 +96,8 @@ class Renderer:
         vis.offwidth = max(vis.offwidth, config.width)
         vis.offheight = max(vis.offheight, config.height)
         model.vis.quality.offsamples = 0
+        if config.shadows and model.vis.quality.shadowsize <= 0:
+            model.vis.quality.shadowsize = SHADOW_SIZE
         # Keep the horizontal field of view whatever the aspect ratio: fovy follows from it.
         fovy = 2 * math.atan(math.tan(config.fov / 2) * config.height / config.width)
         model.cam_fovy[scene.camera] = math.degrees(fovy)
@@ -79,6 +112,7 @@ class Renderer:
         flags = self._renderer.scene.flags
         for flag in _OFF:
             flags[getattr(mujoco.mjtRndFlag, flag)] = False
+        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = config.shadows
         self._camera = scene.camera
 
     def render(self, data: mujoco.MjData) -> np.ndarray:

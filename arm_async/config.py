@@ -1,6 +1,6 @@
 """The launch file as configuration: what ``robot_spawn.launch`` held, in TOML.
 
-Tables: ``[arm]`` (scene, realtime, start), ``[camera]`` (enabled, width, height, rate, fov),
+Tables: ``[arm]`` (scene, realtime, start), ``[camera]`` (enabled, width, height, rate, fov, shadows),
 ``[arm_mover]`` (the parameters, see ``arm_async.params.PARAMS``), ``[nodes]`` (look_away,
 simple_mover) and ``[look_away]`` (target, tolerance). Every key is optional; an unknown table or
 key, or a value of the wrong type, raises ``ConfigError`` naming the file and the key.
@@ -16,7 +16,8 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
-from .camera import CameraConfig
+from .camera import FIELDS as CAMERA_FIELDS
+from .camera import CameraConfig, field_problem
 from .errors import ConfigError, ParameterError
 from .params import PARAMS, Params
 
@@ -27,7 +28,7 @@ DEFAULT_CONFIG = "robot_spawn.toml"
 
 _KEYS: dict[str, tuple[str, ...]] = {
     "arm": ("scene", "realtime", "start"),
-    "camera": ("enabled", "width", "height", "rate", "fov"),
+    "camera": ("enabled", *CAMERA_FIELDS),
     "arm_mover": tuple(PARAMS),
     "nodes": ("look_away", "simple_mover"),
     "look_away": ("target", "tolerance"),
@@ -96,16 +97,13 @@ class LaunchConfig:
 
         camera: CameraConfig | None = None
         if _bool(get("camera", "enabled", True), where("camera", "enabled")):
-            defaults = CameraConfig()
-            try:
-                camera = CameraConfig(
-                    width=get("camera", "width", defaults.width),
-                    height=get("camera", "height", defaults.height),
-                    rate=get("camera", "rate", defaults.rate),
-                    fov=get("camera", "fov", defaults.fov),
-                )
-            except ValueError as exc:
-                raise ConfigError(f"{name}: [camera] {exc}") from None
+            _bool(get("camera", "shadows", False), where("camera", "shadows"))
+            settings = {key: value for key, value in data.get("camera", {}).items() if key in CAMERA_FIELDS}
+            for key, value in settings.items():
+                problem = field_problem(key, value)
+                if problem is not None:
+                    raise ConfigError(f"{where('camera', key)} {problem}")
+            camera = CameraConfig(**settings)
 
         params = dict(data.get("arm_mover", {}))
         try:

@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from arm_async import ConfigError, LaunchConfig
+from arm_async import CameraConfig, ConfigError, LaunchConfig
 from arm_async.cli import main
 
 
@@ -125,7 +125,9 @@ def test_config_with_a_bad_value_names_the_key(tmp_path) -> None:
     for text, message in [
         ("[arm]\nrealtime = 1\n", r"\[arm\] realtime must be true or false"),
         ("[arm]\nstart = [0]\n", r"\[arm\] start must be two finite joint angles"),
-        ("[camera]\nwidth = 5\n", r"\[camera\] camera width must be an int in \[16, 4096\]"),
+        ("[camera]\nwidth = 5\n", r"bad.toml: \[camera\] width must be an int in \[16, 4096\] px, got 5$"),
+        ("[camera]\nshadows = 1\n", r"\[camera\] shadows must be true or false, got 1$"),
+        ("[camera]\nfov = 4.0\n", r"\[camera\] fov must be a number in \(0, π\) rad, got 4.0$"),
         ("[nodes]\nlook_away = 'yes'\n", r"\[nodes\] look_away must be true or false"),
         ("[arm]\nspeed = 2\n", r"unknown key 'speed' in \[arm\]; valid keys: scene, realtime, start"),
         ("[robot]\n", r"unknown table \[robot\]"),
@@ -142,6 +144,13 @@ def test_default_config_is_the_lessons_final_launch() -> None:
     assert cfg.params["max_joint_1_angle"] == 1.57 and cfg.params["max_joint_2_angle"] == 1.57
     assert cfg.look_away and not cfg.simple_mover and cfg.start == (0.0, 0.0)
     assert cfg.camera is not None and (cfg.camera.width, cfg.camera.height, cfg.camera.rate) == (640, 480, 30.0)
+
+
+def test_camera_shadows_are_a_launch_option(tmp_path) -> None:
+    assert LaunchConfig.default().camera == CameraConfig(shadows=False)  # off: fast on llvmpipe
+    cfg = tmp_path / "shadows.toml"
+    cfg.write_text("[camera]\nshadows = true\nwidth = 320\n")
+    assert LaunchConfig.load(cfg).camera == CameraConfig(width=320, shadows=True)
 
 
 def test_keyboard_interrupt_in_the_demo_brakes_and_exits_cleanly(tmp_path) -> None:

@@ -9,24 +9,23 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import NoReturn
+from typing import TYPE_CHECKING, NoReturn
 
-import anyio
-
-from .arm import open_arm
-from .config import LaunchConfig
-from .errors import ArmError, MoveError
-from .goals import MoveResult
-from .logs import configure
-from .nodes import look_away, simple_mover
-from .params import PARAMS, Params
-from .png import write_png
+# Everything else is imported by the command that needs it: ``arm-async --help`` and ``--version``
+# import neither MuJoCo nor anyio, and a broken OpenGL setup cannot break them.
+if TYPE_CHECKING:
+    from .config import LaunchConfig
+    from .goals import MoveResult
 
 __all__ = ("main",)
+
+#: The top-level --help text: the docstring's first line without its markup.
+DESCRIPTION = "The arm-async command line: the lesson's rosrun/roslaunch/rosservice/rosparam, the async way."
 
 
 class _Parser(argparse.ArgumentParser):
@@ -53,7 +52,10 @@ def _common(p: argparse.ArgumentParser, *, camera: bool = False) -> None:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="arm-async", description=__doc__.split("\n")[0])
+    from . import __version__
+
+    parser = _Parser(prog="arm-async", description=DESCRIPTION)
+    parser.add_argument("--version", action="version", version=f"arm-async {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
 
@@ -84,9 +86,11 @@ def _parser() -> argparse.ArgumentParser:
                        help="joint states printed per sim second (default 2)")
     _common(mover)
 
-    params = sub.add_parser("params", help="list the arm_mover parameters with defaults and units",
-                            description="Print every parameter: value, default, unit, meaning.")
-    params.add_argument("--config", metavar="FILE", help="show the values this config file sets")
+    params = sub.add_parser("params", help="list the arm_mover parameters as move and demo apply them",
+                            description="Print every parameter as move and demo apply it (the shipped launch "
+                            "file robot_spawn.toml, or --config FILE): value, default, unit, meaning, and "
+                            "where the value came from.")
+    params.add_argument("--config", metavar="FILE", help="launch config (TOML); default: the shipped robot_spawn.toml")
 
     bench = sub.add_parser("bench", help="measure the async design against the bare loop and the lesson's way",
                            description="Run every benchmark figure side by side and print a table.")
@@ -97,13 +101,38 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _config(path: str | None) -> LaunchConfig:
+    from .config import LaunchConfig
+
     return LaunchConfig.load(path) if path else LaunchConfig.default()
 
 
-def _positive(name: str, value: float) -> float:
+def _positive(name: str, value: float, what: str = "number of seconds") -> float:
     if not (math.isfinite(value) and value > 0):
-        raise UsageError(f"{name} must be a positive number of seconds, got {value!r}")
+        raise UsageError(f"{name} must be a positive {what}, got {value!r}")
     return value
+
+
+def _out_dir(value: str) -> Path:
+    """The demo's --out folder, created if needed; one-line errors when it cannot hold the images."""
+    out = Path(value)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {value}: is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"--out {value}: cannot create the folder ({exc.strerror})") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise UsageError(f"--out {value}: the folder is not writable")
+    return out
+
+
+def _save(path: Path, image: object) -> Path:
+    from .png import write_png
+
+    try:
+        return write_png(path, image)  # type: ignore[arg-type]
+    except OSError as exc:
+        raise UsageError(f"cannot write {path} ({exc.strerror})") from None
 
 
 def _print_result(result: MoveResult) -> None:
@@ -119,6 +148,10 @@ def _print_result(result: MoveResult) -> None:
 
 
 async def _move(args: argparse.Namespace, cfg: LaunchConfig) -> int:
+    from .arm import open_arm
+    from .errors import MoveError
+    from .params import Params
+
     params = Params(cfg.params)
     for item in args.param:
         name, sep, value = item.partition("=")
@@ -141,8 +174,13 @@ async def _move(args: argparse.Namespace, cfg: LaunchConfig) -> int:
 
 
 async def _mover(args: argparse.Namespace, cfg: LaunchConfig) -> int:
+    import anyio
+
+    from .arm import open_arm
+    from .nodes import simple_mover
+
     duration = _positive("--duration", args.duration)
-    every = 1.0 / _positive("--print-rate", args.print_rate)
+    every = 1.0 / _positive("--print-rate", args.print_rate, "rate in Hz (joint states per sim second)")
     realtime = cfg.realtime if args.realtime is None else args.realtime
     async with (
         open_arm(cfg.scene, realtime=realtime, camera=False, params=cfg.params, start=cfg.start) as arm,
@@ -161,9 +199,14 @@ async def _mover(args: argparse.Namespace, cfg: LaunchConfig) -> int:
 
 
 async def _demo(args: argparse.Namespace, cfg: LaunchConfig) -> int:
+    import anyio
+
+    from .arm import open_arm
+    from .errors import MoveError
+    from .nodes import look_away, simple_mover
+
     duration = _positive("--duration", args.duration)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _out_dir(args.out)
     camera = None if args.no_camera else cfg.camera
     realtime = cfg.realtime if args.realtime is None else args.realtime
     zone = ", ".join(f"{k}={v:g}" for k, v in cfg.params.items()) or "defaults"
@@ -185,7 +228,7 @@ async def _demo(args: argparse.Namespace, cfg: LaunchConfig) -> int:
         else:
             async with arm.frames() as frames:
                 before = await frames.receive()
-            path = write_png(out / "before.png", before.image)
+            path = _save(out / "before.png", before.image)
             what = "a uniform image (the sky)" if before.is_uniform() else "a non-uniform image"
             print(f"  t={before.stamp:.3f} s  the camera sees {what} -> {path}")
             async with anyio.create_task_group() as tg:
@@ -202,7 +245,7 @@ async def _demo(args: argparse.Namespace, cfg: LaunchConfig) -> int:
                 await arm.sleep(duration)
                 tg.cancel_scope.cancel()
         if not results:
-            print(f"  look_away did not move the arm within {duration:g} s of sim time "
+            _fail(f"look_away did not move the arm within {duration:g} s of sim time "
                   "(is [nodes] look_away on, and is the arm looking at the sky?)")
             return 1
         result = results[0]
@@ -211,36 +254,68 @@ async def _demo(args: argparse.Namespace, cfg: LaunchConfig) -> int:
         print(f"  t={arm.time:.3f} s  safe_move {result.status.name}: time_elapsed {result.time_elapsed:.3f} s "
               f"(optimal plan {result.planned_duration:.3f} s)")
         print(f"  final pose: joint_1={state.position[0]:.4f} rad, joint_2={state.position[1]:.4f} rad")
+        still = False
         if camera is not None:
             async with arm.frames() as frames:
                 after = await frames.receive()
-            path = write_png(out / "after.png", after.image)
-            what = "still uniform" if after.is_uniform() else "the numbered boards, no longer the sky"
+            path = _save(out / "after.png", after.image)
+            still = after.is_uniform(cfg.look_away_tolerance)
+            what = "still a uniform image" if still else "the numbered boards, no longer the sky"
             print(f"  t={after.stamp:.3f} s  the camera sees {what} -> {path}")
         sim = arm.time
     elapsed = time.perf_counter() - wall
     print(f"done: {sim:.2f} s of sim time in {elapsed:.2f} s of wall time ({sim / elapsed:.1f}x real time)")
-    return 0 if result.succeeded else 1
+    if not result.succeeded:
+        target = ", ".join(f"{v:g}" for v in result.requested)
+        _fail(f"safe_move({target}) ended {result.status.name}: {result.message}")
+        return 1
+    if still:
+        target = ", ".join(f"{v:g}" for v in result.target)
+        _fail(f"the camera still sees a uniform image after look_away moved the arm to ({target}): "
+              "the numbers are not in view")
+        return 1
+    return 0
+
+
+def _fail(message: str) -> None:
+    """The demo's own failures: one plain line on stderr (the exit code is 1)."""
+    print(f"arm-async demo: {message}", file=sys.stderr)
 
 
 def _params(args: argparse.Namespace) -> int:
-    values = _config(args.config).params if args.config else {}
+    from .params import PARAMS, Params
+
+    cfg = _config(args.config)
+    values = cfg.params
     current = Params(values)
-    source = args.config or "defaults"
-    print(f"arm_mover parameters ({source}):")
-    print(f"  {'name':<22} {'value':>10} {'default':>10}  {'unit':<8} meaning")
+    shipped = "" if args.config else ", the shipped launch file"
+    print(f"arm_mover parameters as move and demo apply them ({cfg.source}{shipped}):")
+    width = max(len(spec.doc) for spec in PARAMS.values())
+    print(f"  {'name':<22} {'value':>10} {'default':>10}  {'unit':<8} {'meaning':<{width}}  from")
     for name, spec in PARAMS.items():
-        mark = "*" if name in values else " "
-        print(f" {mark}{name:<22} {current[name]:>10.6g} {spec.default:>10.6g}  {spec.unit:<8} {spec.doc}")
+        mark, source = ("*", cfg.source) if name in values else (" ", "default")
+        print(f" {mark}{name:<22} {current[name]:>10.6g} {spec.default:>10.6g}  {spec.unit:<8} "
+              f"{spec.doc:<{width}}  {source}")
     if values:
         print("  (* set by the config file)")
     return 0
+
+
+def _logging(level: str, log_file: str | None) -> None:
+    from .logs import configure
+
+    try:
+        configure(level, log_file)
+    except OSError as exc:
+        raise UsageError(f"--log-file {log_file}: cannot open it ({exc.strerror})") from None
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``arm-async``; returns the exit code."""
     parser = _parser()
     args = parser.parse_args(argv)
+    from .errors import ArmError
+
     try:
         if args.command == "params":
             return _params(args)
@@ -248,9 +323,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             from .bench import run_cli
 
             return run_cli(args)
-        configure(args.log_level, args.log_file)
+        _logging(args.log_level, args.log_file)
         cfg = _config(args.config)
         runner = {"demo": _demo, "move": _move, "mover": _mover}[args.command]
+        import anyio
+
         return anyio.run(runner, args, cfg)
     except (UsageError, ArmError, ValueError) as exc:
         print(f"arm-async {args.command}: error: {exc}", file=sys.stderr)

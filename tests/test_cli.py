@@ -2,18 +2,33 @@
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
+import sys
 import time
+from importlib import metadata
+from pathlib import Path
 
 import pytest
 
+import arm_async
 from arm_async import CameraConfig, ConfigError, LaunchConfig
 from arm_async.cli import main
 
+#: This environment's script (a bare "arm-async" could be another checkout's, first on PATH).
+ARM_ASYNC = str(Path(sys.executable).with_name("arm-async"))
+
 
 def run(*args: str, timeout: float = 120) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(["arm-async", *args], capture_output=True, text=True, timeout=timeout, check=False)
+    return subprocess.run([ARM_ASYNC, *args], capture_output=True, text=True, timeout=timeout, check=False)
+
+
+def one_line(out: subprocess.CompletedProcess[str], code: int = 2) -> str:
+    assert out.returncode == code, (out.stdout, out.stderr)
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in out.stderr, out.stderr
+    return lines[0]
 
 
 def test_demo_looks_away_and_saves_before_and_after(tmp_path) -> None:
@@ -155,7 +170,7 @@ def test_camera_shadows_are_a_launch_option(tmp_path) -> None:
 
 def test_keyboard_interrupt_in_the_demo_brakes_and_exits_cleanly(tmp_path) -> None:
     proc = subprocess.Popen(
-        ["arm-async", "demo", "--realtime", "--out", str(tmp_path)],
+        [ARM_ASYNC, "demo", "--realtime", "--out", str(tmp_path)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
     deadline = time.monotonic() + 60
@@ -168,3 +183,79 @@ def test_keyboard_interrupt_in_the_demo_brakes_and_exits_cleanly(tmp_path) -> No
     assert proc.returncode == 130, (out, err)
     assert "interrupted; the arm braked to a stop and closed" in err
     assert "Traceback" not in err
+
+
+# -- papercuts ------------------------------------------------------------------------------------
+
+def test_version_comes_from_the_package_metadata() -> None:
+    out = run("--version")
+    assert out.returncode == 0 and out.stdout == f"arm-async {metadata.version('arm_async')}\n"
+    assert arm_async.__version__ == metadata.version("arm_async")
+
+
+def test_top_level_help_is_plain_text() -> None:
+    out = run("--help")
+    assert out.returncode == 0 and "The arm-async command line" in out.stdout
+    assert "``" not in out.stdout and "--version" in out.stdout
+
+
+def test_demo_out_that_cannot_hold_the_images_is_one_line(tmp_path) -> None:
+    a_file = tmp_path / "taken"
+    a_file.write_text("not a folder")
+    assert "--out " + str(a_file) + ": is a file, not a folder" in one_line(run("demo", "--out", str(a_file)))
+    line = one_line(run("demo", "--out", str(a_file / "images")))
+    assert "cannot create the folder (Not a directory)" in line
+    assert "cannot create the folder" in one_line(run("demo", "--out", "/proc/arm_async_images"))
+    if os.geteuid() != 0:  # root writes anywhere
+        locked = tmp_path / "locked"
+        locked.mkdir(mode=0o500)
+        assert "the folder is not writable" in one_line(run("demo", "--out", str(locked)))
+
+
+def test_log_file_in_a_missing_folder_is_one_line(tmp_path) -> None:
+    log = tmp_path / "missing" / "arm.log"
+    line = one_line(run("move", "1", "1", "--log-file", str(log)))
+    assert line == f"arm-async move: error: --log-file {log}: cannot open it (No such file or directory)"
+
+
+def test_params_shows_what_move_and_demo_apply_and_where_it_came_from(capsys, tmp_path) -> None:
+    shipped = LaunchConfig.default()
+    assert main(["params"]) == 0
+    rows = {line.split()[0].lstrip("*"): line for line in capsys.readouterr().out.splitlines()[2:-1]}
+    for name in ("max_joint_1_angle", "max_joint_2_angle"):  # robot_spawn.toml's 1.57, not the 2π default
+        cells = rows[name].split()
+        assert cells[1:3] == ["1.57", "6.28319"] and rows[name].endswith(shipped.source)
+        assert rows[name].startswith(" *")
+    assert rows["max_velocity"].split()[1] == "1" and rows["max_velocity"].endswith("  default")
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[arm_mover]\nmax_joint_2_angle = 1.0\nmax_velocity = 0.5\n")
+    assert main(["params", "--config", str(cfg)]) == 0
+    rows = {line.split()[0].lstrip("*"): line for line in capsys.readouterr().out.splitlines()[2:-1]}
+    assert rows["max_joint_2_angle"].split()[1] == "1" and rows["max_joint_2_angle"].endswith(str(cfg))
+    assert rows["max_velocity"].split()[1] == "0.5" and rows["max_velocity"].endswith(str(cfg))
+    assert rows["max_joint_1_angle"].split()[1] == "6.28319" and rows["max_joint_1_angle"].endswith("  default")
+
+
+def test_mover_print_rate_is_a_rate_in_hz() -> None:
+    line = one_line(run("mover", "--print-rate", "0"))
+    assert "--print-rate must be a positive rate in Hz" in line and "seconds" not in line
+
+
+def test_demo_fails_when_the_camera_still_sees_the_sky(tmp_path, capsys) -> None:
+    cfg = tmp_path / "sky.toml"
+    cfg.write_text("[look_away]\ntarget = [0.0, 0.0]\n")  # "looks away" to where it already is
+    assert main(["demo", "--config", str(cfg), "--out", str(tmp_path)]) == 1
+    out, err = capsys.readouterr()
+    assert "safe_move SUCCEEDED" in out and "the camera sees still a uniform image" in out
+    assert err.strip().splitlines()[-1] == (
+        "arm-async demo: the camera still sees a uniform image after look_away moved the arm to (0, 0): "
+        "the numbers are not in view"
+    )
+
+
+def test_demo_fails_when_the_move_does_not_succeed(tmp_path, capsys) -> None:
+    cfg = tmp_path / "tight.toml"
+    cfg.write_text("[arm_mover]\nmax_joint_2_angle = 1.57\npath_tolerance = 0.001\n")  # tracking is ~0.0012
+    assert main(["demo", "--no-camera", "--config", str(cfg), "--out", str(tmp_path)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("arm-async demo: safe_move(1.57, 1.57) ended ABORTED: ")

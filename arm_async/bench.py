@@ -17,6 +17,7 @@ import statistics
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import anyio
@@ -277,66 +278,149 @@ async def _per_goal(short: int, soak: int) -> dict[str, Any]:
 
 # -- 6. the lesson's way vs ours -------------------------------------------------------------
 
+@dataclass(frozen=True)
+class LessonJoint:
+    """One joint of the lesson's arm as Gazebo drives it (udacity/simple_arm).
+
+    config/controllers.yaml: effort_controllers/JointPositionController, ``pid: {p: 100.0, i: 0.01,
+    d: 10.0}`` (no ``i_clamp``, so control_toolbox clamps the integral term to [0, 0]: no integral
+    action). The URDF: ``<limit effort="30" velocity="1.0"/>`` and ``<safety_controller
+    k_velocity="10" k_position="15" soft_lower_limit="-2.0" soft_upper_limit="0.5"/>`` on both
+    continuous joints, which gazebo_ros_control enforces through an EffortJointSoftLimitsHandle.
+    """
+
+    p: float = 100.0
+    d: float = 10.0
+    max_effort: float = 30.0  # [N·m]
+    max_velocity: float = 1.0  # [rad/s]
+    k_velocity: float = 10.0  # [N·m / (rad/s)]
+    k_position: float = 15.0  # [1/s]; unused: a continuous joint has no position limits
+    soft_limits: tuple[float, float] | None = None  # [rad]; None: a continuous joint
+
+
+LESSON_JOINT = LessonJoint()
+
+
+def soft_limited_effort(command: float, position: float, velocity: float, joint: LessonJoint) -> float:
+    """joint_limits_interface::EffortJointSoftLimitsHandle::enforceLimits (ros_control).
+
+    The velocity bounds are the velocity limit, pulled towards the soft position limits by
+    ``k_position`` when the joint has position limits (a continuous joint has none: the URDF's soft
+    limits are then unused); the effort bounds follow from the velocity bounds with
+    ``k_velocity``, within the effort limit; the command is clamped into them [N·m].
+    """
+    clamp = lambda x, low, high: min(max(x, low), high)
+    v_max, e_max = joint.max_velocity, joint.max_effort
+    if joint.soft_limits is not None:
+        low, high = joint.soft_limits
+        min_vel = clamp(-joint.k_position * (position - low), -v_max, v_max)
+        max_vel = clamp(-joint.k_position * (position - high), -v_max, v_max)
+    else:
+        min_vel, max_vel = -v_max, v_max
+    min_eff = clamp(-joint.k_velocity * (velocity - min_vel), -e_max, e_max)
+    max_eff = clamp(-joint.k_velocity * (velocity - max_vel), -e_max, e_max)
+    return clamp(command, min_eff, max_eff)
+
+
 def _lesson_model() -> tuple[Any, Any]:
+    """The scene with the lesson's actuation: none of ours (no servo, no gravity compensation, no
+    joint damping or armature: the URDF has no <dynamics>); efforts come through qfrc_applied."""
     scene = load_scene()
     m = scene.model
-    for i in range(scene.position_actuators.start, scene.position_actuators.stop):
-        m.actuator_gainprm[i, 0], m.actuator_biasprm[i, 1], m.actuator_biasprm[i, 2] = 100.0, -100.0, -10.0
-    vel = scene.velocity_actuators
-    if vel is not None:
-        for i in range(vel.start, vel.stop):
-            m.actuator_gainprm[i, 0], m.actuator_biasprm[i, 2] = 0.0, 0.0
+    m.actuator_gainprm[:] = 0.0
+    m.actuator_biasprm[:] = 0.0
     m.body_gravcomp[:] = 0.0  # the lesson's controller has no gravity compensation
+    m.dof_damping[:] = 0.0
+    m.dof_armature[:] = 0.0
     return scene, m
 
 
-def _motion_figures(qs: np.ndarray, dt: float, target: np.ndarray, reached: float | None) -> dict[str, Any]:
+def lesson_motion(target: tuple[float, float], horizon: float, joint: LessonJoint = LESSON_JOINT,
+                  ) -> tuple[float, np.ndarray, np.ndarray]:
+    """The lesson's safe_move in Gazebo, tick by tick: (dt [s], positions (n+1, 2) [rad], efforts (n, 2) [N·m]).
+
+    arm_mover publishes the target once (a step). Each 1 ms tick, as gazebo_ros_control does:
+    read the joint states, run each JointPositionController (error = shortest angular distance,
+    error_dot = difference of errors over the period, effort = p * error + d * error_dot), clamp
+    the effort in the soft-limits handle, apply it, step the physics (gravity 9.8, no compensation).
+    """
+    scene, m = _lesson_model()
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    dt = float(m.opt.timestep)
+    qi, vi = list(scene.qpos), list(scene.dof)
+    goal = np.asarray(target, dtype=float)
+    last_error = np.zeros(2)  # the controllers start at the current position: error 0
+    qs, efforts = [d.qpos[qi].copy()], []
+    for _ in range(round(horizon / dt)):
+        q, v = d.qpos[qi].copy(), d.qvel[vi].copy()
+        error = (goal - q + math.pi) % (2 * math.pi) - math.pi  # angles::shortest_angular_distance
+        command = joint.p * error + joint.d * (error - last_error) / dt
+        last_error = error
+        effort = [soft_limited_effort(float(c), float(x), float(w), joint) for c, x, w in zip(command, q, v)]
+        d.qfrc_applied[vi] = effort
+        mujoco.mj_step(m, d)
+        qs.append(d.qpos[qi].copy())
+        efforts.append(effort)
+    return dt, np.array(qs), np.array(efforts)
+
+
+def lesson_at_goal(qs: np.ndarray, dt: float, target: tuple[float, float], rate: float = 50.0) -> float | None:
+    """The lesson's time_elapsed: the stamp of the first joint state (joint_state_controller
+    publishes at 50 Hz) with both joints within 0.05 rad of the target (its at_goal) [s], or None."""
+    every = round(1.0 / (rate * dt))
+    for k in range(0, len(qs), every):
+        if np.all(np.abs(qs[k] - np.asarray(target)) <= 0.05):
+            return k * dt
+    return None
+
+
+def _motion_figures(qs: np.ndarray, dt: float, target: np.ndarray, reached: float | None,
+                    efforts: np.ndarray) -> dict[str, Any]:
+    """``qs``: measured positions from t = 0, one row per tick; ``efforts``: applied joint efforts."""
     vel = np.diff(qs, axis=0) / dt
     acc = np.diff(vel, axis=0) / dt
     jerk = np.diff(acc, axis=0) / dt
     travel = np.sign(target - qs[0])
     overshoot = float(np.max((qs - target) * travel, initial=0.0))
     return {
-        "time_to_goal_s": reached, "peak_jerk_rad_s3": float(np.abs(jerk).max()),
+        "time_to_goal_s": reached, "at_goal_0_05_s": lesson_at_goal(qs, dt, tuple(target)),
+        "peak_jerk_rad_s3": float(np.abs(jerk).max()),
         "overshoot_rad": max(overshoot, 0.0), "peak_velocity_rad_s": float(np.abs(vel).max()),
+        "final_error_rad": float(np.abs(qs[-1] - target).max()), "peak_effort_nm": float(np.abs(efforts).max()),
     }
 
 
 def _lesson_way(target: tuple[float, float], horizon: float) -> dict[str, Any]:
-    scene, m = _lesson_model()
-    d = mujoco.MjData(m)
-    mujoco.mj_forward(m, d)
-    goal = np.array(target)
-    d.ctrl[scene.position_actuators] = goal  # the lesson publishes the setpoint once: a step
-    qs, reached = [d.qpos[list(scene.qpos)].copy()], None
-    for k in range(int(horizon / m.opt.timestep)):
-        mujoco.mj_step(m, d)
-        q = d.qpos[list(scene.qpos)].copy()
-        qs.append(q)
-        if reached is None and np.all(np.abs(q - goal) <= 0.05):  # the lesson's at_goal
-            reached = (k + 1) * m.opt.timestep
-    return _motion_figures(np.array(qs), m.opt.timestep, goal, reached)
+    dt, qs, efforts = lesson_motion(target, horizon)
+    return _motion_figures(qs, dt, np.asarray(target), lesson_at_goal(qs, dt, target), efforts)
 
 
 async def _our_way(target: tuple[float, float], horizon: float) -> dict[str, Any]:
     async with open_arm(camera=False) as arm:
         core = arm._core
-        qs: list[np.ndarray] = []
-        core.hooks.append(lambda c, p, v, a: qs.append(c.data.qpos[list(c.scene.qpos)].copy()))
+        qs: list[np.ndarray] = [core.data.qpos[list(core.scene.qpos)].copy()]  # at t = 0
+        efforts: list[np.ndarray] = []
+
+        def record(c: Any, p: Any, v: Any, a: Any) -> None:
+            qs.append(c.data.qpos[list(c.scene.qpos)].copy())
+            efforts.append(c.data.qfrc_actuator[list(c.scene.dof)].copy())
+
+        core.hooks.append(record)
         result = await arm.safe_move(*target)
         await arm.wait_until(horizon)
-    figures = _motion_figures(np.array(qs), core.dt, np.array(target), result.time_elapsed)
-    figures["time_to_goal_s"] = result.time_elapsed
-    return figures
+    return _motion_figures(np.array(qs), core.dt, np.array(target), result.time_elapsed, np.array(efforts))
 
 
 def lesson_vs_ours() -> dict[str, Any]:
     target, horizon = (1.57, 1.57), 6.0
     return {
-        "how": "the same move (0,0) -> (1.57,1.57): the lesson's arm_mover (one step setpoint to a PD servo "
-               "kp 100, kv 10, no gravity compensation, done when within 0.05 rad) against a ruckig safe_move "
-               f"(done when within goal_tolerance and still); measured joint motion over {horizon:g} s, "
-               "jerk by finite differences of measured positions",
+        "how": "the same move (0,0) -> (1.57,1.57): the lesson's arm_mover as Gazebo runs it (one step setpoint "
+               "to effort_controllers/JointPositionController p 100, d 10, no integral (i_clamp 0), no gravity "
+               "compensation; the effort clamped each 1 ms tick by ros_control's EffortJointSoftLimitsHandle with "
+               "the URDF's velocity 1 rad/s, effort 30 N·m, k_velocity 10; done at the first 50 Hz joint state "
+               "within 0.05 rad) against a ruckig safe_move (done when within goal_tolerance and still); "
+               f"measured joint motion over {horizon:g} s, jerk by finite differences of measured positions",
         "lesson": _lesson_way(target, horizon),
         "arm_async": anyio.run(_our_way, target, horizon),
     }
@@ -473,7 +557,8 @@ def table(report: dict[str, Any]) -> str:
     add("5 per goal", "wall µs per short goal", g["wall_us_per_goal"])
     add("", f"RSS growth over {g['goals_soaked']} goals [MB]", g["rss_growth_mb"], "goal < 5 MB")
     lv = report["lesson_vs_ours"]
-    for key in ("time_to_goal_s", "peak_jerk_rad_s3", "overshoot_rad", "peak_velocity_rad_s"):
+    for key in ("time_to_goal_s", "at_goal_0_05_s", "peak_velocity_rad_s", "peak_jerk_rad_s3", "overshoot_rad", "final_error_rad",
+                "peak_effort_nm"):
         add("6 lesson vs us" if key == "time_to_goal_s" else "", f"{key}: lesson", lv["lesson"][key])
         add("", f"{key}: arm_async", lv["arm_async"][key])
     rc = report["render"]

@@ -1,4 +1,4 @@
-"""The benchmark command runs and reports every figure (values are not asserted here)."""
+"""The benchmark: the command runs and reports every figure, and figure 6 models the lesson honestly."""
 
 from __future__ import annotations
 
@@ -6,7 +6,10 @@ import json
 import subprocess
 import sys
 
-from arm_async.bench import FIGURES
+import numpy as np
+import pytest
+
+from arm_async.bench import FIGURES, LessonJoint, lesson_at_goal, lesson_motion, lesson_vs_ours, soft_limited_effort
 
 
 def test_bench_quick_writes_every_figure(tmp_path) -> None:
@@ -27,3 +30,54 @@ def test_bench_quick_writes_every_figure(tmp_path) -> None:
     assert {"lesson", "arm_async"} <= set(report["lesson_vs_ours"])
     assert "640x480_ms" in report["render"]
     assert "How each figure was measured" in out.stdout
+
+
+# -- figure 6: the lesson's servo as Gazebo runs it --------------------------------------------
+
+TARGET = (1.57, 1.57)
+
+
+def test_the_soft_limits_handle_is_ros_controls() -> None:
+    """EffortJointSoftLimitsHandle::enforceLimits, values worked by hand (k_velocity 10, 1 rad/s, 30 N·m)."""
+    joint = LessonJoint()  # continuous: velocity bounds are the limit itself
+    assert soft_limited_effort(100.0, 0.0, 0.0, joint) == 10.0  # at rest: -10 (v - 1)
+    assert soft_limited_effort(100.0, 0.0, 1.0, joint) == 0.0  # at the limit: no more push
+    assert soft_limited_effort(100.0, 0.0, 1.5, joint) == -5.0  # above it: braking
+    assert soft_limited_effort(-100.0, 0.0, 1.0, joint) == -20.0  # braking from +1 rad/s: -10 (v + 1)
+    assert soft_limited_effort(1000.0, 0.0, -5.0, joint) == 30.0  # the effort limit
+    assert soft_limited_effort(3.0, 0.0, 0.2, joint) == 3.0  # inside the bounds: untouched
+    revolute = LessonJoint(soft_limits=(-2.0, 0.5))  # k_position 15 pulls the velocity bounds in
+    assert soft_limited_effort(100.0, 0.6, 0.0, revolute) == -10.0  # past the soft upper limit
+    assert soft_limited_effort(100.0, 0.45, 0.0, revolute) == pytest.approx(7.5)  # max_vel = 15 * 0.05
+
+
+def test_the_lessons_servo_tops_out_near_the_velocity_limit_and_reaches_the_goal() -> None:
+    dt, qs, efforts = lesson_motion(TARGET, 4.0)
+    assert dt == 0.001 and qs.shape == (4001, 2) and efforts.shape == (4000, 2)
+    v = np.abs(np.diff(qs, axis=0) / dt)  # from the recorded motion, not the bench's figures
+    # joint_1 turns about the vertical: nothing but the handle acts, and it holds the URDF's 1 rad/s.
+    assert 0.97 <= v[:, 0].max() <= 1.05
+    # joint_2: gravity helps it along by at most m g l = 1 kg * 9.8 * 0.375 m against the handle's
+    # k_velocity 10 N·m per rad/s, and near horizontal it nearly does.
+    gravity_push = 1.0 * 9.8 * 0.375 / 10.0
+    assert 1.0 + 0.9 * gravity_push <= v[:, 1].max() <= 1.0 + gravity_push + 0.005
+    assert np.abs(efforts).max() <= 30.0
+    # The lesson's at_goal on its 50 Hz joint states: both joints within 0.05 rad, and it stays.
+    states = qs[::20]
+    within = np.all(np.abs(states - TARGET) <= 0.05, axis=1)
+    first = int(np.argmax(within))
+    assert within[first] and within[first:].all() and 1.0 < first * 0.02 < 2.0
+    assert lesson_at_goal(qs, dt, TARGET) == pytest.approx(first * 0.02)
+    # No integral action, no gravity compensation: joint_2 settles m g l / p past the target.
+    assert qs[-1, 0] == pytest.approx(1.57, abs=1e-6)
+    assert qs[-1, 1] - 1.57 == pytest.approx(1.0 * 9.8 * 0.375 / 100.0, rel=1e-3)
+
+
+def test_figure_6_reports_the_lesson_against_ours() -> None:
+    figure = lesson_vs_ours()
+    lesson, ours = figure["lesson"], figure["arm_async"]
+    assert lesson["time_to_goal_s"] == lesson["at_goal_0_05_s"]  # the lesson's own rule
+    assert lesson["peak_velocity_rad_s"] < 1.4 and ours["peak_velocity_rad_s"] < 1.01
+    assert ours["at_goal_0_05_s"] < ours["time_to_goal_s"]  # ours is done only within 0.01 rad and still
+    assert ours["peak_jerk_rad_s3"] < 11 < 1000 < lesson["peak_jerk_rad_s3"]
+    assert "EffortJointSoftLimitsHandle" in figure["how"]

@@ -29,8 +29,8 @@ class CameraConfig:
         height: Image height [px], 16..4096.
         rate: Frames per sim second [Hz], (0, 1000].
         fov: Horizontal field of view [rad], (0, π).
-        shadows: Render the sun's shadows, as Gazebo does. Off by default: the shadow pass about
-            doubles the render time on a CPU (llvmpipe) renderer.
+        shadows: Render the sun's shadows, as Gazebo does. Off by default: the shadow pass makes a
+            frame about 2.7x slower on a CPU (llvmpipe) renderer.
     """
 
     width: int = 640

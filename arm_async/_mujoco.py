@@ -83,7 +83,7 @@ def _import() -> tuple[ModuleType, str | None]:
     os.environ["MUJOCO_GL"] = "disable"
     try:
         import mujoco
-    except Exception:
+    except Exception:  # noqa: BLE001 - any failure here means the first error was not the backend's
         _forget(before)
         raise error from None  # not the backend's fault: the first error is the one to see
     finally:

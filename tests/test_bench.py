@@ -79,5 +79,5 @@ def test_figure_6_reports_the_lesson_against_ours() -> None:
     assert lesson["time_to_goal_s"] == lesson["at_goal_0_05_s"]  # the lesson's own rule
     assert lesson["peak_velocity_rad_s"] < 1.4 and ours["peak_velocity_rad_s"] < 1.01
     assert ours["at_goal_0_05_s"] < ours["time_to_goal_s"]  # ours is done only within 0.01 rad and still
-    assert ours["peak_jerk_rad_s3"] < 11 < 1000 < lesson["peak_jerk_rad_s3"]
+    assert ours["peak_jerk_rad_s3"] < 11 and lesson["peak_jerk_rad_s3"] > 1000
     assert "EffortJointSoftLimitsHandle" in figure["how"]

@@ -6,7 +6,9 @@ import contextlib
 import math
 import os
 import subprocess
+import sys
 import threading
+from pathlib import Path
 
 import anyio
 import pytest
@@ -334,9 +336,13 @@ async def test_closing_while_awaiting_many_goals_leaves_none_waiting() -> None:
     assert len(results) == 20 and all(r.status.terminal for r in results)
 
 
+#: This environment's script (a bare "arm-async" could be another checkout's, first on PATH).
+ARM_ASYNC = str(Path(sys.executable).with_name("arm-async"))
+
+
 def test_the_cli_is_deterministic_run_to_run() -> None:
     runs = [
-        subprocess.run(["arm-async", "move", "1.2", "0.7", "--from", "0.1", "0.2"], capture_output=True,
+        subprocess.run([ARM_ASYNC, "move", "1.2", "0.7", "--from", "0.1", "0.2"], capture_output=True,
                        text=True, check=True).stdout
         for _ in range(2)
     ]

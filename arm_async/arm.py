@@ -14,7 +14,6 @@ from contextlib import asynccontextmanager
 from typing import TypeVar
 
 import anyio
-import mujoco
 
 import scenes
 from trajectories import MAX_DURATION, MAX_POSITION
@@ -22,6 +21,7 @@ from trajectories.validate import number
 
 from ._core import Core, GoalRequest, Statistics
 from ._core.clock import SimCancelScope
+from ._mujoco import mujoco
 from .camera import CameraConfig
 from .errors import (
     GoalRejected,

@@ -86,7 +86,8 @@ class Observer(Protocol):
         reference: tuple[list[float], list[float], list[float]],
         position: list[float],
         velocity: list[float],
+        effort: list[float],
     ) -> None:
         """After each control tick: the reference commanded for it (position [rad], velocity
-        [rad/s], acceleration [rad/s²]) and the measured joint position and velocity after
-        ``mj_step``."""
+        [rad/s], acceleration [rad/s²]) and the measured joint position [rad], velocity [rad/s]
+        and actuator effort [N·m] after ``mj_step``."""

@@ -19,7 +19,7 @@ async def test_the_arm_fixture_is_fast_deterministic_and_monitored(arm) -> None:
     assert result.status is GoalStatus.SUCCEEDED
     assert arm.monitor.ticks >= result.time_elapsed / arm.dt - 1
     commanded, measured = arm.monitor.arrays()
-    assert commanded.shape[1] == 7 and measured.shape[1] == 5 and len(commanded) == arm.monitor.ticks
+    assert commanded.shape[1] == 7 and measured.shape[1] == 7 and len(commanded) == arm.monitor.ticks
 
 
 @pytest.mark.asyncio
@@ -62,7 +62,7 @@ def goal(monitor: SafetyMonitor, tick: int, speed: float = 1.0, **values) -> Non
 
 def run(monitor: SafetyMonitor, samples, first_tick: int = 1) -> None:
     for k, (p, v, a) in enumerate(samples):
-        monitor.on_tick(first_tick + k, (list(p), list(v), list(a)), list(p), [0.0, 0.0])
+        monitor.on_tick(first_tick + k, (list(p), list(v), list(a)), list(p), [0.0, 0.0], [0.0, 0.0])
 
 
 def ramp(p0: float, v: float, ticks: int):

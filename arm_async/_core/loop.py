@@ -23,9 +23,9 @@ from typing import Any
 import anyio
 import anyio.abc
 import anyio.lowlevel
-import mujoco
 import numpy as np
 
+from .._mujoco import mujoco
 from ..camera import CameraConfig
 from ..errors import ArmClosed, SimulationError
 from ..events import Cause, GoalChanged, Observer, PlanStarted
@@ -359,8 +359,9 @@ class Core:
             if observers:
                 clock.tick += 1
                 q, qd = d.qpos[scene.qpos].tolist(), d.qvel[scene.dof].tolist()
+                effort = d.qfrc_actuator[scene.dof].tolist()
                 for observer in observers:
-                    observer.on_tick(clock.tick, (p, v, a), q, qd)
+                    observer.on_tick(clock.tick, (p, v, a), q, qd, effort)
         if not observers:
             clock.tick += n
 

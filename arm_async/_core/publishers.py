@@ -6,8 +6,7 @@ its own oldest items (``arm_async.topics``). The camera renders only while someb
 
 from __future__ import annotations
 
-import mujoco
-
+from .._mujoco import mujoco
 from ..camera import CameraConfig, Renderer
 from ..messages import Frame, JointState
 from ..scene import Scene

@@ -108,7 +108,7 @@ class SafetyMonitor:
         self.commanded: list[tuple[float, ...]] = []
         """Per tick: time [s], commanded position, velocity, acceleration (when recording)."""
         self.measured: list[tuple[float, ...]] = []
-        """Per tick: time [s], measured position, velocity (when recording)."""
+        """Per tick: time [s], measured position, velocity, effort (when recording)."""
         self.plans: list[PlanStarted] = []
         """Every plan the arm started while attached."""
         n = len(joints)
@@ -173,6 +173,7 @@ class SafetyMonitor:
         reference: tuple[list[float], list[float], list[float]],
         position: list[float],
         velocity: list[float],
+        effort: list[float],
     ) -> None:
         from trajectories import State
 
@@ -187,7 +188,7 @@ class SafetyMonitor:
         self.max_tracking_error = max(self.max_tracking_error, err)
         if self.record:
             self.commanded.append((t, *p, *v, *a))
-            self.measured.append((t, *position, *velocity))
+            self.measured.append((t, *position, *velocity, *effort))
         vmax, amax, jmax = self._limits
         lo, hi = self._zone
         tol = self._tolerance
@@ -234,5 +235,5 @@ class SafetyMonitor:
             raise SafetyViolation(f"t={t:.3f} s: {name} {what} {value:.12g} exceeds the limit in force {limit:.12g}")
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        """The recordings as arrays: commanded (ticks, 1+3n) and measured (ticks, 1+2n)."""
+        """The recordings as arrays: commanded (ticks, 1+3n) and measured (ticks, 1+3n)."""
         return np.array(self.commanded), np.array(self.measured)

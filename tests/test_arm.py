@@ -200,12 +200,14 @@ async def test_closing_twice_and_leaving_by_exception_are_clean() -> None:
 
 
 async def test_streams_end_when_the_arm_closes() -> None:
-    got = []
     async with open_arm(camera=False) as arm:
-        sub = arm.joint_states()
-    async for state in sub:
-        got.append(state)
-    assert len(got) <= sub._queue.maxlen
+        sub = arm.joint_states(queue_size=10)
+        await arm.sleep(1.0)  # 50 joint states: the queue keeps the newest 10
+    with anyio.fail_after(5):  # an iteration that never ends fails here instead of hanging
+        got = [state.stamp async for state in sub]
+    assert got == pytest.approx([0.82 + 0.02 * k for k in range(10)])  # what was queued, then the end
+    with pytest.raises(anyio.EndOfStream):
+        await sub.receive()
 
 
 async def test_call_in_sim_reads_and_changes_mjdata() -> None:
@@ -236,4 +238,11 @@ def test_public_surface_is_explicit() -> None:
         "Statistics", "Subscription", "open_arm", "simple_mover", "look_away", "LaunchConfig",
     ])
     for name in arm_async.__all__:
-        assert getattr(arm_async, name) is not None
+        value = getattr(arm_async, name)
+        home = getattr(value, "__module__", None) or type(value).__module__
+        if name == "PARAMS":
+            assert "max_joint_1_angle" in value
+        else:  # each name is arm_async's own (or the trajectories errors it re-exports)
+            assert home.split(".")[0] in ("arm_async", "trajectories"), (name, home)
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        arm_async.nope  # noqa: B018

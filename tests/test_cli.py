@@ -169,8 +169,9 @@ def test_camera_shadows_are_a_launch_option(tmp_path) -> None:
 
 
 def test_keyboard_interrupt_in_the_demo_brakes_and_exits_cleanly(tmp_path) -> None:
+    log = tmp_path / "demo.log"
     proc = subprocess.Popen(
-        [ARM_ASYNC, "demo", "--realtime", "--out", str(tmp_path)],
+        [ARM_ASYNC, "demo", "--realtime", "--out", str(tmp_path), "--log-file", str(log)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
     deadline = time.monotonic() + 60
@@ -183,6 +184,12 @@ def test_keyboard_interrupt_in_the_demo_brakes_and_exits_cleanly(tmp_path) -> No
     assert proc.returncode == 130, (out, err)
     assert "interrupted; the arm braked to a stop and closed" in err
     assert "Traceback" not in err
+    # What happened, from the log rather than the message: look_away's goal was canceled and
+    # the arm braked to a stop short of the target, mid-move.
+    ended = [line for line in log.read_text().splitlines() if "goal #1 " in line and "braked to a stop" in line]
+    assert len(ended) == 1 and "CANCELED" in ended[0], log.read_text()[-2000:]
+    stopped = [float(x) for x in ended[0].split("stop at (")[1].rstrip(")").split(",")]
+    assert 0.05 < stopped[0] < 1.5 and 0.05 < stopped[1] < 1.5
 
 
 # -- papercuts ------------------------------------------------------------------------------------

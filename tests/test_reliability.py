@@ -236,3 +236,31 @@ async def test_ten_thousand_goals_do_not_grow_memory() -> None:
         growth = rss_bytes() - before
     print(f"RSS growth over 10,000 goals: {growth / 2**20:.2f} MB")
     assert growth < 5 * 2**20
+
+
+@pytest.mark.anyio
+async def test_five_hundred_goals_leave_no_python_memory_behind() -> None:
+    """The short, default-run version of the soak below: Python allocations that outlive their
+    goal (a handle, a heap entry, a subscription kept somewhere) add up to well over 50 kB."""
+    import gc
+    import tracemalloc
+
+    async with open_arm(camera=False) as arm:
+        for i in range(200):  # warm-up: caches, interned objects, the allocator
+            await arm.safe_move(0.1 + 0.001 * (i % 2), 0.1)
+        gc.collect()
+        tracemalloc.start()
+        try:
+            before = tracemalloc.get_traced_memory()[0]
+            for i in range(500):
+                handle = await arm.start_move(0.1 + 0.001 * (i % 2), 0.1)
+                async with handle.feedback() as feedback:
+                    async for _ in feedback:
+                        pass
+                with arm.move_on_after(5.0):
+                    await handle.wait()
+            gc.collect()
+            grown = tracemalloc.get_traced_memory()[0] - before
+        finally:
+            tracemalloc.stop()
+    assert grown < 50_000, f"{grown} bytes left behind by 500 goals"

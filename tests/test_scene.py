@@ -229,11 +229,14 @@ def test_shadows_are_an_option() -> None:
         CameraConfig(shadows="yes")  # type: ignore[arg-type]
 
 
-def test_camera_keeps_its_horizontal_fov_at_other_resolutions() -> None:
+@pytest.mark.parametrize("width,height", [(320, 320), (320, 160), (160, 320), (640, 480)])
+def test_camera_keeps_its_horizontal_fov_at_other_resolutions(width: int, height: int) -> None:
     s = load_scene()
-    renderer = Renderer(s, CameraConfig(width=320, height=320))
+    renderer = Renderer(s, CameraConfig(width=width, height=height, fov=1.2))
     renderer.close()
-    assert s.model.cam_fovy[s.camera] == pytest.approx(math.degrees(1.4))
+    # The pinhole rule: tan(fovy / 2) / tan(fovx / 2) = height / width.
+    fovy = math.radians(s.model.cam_fovy[s.camera])
+    assert math.tan(fovy / 2) / math.tan(1.2 / 2) == pytest.approx(height / width, rel=1e-9)
 
 
 def test_unknown_scene_names_the_alternatives() -> None:

@@ -35,7 +35,7 @@ from .errors import (
 from .events import Observer
 from .goals import GoalHandle, GoalStatus, MoveResult
 from .messages import Frame, JointState
-from .params import Params
+from .params import Params, specs_for
 from .scene import load_scene
 from .topics import Subscription
 
@@ -56,6 +56,7 @@ _OUTCOME_ERRORS: Mapping[GoalStatus, type[MoveError]] = {
 async def open_arm(
     scene: str | os.PathLike[str] | mujoco.MjModel = scenes.DEFAULT,
     *,
+    joints: Sequence[str] | None = None,
     realtime: bool = False,
     camera: bool | CameraConfig = True,
     params: Mapping[str, object] | None = None,
@@ -65,12 +66,15 @@ async def open_arm(
 
     Args:
         scene: An embedded scene's name (default ``"simple_arm"``), an MJCF path or an MjModel.
+        joints: The arm's joints, in order; by default the joints of the scene's position servos,
+            in actuator order (see ``arm_async.scene``).
         realtime: Pace sim time to the wall clock (True) or run as fast as possible (False, the
             default: deterministic, and what tests and batch jobs want).
-        camera: True for the lesson's camera (640x480 RGB8, 30 Hz, 1.4 rad FOV), a
-            ``CameraConfig`` for other settings, False for none (no OpenGL needed).
-        params: Initial arm_mover parameters (see ``arm_async.params.PARAMS``).
-        start: Initial joint angles [rad]; default the scene's ``home`` keyframe.
+        camera: True for the lesson's camera (640x480 RGB8, 30 Hz, 1.4 rad FOV, ``rgb_camera``), a
+            ``CameraConfig`` for other settings or another named camera, False for none (no OpenGL
+            needed).
+        params: Initial arm_mover parameters (``arm.params.specs`` lists them for the scene).
+        start: Initial joint positions [rad or m]; default the scene's ``home`` keyframe, else zeros.
 
     Leaving the block cancels every goal, brakes the arm to a stop, then stops the physics,
     whether the block ends normally, by an exception or by cancellation. If the stepping task
@@ -79,8 +83,8 @@ async def open_arm(
     cam = CameraConfig() if camera is True else (camera or None)
     if cam is not None and not isinstance(cam, CameraConfig):
         raise TypeError(f"camera must be a bool or a CameraConfig, got {camera!r}")
-    loaded = load_scene(scene)
-    live = Params(params)
+    loaded = load_scene(scene, joints)
+    live = Params(params, specs_for(loaded))
     first = None if start is None else _vector("start", start, loaded.joints, InvalidCommand)
     core = Core(loaded, params=live, realtime=bool(realtime), camera=cam, start=first)
     core.start_camera()
@@ -197,6 +201,11 @@ class Arm:
     def joint_names(self) -> tuple[str, ...]:
         """The arm's joints, in the order of every tuple the arm takes and gives."""
         return self._core.scene.joints
+
+    @property
+    def home(self) -> tuple[float, ...]:
+        """The scene's ``home`` keyframe for the arm's joints, or zeros when it has none [rad or m]."""
+        return self._core.scene.home()
 
     @property
     def joint_state(self) -> JointState:

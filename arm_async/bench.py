@@ -354,7 +354,7 @@ def lesson_motion(target: tuple[float, float], horizon: float, joint: LessonJoin
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
     dt = float(m.opt.timestep)
-    qi, vi = list(scene.qpos), list(scene.dof)
+    qi, vi = scene.qpos, scene.dof
     goal = np.asarray(target, dtype=float)
     last_error = np.zeros(2)  # the controllers start at the current position: error 0
     qs, efforts = [d.qpos[qi].copy()], []
@@ -436,7 +436,7 @@ def render_cost(frames: int) -> dict[str, Any]:
     for width, height in ((320, 240), (640, 480), (1280, 960)):
         scene = load_scene()
         d = mujoco.MjData(scene.model)
-        d.qpos[list(scene.qpos)] = (1.57, 1.57)
+        d.qpos[scene.qpos] = (1.57, 1.57)
         mujoco.mj_forward(scene.model, d)
         renderer = Renderer(scene, CameraConfig(width=width, height=height))
         try:

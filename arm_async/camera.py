@@ -14,7 +14,7 @@ import numpy as np
 
 from . import _mujoco
 from ._mujoco import mujoco
-from .errors import RenderError, SceneError
+from .errors import RenderError
 from .scene import CAMERA, Scene
 
 __all__ = ("CameraConfig",)
@@ -31,6 +31,7 @@ class CameraConfig:
         fov: Horizontal field of view [rad], (0, π).
         shadows: Render the sun's shadows, as Gazebo does. Off by default: the shadow pass makes a
             frame about 2.7x slower on a CPU (llvmpipe) renderer.
+        name: The scene's camera to render (the lesson's ``rgb_camera`` by default).
     """
 
     width: int = 640
@@ -38,6 +39,7 @@ class CameraConfig:
     rate: float = 30.0
     fov: float = 1.4
     shadows: bool = False
+    name: str = CAMERA
 
     def __post_init__(self) -> None:
         for name in FIELDS:
@@ -47,7 +49,7 @@ class CameraConfig:
 
 
 #: The settings, in order (the keys of the launch config's ``[camera]`` table besides ``enabled``).
-FIELDS = ("width", "height", "rate", "fov", "shadows")
+FIELDS = ("width", "height", "rate", "fov", "shadows", "name")
 
 
 def field_problem(name: str, value: object) -> str | None:
@@ -69,6 +71,9 @@ def field_problem(name: str, value: object) -> str | None:
     elif name == "shadows":
         if not isinstance(value, bool):
             return f"must be a bool, got {value!r}"
+    elif name == "name":
+        if not isinstance(value, str) or not value:
+            return f"must be the name of one of the scene's cameras, got {value!r}"
     else:
         raise KeyError(name)
     return None
@@ -83,12 +88,11 @@ SHADOW_SIZE = 2048
 
 
 class Renderer:
-    """Offscreen renderer of ``rgb_camera`` (stepping task only; safe to close twice)."""
+    """Offscreen renderer of the configured camera (one thread only; safe to close twice)."""
 
     def __init__(self, scene: Scene, config: CameraConfig) -> None:
         self._renderer: mujoco.Renderer | None = None
-        if scene.camera < 0:
-            raise SceneError(f"scene {scene.name!r} has no camera named {CAMERA!r}; use camera=False")
+        camera = scene.camera(config.name)  # SceneError naming the scene's cameras
         if _mujoco.GL_ERROR is not None:  # mujoco was imported without OpenGL: see arm_async._mujoco
             raise RenderError(_mujoco.GL_ERROR)
         model = scene.model
@@ -100,7 +104,7 @@ class Renderer:
             model.vis.quality.shadowsize = SHADOW_SIZE
         # Keep the horizontal field of view whatever the aspect ratio: fovy follows from it.
         fovy = 2 * math.atan(math.tan(config.fov / 2) * config.height / config.width)
-        model.cam_fovy[scene.camera] = math.degrees(fovy)
+        model.cam_fovy[camera] = math.degrees(fovy)
         try:
             self._renderer = mujoco.Renderer(model, config.height, config.width)
         except Exception as exc:  # EGL/OpenGL failures surface as many exception types
@@ -113,7 +117,7 @@ class Renderer:
         for flag in _OFF:
             flags[getattr(mujoco.mjtRndFlag, flag)] = False
         flags[mujoco.mjtRndFlag.mjRND_SHADOW] = config.shadows
-        self._camera = scene.camera
+        self._camera = camera
 
     def render(self, data: mujoco.MjData) -> np.ndarray:
         """A new read-only RGB8 image of the camera's view of ``data``."""

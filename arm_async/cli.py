@@ -21,6 +21,7 @@ from . import _bench_args
 # Everything else is imported by the command that needs it: ``arm-async --help`` and ``--version``
 # import neither MuJoCo nor anyio, and a broken OpenGL setup cannot break them.
 if TYPE_CHECKING:
+    from .arm import Arm
     from .config import LaunchConfig
     from .goals import MoveResult
 
@@ -39,8 +40,15 @@ class UsageError(Exception):
     """A bad argument found after parsing: one line on stderr, exit code 2."""
 
 
-def _common(p: argparse.ArgumentParser, *, camera: bool = False) -> None:
+def _scene_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", metavar="FILE", help="launch config (TOML); default: the shipped robot_spawn.toml")
+    p.add_argument("--scene", metavar="SCENE",
+                   help="an embedded scene or an MJCF file (any arm of position servos); without --config, "
+                   "the shipped launch file does not apply to it")
+
+
+def _common(p: argparse.ArgumentParser, *, camera: bool = False) -> None:
+    _scene_options(p)
     pace = p.add_mutually_exclusive_group()
     pace.add_argument("--realtime", dest="realtime", action="store_true", default=None,
                       help="pace sim time to the wall clock")
@@ -71,10 +79,10 @@ def _parser() -> argparse.ArgumentParser:
 
     move = sub.add_parser("move", help="one safe_move on a fresh arm (rosservice call /arm_mover/safe_move)",
                           description="Open a fresh simulated arm and call safe_move once; prints the response.")
-    move.add_argument("joint_1", type=float, metavar="J1", help="joint_1 target [rad]")
-    move.add_argument("joint_2", type=float, metavar="J2", help="joint_2 target [rad]")
-    move.add_argument("--from", dest="start", type=float, nargs=2, metavar=("J1", "J2"),
-                      help="start angles [rad] (default: the config's start)")
+    move.add_argument("target", type=float, nargs="+", metavar="Q",
+                      help="target of each joint, in order [rad, or m for a slide joint]")
+    move.add_argument("--from", dest="start", type=float, nargs="+", metavar="Q",
+                      help="start position of each joint (default: the config's start, else the scene's home)")
     move.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                       help="set an arm_mover parameter (repeatable), as rosparam set")
     move.add_argument("--speed", type=float, default=1.0, help="fraction (0, 1] of the limits (default 1)")
@@ -82,7 +90,7 @@ def _parser() -> argparse.ArgumentParser:
     _common(move)
 
     mover = sub.add_parser("mover", help="run simple_mover and print joint states (rosrun simple_mover)",
-                           description="Stream sin(2*pi*0.1*t)*pi/2 to both joints, printing joint states.")
+                           description="Stream home + sin(2*pi*0.1*t)*pi/2 to every joint, printing joint states.")
     mover.add_argument("--duration", type=float, default=10.0, metavar="S", help="sim seconds (default 10)")
     mover.add_argument("--print-rate", type=float, default=2.0, metavar="HZ",
                        help="joint states printed per sim second (default 2)")
@@ -92,7 +100,7 @@ def _parser() -> argparse.ArgumentParser:
                             description="Print every parameter as move and demo apply it (the shipped launch "
                             "file robot_spawn.toml, or --config FILE): value, default, unit, meaning, and "
                             "where the value came from.")
-    params.add_argument("--config", metavar="FILE", help="launch config (TOML); default: the shipped robot_spawn.toml")
+    _scene_options(params)
 
     bench = sub.add_parser("bench", help="measure the async design against the bare loop and the lesson's way",
                            description=_bench_args.DESCRIPTION)
@@ -100,10 +108,16 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _config(path: str | None) -> LaunchConfig:
+def _config(args: argparse.Namespace) -> LaunchConfig:
+    """The launch config a command runs: ``--config`` (or the shipped one), on ``--scene`` if given
+    (then, without ``--config``, only that scene's defaults apply)."""
     from .config import LaunchConfig
 
-    return LaunchConfig.load(path) if path else LaunchConfig.default()
+    scene = getattr(args, "scene", None)
+    if scene and not args.config:
+        return LaunchConfig(scene=scene, source=f"defaults of {scene}").with_scene(scene)
+    cfg = LaunchConfig.load(args.config) if args.config else LaunchConfig.default()
+    return cfg.with_scene(scene) if scene else cfg
 
 
 def _positive(name: str, value: float, what: str = "number of seconds") -> float:
@@ -135,15 +149,21 @@ def _save(path: Path, image: object) -> Path:
         raise UsageError(f"cannot write {path} ({exc.strerror})") from None
 
 
-def _print_result(result: MoveResult) -> None:
-    clamped = [f"joint_{i + 1}" for i, c in enumerate(result.clamped) if c]
+def _listed(values: Sequence[float], fmt: str = "g") -> str:
+    return "[" + ", ".join(format(v, fmt) for v in values) + "]"
+
+
+def _print_result(result: MoveResult, joints: Sequence[str]) -> None:
+    clamped = [name for name, c in zip(joints, result.clamped) if c]
     print(f"time_elapsed: {result.time_elapsed:.3f}")
+    lesson = "never (not within 0.05 rad)" if result.lesson_time_elapsed is None else f"{result.lesson_time_elapsed:.3f}"
+    print(f"lesson_time_elapsed: {lesson}  # the lesson's rule: first 50 Hz joint state within 0.05 rad")
     print(f"status: {result.status.name}")
     print(f"message: {result.message}")
-    print(f"requested: [{result.requested[0]:g}, {result.requested[1]:g}]")
+    print(f"requested: {_listed(result.requested)}")
     note = f"  # clamped: {', '.join(clamped)}" if clamped else ""
-    print(f"target: [{result.target[0]:g}, {result.target[1]:g}]{note}")
-    print(f"position: [{result.position[0]:.4f}, {result.position[1]:.4f}]")
+    print(f"target: {_listed(result.target)}{note}")
+    print(f"position: {_listed(result.position, '.4f')}")
     print(f"planned_duration: {result.planned_duration:.3f}")
 
 
@@ -152,7 +172,10 @@ async def _move(args: argparse.Namespace, cfg: LaunchConfig) -> int:
     from .errors import MoveError
     from .params import Params
 
-    params = Params(cfg.params)
+    from .params import specs_for
+    from .scene import load_scene
+
+    params = Params(cfg.params, specs_for(load_scene(cfg.scene, cfg.joints)))
     for item in args.param:
         name, sep, value = item.partition("=")
         if not sep:
@@ -164,12 +187,13 @@ async def _move(args: argparse.Namespace, cfg: LaunchConfig) -> int:
         params[name.strip()] = number
     start = tuple(args.start) if args.start else cfg.start
     realtime = cfg.realtime if args.realtime is None else args.realtime
-    async with open_arm(cfg.scene, realtime=realtime, camera=False, params=params, start=start) as arm:
+    async with open_arm(cfg.scene, joints=cfg.joints, realtime=realtime, camera=False, params=params,
+                        start=start) as arm:
         try:
-            result = await arm.safe_move(args.joint_1, args.joint_2, clamp=not args.no_clamp, speed=args.speed)
+            result = await arm.safe_move(*args.target, clamp=not args.no_clamp, speed=args.speed)
         except MoveError as exc:
             result = exc.result
-    _print_result(result)
+    _print_result(result, arm.joint_names)
     return 0 if result.succeeded else 1
 
 
@@ -183,7 +207,8 @@ async def _mover(args: argparse.Namespace, cfg: LaunchConfig) -> int:
     every = 1.0 / _positive("--print-rate", args.print_rate, "rate in Hz (joint states per sim second)")
     realtime = cfg.realtime if args.realtime is None else args.realtime
     async with (
-        open_arm(cfg.scene, realtime=realtime, camera=False, params=cfg.params, start=cfg.start) as arm,
+        open_arm(cfg.scene, joints=cfg.joints, realtime=realtime, camera=False, params=cfg.params,
+                 start=cfg.start) as arm,
         anyio.create_task_group() as tg,
     ):
         tg.start_soon(simple_mover, arm)
@@ -191,8 +216,8 @@ async def _mover(args: argparse.Namespace, cfg: LaunchConfig) -> int:
         while t <= duration + 1e-9:
             await arm.wait_until(t)
             s = arm.joint_state
-            print(f"t={s.stamp:7.2f} s  joint_1={s.position[0]:+.4f} rad  joint_2={s.position[1]:+.4f} rad  "
-                  f"effort=[{s.effort[0]:+.2f}, {s.effort[1]:+.2f}] N·m", flush=True)
+            joints = "  ".join(f"{n}={q:+.4f}" for n, q in zip(s.name, s.position))
+            print(f"t={s.stamp:7.2f} s  {joints}  effort={_listed(s.effort, '+.2f')}", flush=True)
             t += every
         tg.cancel_scope.cancel()
     return 0
@@ -209,20 +234,22 @@ async def _demo(args: argparse.Namespace, cfg: LaunchConfig) -> int:
     out = _out_dir(args.out)
     camera = None if args.no_camera else cfg.camera
     realtime = cfg.realtime if args.realtime is None else args.realtime
-    zone = ", ".join(f"{k}={v:g}" for k, v in cfg.params.items()) or "defaults"
+    zone = ", ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={_listed(v)}" for k, v in cfg.params.items())
     print(f"arm_async demo: the simple_arm lesson's launch ({cfg.source})")
     cam = "off" if camera is None else f"{camera.width}x{camera.height} @ {camera.rate:g} Hz"
-    print(f"  scene {cfg.scene}, {'realtime' if realtime else 'fast'} mode, camera {cam}; arm_mover: {zone}")
+    print(f"  scene {cfg.scene}, {'realtime' if realtime else 'fast'} mode, camera {cam}; "
+          f"arm_mover: {zone or 'defaults'}")
     wall = time.perf_counter()
-    async with open_arm(cfg.scene, realtime=realtime, camera=camera or False, params=cfg.params,
-                        start=cfg.start) as arm:
-        print(f"  t={arm.time:.3f} s  start at joint_1={cfg.start[0]:g}, joint_2={cfg.start[1]:g} rad")
+    async with open_arm(cfg.scene, joints=cfg.joints, realtime=realtime, camera=camera or False,
+                        params=cfg.params, start=cfg.start) as arm:
+        start = ", ".join(f"{n}={q:g}" for n, q in zip(arm.joint_names, arm.joint_state.position))
+        print(f"  t={arm.time:.3f} s  start at {start}")
         results: list[MoveResult] = []
         if camera is None:
-            print("  camera off: look_away has nothing to watch; calling safe_move"
-                  f"({cfg.look_away_target[0]:g}, {cfg.look_away_target[1]:g}) directly")
+            target = cfg.look_away_target or _demo_target(arm)
+            print(f"  camera off: look_away has nothing to watch; calling safe_move{tuple(target)} directly")
             try:
-                results.append(await arm.safe_move(*cfg.look_away_target))
+                results.append(await arm.safe_move(*target))
             except MoveError as exc:
                 results.append(exc.result)
         else:
@@ -253,7 +280,8 @@ async def _demo(args: argparse.Namespace, cfg: LaunchConfig) -> int:
         state = arm.joint_state
         print(f"  t={arm.time:.3f} s  safe_move {result.status.name}: time_elapsed {result.time_elapsed:.3f} s "
               f"(optimal plan {result.planned_duration:.3f} s)")
-        print(f"  final pose: joint_1={state.position[0]:.4f} rad, joint_2={state.position[1]:.4f} rad")
+        pose = ", ".join(f"{n}={q:.4f}" for n, q in zip(state.name, state.position))
+        print(f"  final pose: {pose}")
         still = False
         if camera is not None:
             async with arm.frames() as frames:
@@ -277,24 +305,38 @@ async def _demo(args: argparse.Namespace, cfg: LaunchConfig) -> int:
     return 0
 
 
+def _demo_target(arm: Arm) -> tuple[float, ...]:
+    """Where the camera-less demo moves: the lesson's (1.57, 1.57) on a two-joint arm, else 0.5 rad
+    from home on every joint (clamped into the safe zone by safe_move, as the lesson clamps)."""
+    if len(arm.joint_names) == 2:
+        return (1.57, 1.57)
+    return tuple(q + 0.5 for q in arm.home)
+
+
 def _fail(message: str) -> None:
     """The demo's own failures: one plain line on stderr (the exit code is 1)."""
     print(f"arm-async demo: {message}", file=sys.stderr)
 
 
 def _params(args: argparse.Namespace) -> int:
-    from .params import PARAMS, Params
+    from .params import Params, specs_for
+    from .scene import load_scene
 
-    cfg = _config(args.config)
+    cfg = _config(args)
+    scene = load_scene(cfg.scene, cfg.joints)
+    specs = specs_for(scene)
     values = cfg.params
-    current = Params(values)
-    shipped = "" if args.config else ", the shipped launch file"
+    current = Params(values, specs)
+    shipped = "" if args.config or args.scene else ", the shipped launch file"
+    joints = ", ".join(f"{i + 1}={name}" for i, name in enumerate(scene.joints))
     print(f"arm_mover parameters as move and demo apply them ({cfg.source}{shipped}):")
-    width = max(len(spec.doc) for spec in PARAMS.values())
+    print(f"  scene {cfg.scene}: joints {joints}")
+    show = lambda v: f"{v:.6g}" if isinstance(v, float) else _listed(v, ".6g")
+    width = max(len(spec.doc) for spec in specs.values())
     print(f"  {'name':<22} {'value':>10} {'default':>10}  {'unit':<8} {'meaning':<{width}}  from")
-    for name, spec in PARAMS.items():
+    for name, spec in specs.items():
         mark, source = ("*", cfg.source) if name in values else (" ", "default")
-        print(f" {mark}{name:<22} {current[name]:>10.6g} {spec.default:>10.6g}  {spec.unit:<8} "
+        print(f" {mark}{name:<22} {show(current[name]):>10} {show(spec.default):>10}  {spec.unit:<8} "
               f"{spec.doc:<{width}}  {source}")
     if values:
         print("  (* set by the config file)")
@@ -324,7 +366,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             return run_cli(args)
         _logging(args.log_level, args.log_file)
-        cfg = _config(args.config)
+        cfg = _config(args)
         runner = {"demo": _demo, "move": _move, "mover": _mover}[args.command]
         import anyio
 

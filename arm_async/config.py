@@ -9,16 +9,20 @@ key, or a value of the wrong type, raises ``ConfigError`` naming the file and th
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from importlib import resources
 from os import PathLike
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ._toml import read_toml
 from .camera import FIELDS as CAMERA_FIELDS
 from .camera import CameraConfig, field_problem
-from .errors import ConfigError, ParameterError
-from .params import PARAMS, Params
+from .errors import ConfigError, ParameterError, SceneError
+from .params import Params, Value, specs_for
+
+if TYPE_CHECKING:
+    from .scene import Scene
 
 __all__ = ("DEFAULT_CONFIG", "LaunchConfig", "read_toml")
 
@@ -26,9 +30,9 @@ __all__ = ("DEFAULT_CONFIG", "LaunchConfig", "read_toml")
 DEFAULT_CONFIG = "robot_spawn.toml"
 
 _KEYS: dict[str, tuple[str, ...]] = {
-    "arm": ("scene", "realtime", "start"),
+    "arm": ("scene", "joints", "realtime", "start"),
     "camera": ("enabled", *CAMERA_FIELDS),
-    "arm_mover": tuple(PARAMS),
+    "arm_mover": (),  # the scene's parameters (arm_async.params.specs_for): checked against the scene
     "nodes": ("look_away", "simple_mover"),
     "look_away": ("target", "tolerance"),
 }
@@ -39,15 +43,23 @@ class LaunchConfig:
     """A parsed launch config (defaults: the lesson's arm, camera on, look_away on)."""
 
     scene: str = "simple_arm"
+    joints: tuple[str, ...] | None = None
     realtime: bool = False
-    start: tuple[float, float] = (0.0, 0.0)
+    start: tuple[float, ...] | None = None
     camera: CameraConfig | None = field(default_factory=CameraConfig)
-    params: dict[str, float] = field(default_factory=dict)
+    params: dict[str, Value] = field(default_factory=dict)
     look_away: bool = True
     simple_mover: bool = False
-    look_away_target: tuple[float, float] = (1.57, 1.57)
+    look_away_target: tuple[float, ...] | None = None
     look_away_tolerance: int = 0
     source: str = "<defaults>"
+
+    def with_scene(self, scene: str) -> LaunchConfig:
+        """This config on another scene (``--scene``): its ``[arm_mover]``, start and look_away
+        target are checked again against that scene's arm."""
+        joints = _arm_of(scene, self.joints, f"{self.source}: [arm] scene")
+        _checked(self, joints, scene)
+        return replace(self, scene=scene)
 
     @classmethod
     def default(cls) -> LaunchConfig:
@@ -67,7 +79,7 @@ class LaunchConfig:
             if not isinstance(value, dict):
                 raise ConfigError(f"{name}: [{table}] must be a table")
             for key in value:
-                if key not in _KEYS[table]:
+                if table != "arm_mover" and key not in _KEYS[table]:
                     raise ConfigError(
                         f"{name}: unknown key {key!r} in [{table}]; valid keys: {', '.join(_KEYS[table])}"
                     )
@@ -90,24 +102,26 @@ class LaunchConfig:
                     raise ConfigError(f"{where('camera', key)} {problem}")
             camera = CameraConfig(**settings)
 
-        params = dict(data.get("arm_mover", {}))
-        try:
-            Params(params)
-        except ParameterError as exc:
-            raise ConfigError(f"{name}: [arm_mover] {exc}") from None
-
-        return cls(
+        joints = get("arm", "joints", None)
+        if joints is not None and (
+            not isinstance(joints, list) or not joints or not all(isinstance(j, str) and j for j in joints)
+        ):
+            raise ConfigError(f"{where('arm', 'joints')} must be a list of joint names, got {joints!r}")
+        config = cls(
             scene=arm_scene,
+            joints=None if joints is None else tuple(joints),
             realtime=_bool(get("arm", "realtime", False), where("arm", "realtime")),
-            start=_pair(get("arm", "start", [0.0, 0.0]), where("arm", "start")),
+            start=_angles(get("arm", "start", None), where("arm", "start")),
             camera=camera,
-            params={k: float(v) for k, v in params.items()},
+            params=dict(data.get("arm_mover", {})),
             look_away=_bool(get("nodes", "look_away", True), where("nodes", "look_away")),
             simple_mover=_bool(get("nodes", "simple_mover", False), where("nodes", "simple_mover")),
-            look_away_target=_pair(get("look_away", "target", [1.57, 1.57]), where("look_away", "target")),
+            look_away_target=_angles(get("look_away", "target", None), where("look_away", "target")),
             look_away_tolerance=_tolerance(get("look_away", "tolerance", 0), where("look_away", "tolerance")),
             source=name,
         )
+        arm = _arm_of(arm_scene, config.joints, where("arm", "scene"))
+        return replace(config, params=_checked(config, arm, arm_scene))
 
 
 def _bool(value: object, where: str) -> bool:
@@ -116,15 +130,41 @@ def _bool(value: object, where: str) -> bool:
     return value
 
 
-def _pair(value: object, where: str) -> tuple[float, float]:
-    ok = (
-        isinstance(value, list)
-        and len(value) == 2
-        and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
+def _angles(value: object, where: str) -> tuple[float, ...] | None:
+    if value is None:
+        return None
+    ok = isinstance(value, list) and value and all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value
     )
     if not ok:
-        raise ConfigError(f"{where} must be two finite joint angles [rad] like [1.57, 1.57], got {value!r}")
-    return (float(value[0]), float(value[1]))  # type: ignore[index]
+        raise ConfigError(f"{where} must be a list of finite joint angles [rad] like [1.57, 1.57], got {value!r}")
+    return tuple(float(v) for v in value)  # type: ignore[union-attr]
+
+
+def _arm_of(scene: str, joints: tuple[str, ...] | None, where: str) -> Scene:
+    from .scene import load_scene
+
+    try:
+        return load_scene(scene, joints)
+    except SceneError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+
+
+def _checked(config: LaunchConfig, arm: Scene, scene: str) -> dict[str, Value]:
+    """The config's ``[arm_mover]`` values checked against ``arm``'s parameters; the start and the
+    look_away target checked for its number of joints."""
+    name = config.source
+    try:
+        params = Params(config.params, specs_for(arm))
+    except ParameterError as exc:
+        raise ConfigError(f"{name}: [arm_mover] {exc}") from None
+    for key, value in (("[arm] start", config.start), ("[look_away] target", config.look_away_target)):
+        if value is not None and len(value) != arm.dofs:
+            raise ConfigError(
+                f"{name}: {key} must have {arm.dofs} angles, one per joint of {scene!r} "
+                f"({', '.join(arm.joints)}), got {len(value)}"
+            )
+    return {k: params[k] for k in config.params}
 
 
 def _tolerance(value: object, where: str) -> int:

@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import anyio
 
 from .arm import Arm
-from .errors import ArmError, MoveError
+from .errors import ArmError, MoveError, RenderError
 from .goals import MoveResult
 from .messages import JointState
 
@@ -30,7 +30,8 @@ STILL_VELOCITY = 1e-3
 async def simple_mover(
     arm: Arm, *, rate: float = 10.0, frequency: float = 0.1, amplitude: float = math.pi / 2
 ) -> None:
-    """Command ``sin(2π·frequency·t)·amplitude`` [rad] to both joints at ``rate`` [Hz] of sim time.
+    """Command ``home + sin(2π·frequency·t)·amplitude`` [rad] to every joint at ``rate`` [Hz] of
+    sim time (on simple_arm, whose home is 0, exactly the lesson's sine on both joints).
 
     ``t`` counts from the call. Runs until cancelled (the lesson's ``while not rospy.is_shutdown()``).
     """
@@ -40,13 +41,14 @@ async def simple_mover(
     if rate <= 0:
         raise ValueError(f"simple_mover rate must be > 0 Hz, got {rate!r}")
     log = logging.getLogger("arm_async.simple_mover")
+    home = arm.home
     start = arm.time
     k = 0
     while True:
         elapsed = arm.time - start
-        angle = math.sin(2 * math.pi * frequency * elapsed) * amplitude
-        arm.command(angle, angle)
-        log.debug("command j1=j2=%.4f rad", angle, extra={"sim_time": arm.time})
+        offset = math.sin(2 * math.pi * frequency * elapsed) * amplitude
+        arm.command(*(h + offset for h in home))
+        log.debug("command home%+.4f rad on every joint", offset, extra={"sim_time": arm.time})
         k += 1
         await arm.wait_until(start + k / rate)
 
@@ -62,12 +64,16 @@ def _moved(state: JointState, last_moving: JointState) -> bool:
 async def look_away(
     arm: Arm,
     *,
-    target: tuple[float, float] = (1.57, 1.57),
+    target: Sequence[float] | None = None,
     tolerance: int = 0,
     max_moves: int | None = None,
     on_result: Callable[[MoveResult], object] | None = None,
 ) -> list[MoveResult]:
     """Look away from a uniform image (the sky) by calling ``safe_move(*target)``.
+
+    A node of the lesson's: it watches the camera (``RenderError`` on an arm without one) and its
+    default target is the lesson's (1.57, 1.57), so on another arm give ``target`` (one value per
+    joint).
 
     Waits first for a joint state and a frame (the lesson's ``wait_for_message`` start-up fix).
     As in the lesson, the watcher starts as "not moving", and the arm is moving while a joint
@@ -80,6 +86,12 @@ async def look_away(
     the results after ``max_moves`` moves.
     """
     log = logging.getLogger("arm_async.look_away")
+    if arm.camera is None:
+        raise RenderError("look_away watches the camera, and this arm has none: open it with a camera")
+    if target is None:
+        if len(arm.joint_names) != 2:
+            raise ValueError(f"look_away needs target=(...), one angle per joint of {', '.join(arm.joint_names)}")
+        target = (1.57, 1.57)
     results: list[MoveResult] = []
     async with arm.joint_states(queue_size=1) as states, arm.frames(queue_size=1) as frames:
         last_moving = await states.receive()

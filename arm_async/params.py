@@ -4,6 +4,13 @@
 applies, so an invalid value raises ``ParameterError`` (a ``ValueError``) and changes nothing;
 ``update`` sets several at once atomically. Goals read the parameters once, at acceptance: a
 change applies to the next goal, never to a running one.
+
+The parameters follow the arm (``specs_for``): ``min_joint_N_angle`` / ``max_joint_N_angle`` for
+each joint N = 1, 2, ... (defaults: the joint's MJCF ``range`` when it is limited, else the
+lesson's 0 and 2π on simple_arm and [-2π, 2π] elsewhere), and ``max_velocity``,
+``max_acceleration`` and ``max_jerk``, each one number for every joint or a list of one per joint
+(``max_velocity`` defaults to a joint's velocity-servo ``ctrlrange`` where MJCF has one, else to the
+lesson's 1 rad/s; acceleration 2, jerk 10). ``PARAMS`` is simple_arm's table.
 """
 
 from __future__ import annotations
@@ -12,7 +19,7 @@ import math
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from os import PathLike
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple, Union
 
 from trajectories import MAX_POSITION, JointLimits, SafeZone
 from trajectories.validate import number
@@ -20,94 +27,175 @@ from trajectories.validate import number
 from ._toml import read_toml
 from .errors import ParameterError
 
-__all__ = ("PARAMS", "ParamSet", "ParamSpec", "Params")
+if TYPE_CHECKING:
+    from .scene import Scene
+
+__all__ = ("PARAMS", "ParamSet", "ParamSpec", "Params", "Value", "specs_for")
+
+#: A parameter's value: one number, or (per-joint limits) one number per joint.
+Value = Union[float, tuple[float, ...]]
 
 
 class ParamSpec(NamedTuple):
-    """One parameter: its default, unit, valid range and meaning."""
+    """One parameter: its default, unit, valid range and meaning; ``per_joint`` parameters take one
+    number for every joint or a list of one per joint."""
 
-    default: float
+    default: Value
     unit: str
     low: float
     high: float
     doc: str
+    per_joint: bool = False
 
 
 _ANGLE = (-MAX_POSITION, MAX_POSITION)
+#: The lesson's defaults where a scene says nothing.
+DEFAULT_VELOCITY = 1.0
+DEFAULT_ACCELERATION = 2.0
+DEFAULT_JERK = 10.0
 
-#: Every parameter, in display order.
+
+def _tolerances(unit: str) -> dict[str, ParamSpec]:
+    return {
+        "goal_tolerance": ParamSpec(0.01, unit, 1e-4, 1.0, "success: every joint this close to the target"),
+        "stopped_velocity": ParamSpec(0.01, f"{unit}/s", 1e-4, 1.0, "success/cancel: every joint slower than this"),
+        "path_tolerance": ParamSpec(0.1, unit, 1e-3, 10.0, "abort when tracking error exceeds this"),
+        "goal_time_tolerance": ParamSpec(1.0, "s", 0.0, 60.0, "abort when not at the goal this long after the plan"),
+    }
+
+
+def _zone(n: int, unit: str, lows: list[float], highs: list[float]) -> dict[str, ParamSpec]:
+    specs = {}
+    for j in range(n):
+        specs[f"min_joint_{j + 1}_angle"] = ParamSpec(lows[j], unit, *_ANGLE, f"lower bound of joint {j + 1}'s safe zone")
+        specs[f"max_joint_{j + 1}_angle"] = ParamSpec(highs[j], unit, *_ANGLE, f"upper bound of joint {j + 1}'s safe zone")
+    return specs
+
+
+#: simple_arm's parameters, in display order (the lesson's rosparams and their defaults).
 PARAMS: Mapping[str, ParamSpec] = {
-    "min_joint_1_angle": ParamSpec(0.0, "rad", *_ANGLE, "lower bound of joint_1's safe zone"),
-    "max_joint_1_angle": ParamSpec(2 * math.pi, "rad", *_ANGLE, "upper bound of joint_1's safe zone"),
-    "min_joint_2_angle": ParamSpec(0.0, "rad", *_ANGLE, "lower bound of joint_2's safe zone"),
-    "max_joint_2_angle": ParamSpec(2 * math.pi, "rad", *_ANGLE, "upper bound of joint_2's safe zone"),
-    "max_velocity": ParamSpec(1.0, "rad/s", 0.01, 1.0, "joint speed limit (the URDF's 1.0 rad/s at most)"),
-    "max_acceleration": ParamSpec(2.0, "rad/s^2", 0.01, 100.0, "joint acceleration limit"),
-    "max_jerk": ParamSpec(10.0, "rad/s^3", 0.01, 10000.0, "joint jerk limit"),
-    "goal_tolerance": ParamSpec(0.01, "rad", 1e-4, 1.0, "success: every joint this close to the target"),
-    "stopped_velocity": ParamSpec(0.01, "rad/s", 1e-4, 1.0, "success/cancel: every joint slower than this"),
-    "path_tolerance": ParamSpec(0.1, "rad", 1e-3, 10.0, "abort when tracking error exceeds this"),
-    "goal_time_tolerance": ParamSpec(1.0, "s", 0.0, 60.0, "abort when not at the goal this long after the plan"),
+    **_zone(2, "rad", [0.0, 0.0], [2 * math.pi, 2 * math.pi]),
+    "max_velocity": ParamSpec(1.0, "rad/s", 0.01, 1.0, "joint speed limit (the URDF's 1.0 rad/s at most)", True),
+    "max_acceleration": ParamSpec(2.0, "rad/s^2", 0.01, 100.0, "joint acceleration limit", True),
+    "max_jerk": ParamSpec(10.0, "rad/s^3", 0.01, 10000.0, "joint jerk limit", True),
+    **_tolerances("rad"),
 }
+
+
+def specs_for(scene: Scene) -> Mapping[str, ParamSpec]:
+    """The parameters of ``scene``'s arm, with their defaults from the model."""
+    if scene.is_lesson and scene.dofs == 2:
+        return PARAMS
+    n = scene.dofs
+    unit = "m" if all(scene.slide) else "rad" if not any(scene.slide) else "rad or m"
+    lows = [r[0] if r else -2 * math.pi for r in scene.ranges]
+    highs = [r[1] if r else 2 * math.pi for r in scene.ranges]
+    vmax = tuple(v if v else DEFAULT_VELOCITY for v in scene.velocity_limits)
+    velocity = vmax[0] if len(set(vmax)) == 1 else vmax
+    return {
+        **_zone(n, unit, lows, highs),
+        "max_velocity": ParamSpec(velocity, f"{unit}/s", 0.001, 1000.0, "joint speed limit", True),
+        "max_acceleration": ParamSpec(DEFAULT_ACCELERATION, f"{unit}/s^2", 0.001, 1e5, "joint acceleration limit", True),
+        "max_jerk": ParamSpec(DEFAULT_JERK, f"{unit}/s^3", 0.001, 1e6, "joint jerk limit", True),
+        **_tolerances(unit),
+    }
+
+
+def _joints(specs: Mapping[str, ParamSpec]) -> int:
+    return sum(1 for name in specs if name.startswith("min_joint_"))
 
 
 @dataclass(frozen=True, slots=True)
 class ParamSet:
     """A consistent snapshot of every parameter, as a goal sees it from acceptance to its end."""
 
-    values: Mapping[str, float]
+    values: Mapping[str, Value]
+
+    @property
+    def dofs(self) -> int:
+        """Number of joints."""
+        return _joints(self.values)  # type: ignore[arg-type]
 
     @property
     def zone(self) -> SafeZone:
-        """The safe zone [rad]."""
-        v = self.values
+        """The safe zone [rad or m]."""
+        v, n = self.values, self.dofs
         return SafeZone(
-            (v["min_joint_1_angle"], v["min_joint_2_angle"]),
-            (v["max_joint_1_angle"], v["max_joint_2_angle"]),
+            tuple(float(v[f"min_joint_{j + 1}_angle"]) for j in range(n)),  # type: ignore[arg-type]
+            tuple(float(v[f"max_joint_{j + 1}_angle"]) for j in range(n)),  # type: ignore[arg-type]
         )
 
     @property
     def limits(self) -> JointLimits:
-        """The kinematic limits, the same for both joints."""
-        v = self.values
-        return JointLimits.uniform(2, v["max_velocity"], v["max_acceleration"], v["max_jerk"])
+        """The kinematic limits, per joint."""
+        n = self.dofs
+        per = lambda key: _expand(self.values[key], n)
+        return JointLimits(per("max_velocity"), per("max_acceleration"), per("max_jerk"))
 
-    def __getattr__(self, name: str) -> float:
+    def __getattr__(self, name: str) -> Any:
         try:
             return self.values[name]
         except KeyError:
             raise AttributeError(name) from None
 
 
-def _check(name: str, value: object) -> float:
-    spec = PARAMS.get(name)
+def _expand(value: Value, n: int) -> tuple[float, ...]:
+    return value if isinstance(value, tuple) else (float(value),) * n
+
+
+def _check(specs: Mapping[str, ParamSpec], name: str, value: object) -> Value:
+    spec = specs.get(name)
     if spec is None:
-        raise ParameterError(f"unknown parameter {name!r}; valid names: {', '.join(PARAMS)}")
+        raise ParameterError(f"unknown parameter {name!r}; valid names: {', '.join(specs)}")
+    if spec.per_joint and not isinstance(value, (str, bytes)) and hasattr(value, "__len__"):
+        items = list(value)  # type: ignore[call-overload]
+        n = _joints(specs)
+        if len(items) != n:
+            raise ParameterError(f"{name} must be one number or a list of {n} (one per joint), got {len(items)} values")
+        return tuple(
+            number(f"{name}[{i}]", x, spec.low, spec.high, unit=spec.unit, error=ParameterError) for i, x in enumerate(items)
+        )
     return number(name, value, spec.low, spec.high, unit=spec.unit, error=ParameterError)
 
 
-def _check_all(values: Mapping[str, float]) -> None:
-    for j in (1, 2):
+def _check_all(values: Mapping[str, Value], n: int) -> None:
+    for j in range(1, n + 1):
         lo, hi = values[f"min_joint_{j}_angle"], values[f"max_joint_{j}_angle"]
-        if lo > hi:
+        if lo > hi:  # type: ignore[operator]
             raise ParameterError(
                 f"min_joint_{j}_angle ({lo:g}) must be <= max_joint_{j}_angle ({hi:g}); "
                 "set both at once with params.update(...)"
             )
 
 
-class Params(Mapping[str, float]):
-    """The live parameters of one arm (``arm.params``): read like a dict, set with validation."""
+class Params(Mapping[str, Value]):
+    """The live parameters of one arm (``arm.params``): read like a dict, set with validation.
 
-    def __init__(self, values: Mapping[str, object] | None = None) -> None:
-        self._values: dict[str, float] = {k: s.default for k, s in PARAMS.items()}
+    Args:
+        values: Initial values (checked like ``update``).
+        specs: The parameters that exist (``specs_for(scene)``; simple_arm's ``PARAMS`` by default).
+    """
+
+    def __init__(self, values: Mapping[str, object] | None = None, specs: Mapping[str, ParamSpec] = PARAMS) -> None:
+        self.specs = specs
+        """Every parameter's default, unit, range and meaning."""
+        self._n = _joints(specs)
+        self._values: dict[str, Value] = {k: s.default for k, s in specs.items()}
+        self._snapshot: ParamSet | None = None
         if values:
             self.update(values)
 
-    def __getitem__(self, name: str) -> float:
+    def __getitem__(self, name: str) -> Value:
         if name not in self._values:
-            raise ParameterError(f"unknown parameter {name!r}; valid names: {', '.join(PARAMS)}")
+            raise ParameterError(f"unknown parameter {name!r}; valid names: {', '.join(self.specs)}")
         return self._values[name]
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._values
+
+    def get(self, name: str, default: Any = None) -> Any:
+        """The value of ``name``, or ``default`` when there is no such parameter."""
+        return self._values.get(name, default)
 
     def __setitem__(self, name: str, value: object) -> None:
         self.update({name: value})
@@ -122,7 +210,8 @@ class Params(Mapping[str, float]):
         return len(self._values)
 
     def __repr__(self) -> str:
-        inner = ", ".join(f"{k}={v:g}" for k, v in self._values.items())
+        show = lambda v: f"{v:g}" if isinstance(v, float) else "[" + ", ".join(f"{x:g}" for x in v) + "]"
+        inner = ", ".join(f"{k}={show(v)}" for k, v in self._values.items())
         return f"Params({inner})"
 
     def update(self, values: Mapping[str, object] | None = None, /, **kwargs: object) -> None:
@@ -130,17 +219,21 @@ class Params(Mapping[str, float]):
         changes = dict(values or {}, **kwargs)
         new = dict(self._values)
         for name, value in changes.items():
-            new[name] = _check(name, value)
-        _check_all(new)
+            new[name] = _check(self.specs, name, value)
+        _check_all(new, self._n)
         self._values = new
+        self._snapshot = None
 
     def reset(self, *names: str) -> None:
         """Restore the named parameters (all when none is named) to their defaults."""
-        self.update({n: PARAMS[n].default if n in PARAMS else None for n in names or PARAMS})
+        specs = self.specs
+        self.update({n: specs[n].default if n in specs else None for n in names or specs})
 
     def snapshot(self) -> ParamSet:
-        """An immutable copy of the current values."""
-        return ParamSet(dict(self._values))
+        """An immutable copy of the current values (the same object until the next change)."""
+        if self._snapshot is None:
+            self._snapshot = ParamSet(dict(self._values))
+        return self._snapshot
 
     def load(self, path: str | PathLike[str]) -> None:
         """Set parameters from a TOML file: a flat table, or the ``[arm_mover]`` table of a config."""

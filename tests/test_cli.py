@@ -95,7 +95,10 @@ def test_params_lists_names_defaults_and_units(capsys, tmp_path) -> None:
     "argv,message",
     [
         (["move", "x", "1"], "invalid float value: 'x'"),
-        (["move", "1"], "the following arguments are required: J2"),
+        (["move", "1"], r"start_move takes 2 joint angles [rad] (joint_1, joint_2)"),
+        (["move"], "the following arguments are required: Q"),
+        (["move", "1", "1", "--scene", "tests/scenes/three_joint.xml"], "takes 3 joint angles"),
+        (["move", "1", "1", "--scene", "no/such.xml"], "scene file 'no/such.xml' does not exist"),
         (["move", "1", "1", "--param", "foo=1"], "unknown parameter 'foo'"),
         (["move", "1", "1", "--param", "max_velocity"], "--param needs NAME=VALUE"),
         (["move", "nan", "1"], "joint_1 must be finite"),
@@ -139,12 +142,14 @@ def test_config_with_a_bad_value_names_the_key(tmp_path) -> None:
     assert out.returncode == 2 and "max_joint_2_angle" in out.stderr and "Traceback" not in out.stderr
     for text, message in [
         ("[arm]\nrealtime = 1\n", r"\[arm\] realtime must be true or false"),
-        ("[arm]\nstart = [0]\n", r"\[arm\] start must be two finite joint angles"),
+        ("[arm]\nstart = [0]\n", r"\[arm\] start must have 2 angles, one per joint of 'simple_arm'"),
+        ("[arm]\nstart = ['a']\n", r"\[arm\] start must be a list of finite joint angles"),
+        ("[arm_mover]\nmax_joint_3_angle = 1.0\n", r"\[arm_mover\] unknown parameter 'max_joint_3_angle'"),
         ("[camera]\nwidth = 5\n", r"bad.toml: \[camera\] width must be an int in \[16, 4096\] px, got 5$"),
         ("[camera]\nshadows = 1\n", r"\[camera\] shadows must be true or false, got 1$"),
         ("[camera]\nfov = 4.0\n", r"\[camera\] fov must be a number in \(0, π\) rad, got 4.0$"),
         ("[nodes]\nlook_away = 'yes'\n", r"\[nodes\] look_away must be true or false"),
-        ("[arm]\nspeed = 2\n", r"unknown key 'speed' in \[arm\]; valid keys: scene, realtime, start"),
+        ("[arm]\nspeed = 2\n", r"unknown key 'speed' in \[arm\]; valid keys: scene, joints, realtime, start"),
         ("[robot]\n", r"unknown table \[robot\]"),
         ("[arm\n", "not valid TOML"),
         ("[arm_mover]\nmin_joint_1_angle = 2.0\nmax_joint_1_angle = 1.0\n", "must be <= max_joint_1_angle"),

@@ -43,7 +43,7 @@ def test_model_matches_the_lesson() -> None:
     assert m.jnt_axis[j1] == pytest.approx([0, 0, 1]) and m.jnt_axis[j2] == pytest.approx([0, 1, 0])
     assert not m.jnt_limited[j1] and not m.jnt_limited[j2]  # continuous, as in the lesson
     assert m.jnt_actfrcrange[j1] == pytest.approx([-30, 30])
-    cam = s.camera
+    cam = s.camera("rgb_camera")
     assert cam >= 0 and m.cam_pos[cam] == pytest.approx([0, 0, 0.75])
     assert m.vis.quality.offsamples == 0 and m.vis.quality.shadowsize == 0
     assert m.vis.global_.offwidth >= 640 and m.vis.global_.offheight >= 480
@@ -149,7 +149,7 @@ def test_servo_tracks_a_jerk_limited_reference(start, goal) -> None:
 def render_at(q) -> np.ndarray:
     s = load_scene()
     d = mujoco.MjData(s.model)
-    d.qpos[list(s.qpos)] = q
+    d.qpos[s.qpos] = q
     mujoco.mj_forward(s.model, d)
     renderer = Renderer(s, CameraConfig())
     try:
@@ -207,7 +207,7 @@ def test_the_boxes_are_lit_as_in_gazebo() -> None:
 def test_shadows_are_an_option() -> None:
     s = load_scene()
     d = mujoco.MjData(s.model)
-    d.qpos[list(s.qpos)] = (1.57, 1.57)
+    d.qpos[s.qpos] = (1.57, 1.57)
     mujoco.mj_forward(s.model, d)
     plain = Renderer(s, CameraConfig())
     try:
@@ -235,7 +235,7 @@ def test_camera_keeps_its_horizontal_fov_at_other_resolutions(width: int, height
     renderer = Renderer(s, CameraConfig(width=width, height=height, fov=1.2))
     renderer.close()
     # The pinhole rule: tan(fovy / 2) / tan(fovx / 2) = height / width.
-    fovy = math.radians(s.model.cam_fovy[s.camera])
+    fovy = math.radians(s.model.cam_fovy[s.camera("rgb_camera")])
     assert math.tan(fovy / 2) / math.tan(1.2 / 2) == pytest.approx(height / width, rel=1e-9)
 
 
@@ -256,7 +256,7 @@ def test_broken_mjcf_gives_the_mujoco_message(tmp_path) -> None:
 def test_scene_without_the_arm_is_refused(tmp_path) -> None:
     f = tmp_path / "empty.xml"
     f.write_text("<mujoco><worldbody><geom type='plane' size='1 1 1'/></worldbody></mujoco>")
-    with pytest.raises(SceneError, match="no joint named 'joint_1'"):
+    with pytest.raises(SceneError, match="has no position servo on any joint \\(found: no actuator at all\\)"):
         load_scene(f)
 
 

@@ -120,12 +120,15 @@ class Core:
         self.params = params
         self.realtime = realtime
         self.clock = SimClock(scene.timestep)
-        q0 = scene.home() if start is None else start
         data = self.data
+        if scene.home_key >= 0:  # the whole keyframe: the arm, and anything else the scene holds
+            mujoco.mj_resetDataKeyframe(self.model, data, scene.home_key)
+        q0 = tuple(scene.home() if start is None else start)
         data.qpos[scene.qpos] = q0
-        data.ctrl[scene.position_actuators] = q0
+        data.qvel[scene.dof] = 0.0
         mujoco.mj_forward(self.model, data)
-        self.envelope = Envelope(params.snapshot().limits, self.clock.dt, tuple(q0))
+        self._write(q0, (0.0,) * scene.dofs)
+        self.envelope = Envelope(params.snapshot().limits, self.clock.dt, q0)
         self.joint_states = JointStates(scene, data)
         self.camera = Camera(scene, camera)
         self.observers: list[Observer] = []
@@ -336,6 +339,17 @@ class Core:
             end = min(end, self.camera.next_tick)
         return max(end - tick, 1)
 
+    def _write(self, p: list[float] | tuple[float, ...], v: list[float] | tuple[float, ...]) -> None:
+        """Write the servo setpoints for reference position ``p`` and velocity ``v`` (the slow,
+        general form of what ``_advance`` does each tick)."""
+        s, d = self.scene, self.data
+        if s.feedforward:
+            bias = d.qfrc_bias[s.dof] - d.qfrc_gravcomp[s.dof]
+            d.ctrl[s.position_actuators] = np.asarray(p) + (s.kv * np.asarray(v) + bias) / s.kp
+        else:
+            d.ctrl[s.position_actuators] = p
+            d.ctrl[s.velocity_actuators] = v
+
     def _advance(self, n: int) -> None:
         """Step ``n`` control ticks: reference, servo setpoints, ``mj_step``."""
         m, d = self.model, self.data
@@ -350,11 +364,16 @@ class Core:
         pos_act, vel_act = scene.position_actuators, scene.velocity_actuators
         step, mj_step = stepper.step, mujoco.mj_step
         clock = self.clock
+        if scene.feedforward:  # the velocity feed-forward and the bias go through the setpoint
+            dof, kv, kp = scene.dof, scene.kv, scene.kp
+            bias, gravcomp, asarray = d.qfrc_bias, d.qfrc_gravcomp, np.asarray
         for _ in range(n):
             p, v, a = step()
-            ctrl[pos_act] = p
             if vel_act is not None:
+                ctrl[pos_act] = p
                 ctrl[vel_act] = v
+            else:
+                ctrl[pos_act] = asarray(p) + (kv * asarray(v) + bias[dof] - gravcomp[dof]) / kp
             mj_step(m, d)
             if observers:
                 clock.tick += 1

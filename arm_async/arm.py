@@ -228,9 +228,12 @@ class Arm:
 
     def frames(self, queue_size: int = 1) -> Subscription[Frame]:
         """Camera frames at the camera rate; rendered only while somebody subscribes."""
-        if self._core.camera.config is None:
+        camera = self._core.camera
+        if camera.config is None:
             raise RenderError("the camera is off: open the arm with camera=True to get frames")
-        return self._core.camera.topic.subscribe(queue_size)
+        if camera.error is not None:
+            raise camera.error
+        return camera.topic.subscribe(queue_size)
 
     def statistics(self) -> Statistics:
         """Counters and realtime lateness of the stepping task."""

@@ -80,7 +80,7 @@ def bare_loop(targets: list[tuple[float, float]], camera: CameraConfig | None) -
     inp.max_velocity = list(limits.max_velocity)
     inp.max_acceleration = list(limits.max_acceleration)
     inp.max_jerk = list(limits.max_jerk)
-    renderer = Renderer(scene, camera) if camera else None
+    renderer = Renderer(scene.model, camera, scene.name) if camera else None
     pos, vel = scene.position_actuators, scene.velocity_actuators
     ctrl, step, update, finished = d.ctrl, mujoco.mj_step, otg.update, ruckig.Result.Finished
     ticks, frame_k, frame_tick = 0, 0, 0
@@ -438,7 +438,7 @@ def render_cost(frames: int) -> dict[str, Any]:
         d = mujoco.MjData(scene.model)
         d.qpos[scene.qpos] = (1.57, 1.57)
         mujoco.mj_forward(scene.model, d)
-        renderer = Renderer(scene, CameraConfig(width=width, height=height))
+        renderer = Renderer(scene.model, CameraConfig(width=width, height=height))
         try:
             for _ in range(3):
                 renderer.render(d)

@@ -15,7 +15,7 @@ import numpy as np
 from . import _mujoco
 from ._mujoco import mujoco
 from .errors import RenderError
-from .scene import CAMERA, Scene
+from .scene import CAMERA, find_camera
 
 __all__ = ("CameraConfig",)
 
@@ -32,6 +32,10 @@ class CameraConfig:
         shadows: Render the sun's shadows, as Gazebo does. Off by default: the shadow pass makes a
             frame about 2.7x slower on a CPU (llvmpipe) renderer.
         name: The scene's camera to render (the lesson's ``rgb_camera`` by default).
+        latency: Sim time from a frame's stamp to its delivery [s], in [0, 10]; None (the default)
+            for one camera period. Rendering happens off the control path meanwhile: in fast mode
+            the arm waits for a frame only if it is not ready by then (so runs stay deterministic);
+            in realtime mode a late frame is delivered late and counted, never by stalling control.
     """
 
     width: int = 640
@@ -40,6 +44,12 @@ class CameraConfig:
     fov: float = 1.4
     shadows: bool = False
     name: str = CAMERA
+    latency: float | None = None
+
+    @property
+    def delay(self) -> float:
+        """The latency in force [s]: ``latency``, or one camera period."""
+        return 1.0 / self.rate if self.latency is None else float(self.latency)
 
     def __post_init__(self) -> None:
         for name in FIELDS:
@@ -49,7 +59,7 @@ class CameraConfig:
 
 
 #: The settings, in order (the keys of the launch config's ``[camera]`` table besides ``enabled``).
-FIELDS = ("width", "height", "rate", "fov", "shadows", "name")
+FIELDS = ("width", "height", "rate", "fov", "shadows", "name", "latency")
 
 
 def field_problem(name: str, value: object) -> str | None:
@@ -74,6 +84,9 @@ def field_problem(name: str, value: object) -> str | None:
     elif name == "name":
         if not isinstance(value, str) or not value:
             return f"must be the name of one of the scene's cameras, got {value!r}"
+    elif name == "latency":
+        if value is not None and not (number and 0 <= value <= 10):  # type: ignore[operator]
+            return f"must be a number in [0, 10] s (or absent: one camera period), got {value!r}"
     else:
         raise KeyError(name)
     return None
@@ -88,14 +101,19 @@ SHADOW_SIZE = 2048
 
 
 class Renderer:
-    """Offscreen renderer of the configured camera (one thread only; safe to close twice)."""
+    """Offscreen renderer of one camera of ``model`` (one thread only; safe to close twice).
 
-    def __init__(self, scene: Scene, config: CameraConfig) -> None:
+    It adjusts ``model`` for the camera (offscreen buffer size, no multisampling, the vertical
+    field of view that keeps ``config.fov`` horizontal): give it a model nobody steps with, as the
+    render workers do (``arm_async._core.render``).
+    """
+
+    def __init__(self, model: mujoco.MjModel, config: CameraConfig, scene: str = "<model>") -> None:
         self._renderer: mujoco.Renderer | None = None
-        camera = scene.camera(config.name)  # SceneError naming the scene's cameras
+        camera = find_camera(model, config.name, scene)  # SceneError naming the scene's cameras
         if _mujoco.GL_ERROR is not None:  # mujoco was imported without OpenGL: see arm_async._mujoco
             raise RenderError(_mujoco.GL_ERROR)
-        model = scene.model
+        self.model = model
         vis = model.vis.global_
         vis.offwidth = max(vis.offwidth, config.width)
         vis.offheight = max(vis.offheight, config.height)
@@ -120,12 +138,18 @@ class Renderer:
         self._camera = camera
 
     def render(self, data: mujoco.MjData) -> np.ndarray:
-        """A new read-only RGB8 image of the camera's view of ``data``."""
+        """A new read-only RGB8 image of the camera's view of ``data``, shape (height, width, 3)."""
         assert self._renderer is not None
         self._renderer.update_scene(data, camera=self._camera)
         image = self._renderer.render()
         image.setflags(write=False)
         return image
+
+    def render_into(self, data: mujoco.MjData, out: np.ndarray) -> None:
+        """Draw the camera's view of ``data`` into ``out`` (uint8, shape (height, width, 3))."""
+        assert self._renderer is not None
+        self._renderer.update_scene(data, camera=self._camera)
+        self._renderer.render(out=out)
 
     def close(self) -> None:
         """Release the GL context (idempotent)."""

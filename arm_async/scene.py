@@ -33,7 +33,7 @@ import scenes
 from ._mujoco import mujoco
 from .errors import SceneError
 
-__all__ = ("CAMERA", "JOINTS", "LESSON", "Scene", "load_scene")
+__all__ = ("CAMERA", "JOINTS", "LESSON", "Scene", "find_camera", "load_scene")
 
 #: The lesson's scene, joints and camera.
 LESSON = "simple_arm"
@@ -110,22 +110,22 @@ class Scene:
             return (0.0,) * self.dofs
         return tuple(self.model.key_qpos[self.home_key][self.qpos].tolist())
 
-    def cameras(self) -> tuple[str, ...]:
-        """Names of the scene's named cameras."""
-        m = self.model
-        names = (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_CAMERA, i) for i in range(m.ncam))
-        return tuple(n for n in names if n)
-
     def camera(self, name: str) -> int:
         """Id of the camera ``name``; ``SceneError`` listing the named cameras when there is none."""
-        cid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, name)
-        if cid < 0:
-            found = ", ".join(repr(c) for c in self.cameras()) or "no named camera"
-            raise SceneError(
-                f"scene {self.name!r} has no camera named {name!r} (it has {found}); open the arm with "
-                "camera=False, or camera=CameraConfig(name=...) naming one of its cameras"
-            )
-        return cid
+        return find_camera(self.model, name, self.name)
+
+
+def find_camera(model: mujoco.MjModel, name: str, scene: str = "<model>") -> int:
+    """Id of ``model``'s camera ``name``; ``SceneError`` listing its named cameras when there is none."""
+    cid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, name)
+    if cid < 0:
+        names = (mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_CAMERA, i) for i in range(model.ncam))
+        found = ", ".join(repr(c) for c in names if c) or "no named camera"
+        raise SceneError(
+            f"scene {scene!r} has no camera named {name!r} (it has {found}); open the arm with "
+            "camera=False, or camera=CameraConfig(name=...) naming one of its cameras"
+        )
+    return cid
 
 
 def load_scene(

@@ -26,7 +26,7 @@ T = TypeVar("T")
 class Topic(Generic[T]):
     """A named stream of items with any number of subscribers."""
 
-    __slots__ = ("_closed", "_subs", "name", "published")
+    __slots__ = ("_closed", "_error", "_subs", "name", "published")
 
     def __init__(self, name: str) -> None:
         self.name = name
@@ -34,6 +34,7 @@ class Topic(Generic[T]):
         # subscription nobody holds any more stops receiving, and stops the camera rendering.
         self._subs: list[weakref.ref[Subscription[T]]] = []
         self._closed = False
+        self._error: BaseException | None = None
         self.published = 0
         """Items published so far."""
 
@@ -59,6 +60,7 @@ class Topic(Generic[T]):
         sub: Subscription[T] = Subscription(self, queue_size)
         if self._closed:
             sub._closed = True
+            sub._error = self._error
         else:
             self._subs.append(weakref.ref(sub, self._forget))
         return sub
@@ -77,14 +79,16 @@ class Topic(Generic[T]):
             if sub is not None:
                 sub._push(item)
 
-    def close(self) -> None:
-        """End the topic: every receiver's iteration stops once its queue is drained."""
+    def close(self, error: BaseException | None = None) -> None:
+        """End the topic: every receiver's iteration stops once its queue is drained, or, with
+        ``error``, raises ``error`` then (a stream that broke rather than ended)."""
         self._closed = True
+        self._error = error
         subs, self._subs = self._subs, []
         for ref in subs:
             sub = ref()
             if sub is not None:
-                sub._end()
+                sub._end(error)
 
     def _drop(self, sub: Subscription[T]) -> None:
         self._subs = [ref for ref in self._subs if ref() is not sub and ref() is not None]
@@ -105,13 +109,14 @@ class Subscription(Generic[T]):
     Iteration ends when the topic closes. ``dropped`` counts items lost to a full queue.
     """
 
-    __slots__ = ("__weakref__", "_closed", "_queue", "_topic", "_waiters", "dropped")
+    __slots__ = ("__weakref__", "_closed", "_error", "_queue", "_topic", "_waiters", "dropped")
 
     def __init__(self, topic: Topic[T], queue_size: int) -> None:
         self._topic = topic
         self._queue: deque[T] = deque(maxlen=queue_size)
         self._waiters: deque[_Waiter[T]] = deque()
         self._closed = False
+        self._error: BaseException | None = None
         self.dropped = 0
 
     def __repr__(self) -> str:
@@ -137,8 +142,10 @@ class Subscription(Generic[T]):
         waiter.item, waiter.has_item = item, True
         waiter.event.set()
 
-    def _end(self) -> None:
+    def _end(self, error: BaseException | None = None) -> None:
         self._closed = True
+        if error is not None:
+            self._error = error
         waiters, self._waiters = self._waiters, deque()
         for waiter in waiters:
             waiter.event.set()
@@ -148,11 +155,12 @@ class Subscription(Generic[T]):
         return self._queue.popleft() if self._queue else None
 
     async def receive(self) -> T:
-        """Wait for the next item; raises ``anyio.EndOfStream`` once the topic has closed."""
+        """Wait for the next item; raises ``anyio.EndOfStream`` once the topic has closed (or the
+        error it closed with, e.g. ``RenderError`` when the camera's renderer failed)."""
         if self._queue:
             return self._queue.popleft()
         if self._closed:
-            raise anyio.EndOfStream
+            raise self._error or anyio.EndOfStream
         waiter: _Waiter[T] = _Waiter()
         self._waiters.append(waiter)
         try:
@@ -168,7 +176,7 @@ class Subscription(Generic[T]):
             raise
         if waiter.has_item:
             return waiter.item  # type: ignore[return-value]
-        raise anyio.EndOfStream  # woken by the end of the subscription
+        raise self._error or anyio.EndOfStream  # woken by the end of the subscription
 
     def __aiter__(self) -> Subscription[T]:
         return self

@@ -167,20 +167,6 @@ async def test_camera_off_needs_no_renderer() -> None:
         assert arm.camera is None
 
 
-async def test_renderer_failure_says_how_to_run_without_camera(monkeypatch) -> None:
-    import mujoco
-
-    def broken(*args, **kwargs):
-        raise RuntimeError("eglInitialize failed")
-
-    monkeypatch.setattr(mujoco, "Renderer", broken)
-    with pytest.raises(RenderError, match=r"eglInitialize failed.*camera=False"):
-        async with open_arm():
-            pass
-    async with open_arm(camera=False) as arm:  # control keeps working without the camera
-        await arm.safe_move(0.5, 0.5)
-
-
 async def test_closing_twice_and_leaving_by_exception_are_clean() -> None:
     threads = threading.active_count()
     async with open_arm() as arm:

@@ -96,7 +96,7 @@ def test_the_camera_never_draws_its_own_sphere() -> None:
     s = load_scene()
     d = mujoco.MjData(s.model)
     mujoco.mj_forward(s.model, d)
-    renderer = Renderer(s, CameraConfig())
+    renderer = Renderer(s.model, CameraConfig())
     try:
         renderer.render(d)
         drawn = renderer._renderer.scene
@@ -151,7 +151,7 @@ def render_at(q) -> np.ndarray:
     d = mujoco.MjData(s.model)
     d.qpos[s.qpos] = q
     mujoco.mj_forward(s.model, d)
-    renderer = Renderer(s, CameraConfig())
+    renderer = Renderer(s.model, CameraConfig())
     try:
         return renderer.render(d)
     finally:
@@ -209,14 +209,14 @@ def test_shadows_are_an_option() -> None:
     d = mujoco.MjData(s.model)
     d.qpos[s.qpos] = (1.57, 1.57)
     mujoco.mj_forward(s.model, d)
-    plain = Renderer(s, CameraConfig())
+    plain = Renderer(s.model, CameraConfig())
     try:
         without = plain.render(d).astype(int)
         assert not plain._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW]
     finally:
         plain.close()
     assert s.model.vis.quality.shadowsize == 0  # the scene ships none: fast by default
-    shaded = Renderer(s, CameraConfig(shadows=True))
+    shaded = Renderer(s.model, CameraConfig(shadows=True))
     try:
         assert s.model.vis.quality.shadowsize == 2048  # sized after compile, before the GL context
         assert shaded._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW]
@@ -232,7 +232,7 @@ def test_shadows_are_an_option() -> None:
 @pytest.mark.parametrize("width,height", [(320, 320), (320, 160), (160, 320), (640, 480)])
 def test_camera_keeps_its_horizontal_fov_at_other_resolutions(width: int, height: int) -> None:
     s = load_scene()
-    renderer = Renderer(s, CameraConfig(width=width, height=height, fov=1.2))
+    renderer = Renderer(s.model, CameraConfig(width=width, height=height, fov=1.2))
     renderer.close()
     # The pinhole rule: tan(fovy / 2) / tan(fovx / 2) = height / width.
     fovy = math.radians(s.model.cam_fovy[s.camera("rgb_camera")])

@@ -59,7 +59,9 @@ class Statistics:
         ticks: Control ticks stepped.
         sim_time: Sim time [s].
         batches: Batches of ticks between tick boundaries.
-        frames_rendered: Camera images rendered.
+        frames_rendered: Camera images rendered and published.
+        frames_late: Frames published after their due time (realtime: the renderer fell behind).
+        frames_skipped: Camera periods not rendered because the renderer was still busy (realtime).
         realtime: Whether the arm is paced to the wall clock.
         lateness_p50: Median lateness of a batch's first tick behind the wall clock [s] (realtime).
         lateness_p99: 99th percentile of that lateness [s] (realtime).
@@ -74,6 +76,8 @@ class Statistics:
     sim_time: float
     batches: int
     frames_rendered: int
+    frames_late: int
+    frames_skipped: int
     realtime: bool
     lateness_p50: float
     lateness_p99: float
@@ -249,6 +253,8 @@ class Core:
             sim_time=self.clock.time,
             batches=self._batches,
             frames_rendered=self.camera.rendered,
+            frames_late=self.camera.late,
+            frames_skipped=self.camera.skipped,
             realtime=self.realtime,
             lateness_p50=float(np.percentile(lat, 50)),
             lateness_p99=float(np.percentile(lat, 99)),
@@ -263,7 +269,7 @@ class Core:
     def start_camera(self) -> None:
         """Create the renderer (on the event loop's thread, where it will be used); may raise
         ``RenderError``. Synchronous, so a failure reaches ``open_arm``'s caller unwrapped."""
-        self.camera.start()
+        self.camera.start(self.realtime)
 
     async def run(self, *, task_status: anyio.abc.TaskStatus[None] = anyio.TASK_STATUS_IGNORED) -> None:
         """Step until ``shutdown`` (or a fault); ``start_camera`` must have run first."""
@@ -327,6 +333,9 @@ class Core:
                 self._lateness_max = max(self._lateness_max, lateness)
             self._advance(self._batch_size())
             self._batches += 1
+            self.camera.snapshot(self.clock.tick, dt, self.data)
+            if not realtime and self.camera.owed(self.clock.tick):
+                await self.camera.wait_owed(self.clock.tick)  # a frame due now is still rendering
             self._after_batch()
 
     def _batch_size(self) -> int:
@@ -337,6 +346,9 @@ class Core:
                 end = min(end, due)
         if self.camera.wanted:
             end = min(end, self.camera.next_tick)
+        due = self.camera.due_tick()
+        if due is not None:
+            end = min(end, due)
         return max(end - tick, 1)
 
     def _write(self, p: list[float] | tuple[float, ...], v: list[float] | tuple[float, ...]) -> None:
@@ -460,7 +472,7 @@ class Core:
         if publish:
             self.joint_states.publish(self.clock.time)
         self.supervisor.supervise(publish)
-        self.camera.after_batch(tick, self.clock.dt, d)
+        self.camera.publish(tick, self.clock.dt, self.realtime)
         self.clock.wake_due()
 
     def _diverged(self) -> None:
@@ -491,9 +503,11 @@ class Core:
         self._calls.clear()
         self.clock.close(error)
         self.joint_states.topic.close()
-        self.camera.close()
-        self._running = False
-        self._stopped.set()
+        try:
+            self.camera.close()
+        finally:  # whatever happens to the renderer, the arm is closed and nobody waits for it
+            self._running = False
+            self._stopped.set()
 
     # -- reading MjData ----------------------------------------------------------------------
 

@@ -1,18 +1,25 @@
 """The arm's streams: joint states at 50 Hz of sim time, and camera frames at the camera rate.
 
 Both publish from the stepping task between batches, synchronously: a slow subscriber only loses
-its own oldest items (``arm_async.topics``). The camera renders only while somebody subscribes.
+its own oldest items (``arm_async.topics``). The camera renders only while somebody subscribes,
+and off the control path (``arm_async._core.render``).
 """
 
 from __future__ import annotations
 
+from collections import deque
+
+import numpy as np
+
 from .._mujoco import mujoco
-from ..camera import CameraConfig, Renderer
+from ..camera import CameraConfig
+from ..errors import RenderError
 from ..messages import Frame, JointState
 from ..scene import Scene
 from ..topics import Topic
+from .render import STATE, FrameRenderer, make_renderer
 
-__all__ = ("JOINT_STATE_RATE", "Camera", "JointStates")
+__all__ = ("JOINT_STATE_RATE", "RENDERER", "Camera", "JointStates")
 
 #: Joint states per sim second [Hz].
 JOINT_STATE_RATE = 50.0
@@ -57,49 +64,135 @@ class JointStates:
         self.topic.publish(self.latest)
 
 
-class Camera:
-    """The ``rgb_camera/image_raw`` topic and its renderer (created by ``start``)."""
+#: Which render worker the camera uses ("process" or "thread"; see ``arm_async._core.render``).
+RENDERER = "process"
 
-    __slots__ = ("_k", "_renderer", "_scene", "config", "next_tick", "rendered", "topic")
+
+class Camera:
+    """The ``rgb_camera/image_raw`` topic, fed by a render worker off the control path.
+
+    At each camera period's tick, if somebody subscribes, the stepping task snapshots the state and
+    hands it to the worker, then steps on. A frame is published at its stamp plus the camera's
+    latency: in fast mode exactly then (the stepping task waits for it only if it is not ready,
+    so runs stay deterministic); in realtime mode as soon as it is ready (counted ``late`` when
+    after its due time). When the worker is still busy with ``SLOTS`` frames a period is skipped.
+    A worker that fails or dies ends the topic with its ``RenderError``; the arm runs on.
+    """
+
+    __slots__ = ("_due", "_k", "_model", "_ready", "_scene", "_state", "_worker", "config", "error",
+                 "late", "latency", "next_tick", "rendered", "skipped", "topic")
 
     def __init__(self, scene: Scene, config: CameraConfig | None) -> None:
         self._scene = scene
+        self._model = scene.model
         self.config = config
-        self._renderer: Renderer | None = None
+        self._worker: FrameRenderer | None = None
         self.topic: Topic[Frame] = Topic("rgb_camera/image_raw")
         self._k = 0
         self.next_tick = 0
         """The tick of the next camera period."""
+        self._due: deque[tuple[int, int, int]] = deque()  # (seq, stamp tick, due tick), in order
+        self._ready: dict[int, np.ndarray] = {}
+        self._state = np.empty(mujoco.mj_stateSize(scene.model, STATE))
+        self.latency = 0 if config is None else round(config.delay / scene.timestep)
+        """Ticks from a frame's stamp to its delivery."""
         self.rendered = 0
-        """Frames rendered so far."""
+        """Frames rendered and published."""
+        self.late = 0
+        """Frames published after their due tick (realtime)."""
+        self.skipped = 0
+        """Camera periods not rendered because the worker was busy (realtime)."""
+        self.error: RenderError | None = None
 
-    def start(self) -> None:
-        """Create the renderer on this thread (may raise ``RenderError``)."""
-        if self.config is not None and self._renderer is None:
-            self._renderer = Renderer(self._scene, self.config)
+    def start(self, realtime: bool) -> None:
+        """Check the camera can exist (its name, the GL backend; raises ``SceneError`` /
+        ``RenderError``), and start the worker, which makes its GL context on its own. In
+        realtime mode the worker rasterises on one core (llvmpipe's ``LP_NUM_THREADS=1``), leaving
+        the other to the control loop; in fast mode it may use every core (the arm waits for it)."""
+        if self.config is None or self._worker is not None:
+            return
+        self._scene.camera(self.config.name)
+        from .. import _mujoco
+
+        if _mujoco.GL_ERROR is not None:
+            raise RenderError(_mujoco.GL_ERROR)
+        self._worker = make_renderer(self._scene, self.config, RENDERER, cores=1 if realtime else None)
+        self._worker.start()
 
     @property
     def wanted(self) -> bool:
         """Whether a batch must stop at the next camera period (somebody subscribes)."""
-        return self._renderer is not None and self.topic.subscribed
+        return self._worker is not None and self.error is None and self.topic.subscribed
 
-    def after_batch(self, tick: int, dt: float, data: mujoco.MjData) -> None:
-        """Render and publish when ``tick`` is a camera period's tick and somebody subscribes."""
-        if self._renderer is None or tick < self.next_tick:
+    def due_tick(self) -> int | None:
+        """The tick the oldest frame in the works is due, or None."""
+        return self._due[0][2] if self._due else None
+
+    def owed(self, tick: int) -> bool:
+        """Whether a frame due by ``tick`` is not ready yet (fast mode must wait for it)."""
+        if not self._due or self._due[0][2] > tick or self.error is not None:
+            return False
+        self._collect()
+        return bool(self._due) and self._due[0][2] <= tick and self._due[0][0] not in self._ready
+
+    async def wait_owed(self, tick: int) -> None:
+        """Wait (fast mode) until every frame due by ``tick`` is ready, or the worker failed."""
+        while self.owed(tick):
+            assert self._worker is not None
+            await self._worker.wait()
+
+    def _collect(self) -> None:
+        worker = self._worker
+        if worker is None:
+            return
+        for seq, image in worker.collect():
+            self._ready[seq] = image
+        if worker.error is not None and self.error is None:
+            self._fail(worker.error)
+
+    def _fail(self, error: RenderError) -> None:
+        self.error = error
+        self._due.clear()
+        self._ready.clear()
+        self.topic.close(error)
+
+    def snapshot(self, tick: int, dt: float, data: mujoco.MjData) -> None:
+        """At a camera period's tick with a subscriber, hand the worker the state of this tick
+        (first thing after the batch, so the worker draws it while the stepping task goes on)."""
+        if self._worker is None or self.error is not None or tick < self.next_tick:
             return
         assert self.config is not None
         if self.topic.subscribed and tick == self.next_tick:
-            image = self._renderer.render(data)
-            self.rendered += 1
-            self.topic.publish(Frame(stamp=tick * dt, seq=self._k, image=image))
+            mujoco.mj_getState(self._model, data, self._state, STATE)
+            if self._worker.submit(self._k, self._state.copy()):
+                self._due.append((self._k, tick, tick + self.latency))
+            else:
+                self.skipped += 1
         rate = self.config.rate
         while self.next_tick <= tick:
             self._k += 1
             self.next_tick = round(self._k / (rate * dt))
 
+    def publish(self, tick: int, dt: float, realtime: bool) -> None:
+        """Publish the frames due by ``tick`` (fast mode) or ready (realtime mode)."""
+        if self._worker is None or self.error is not None:
+            return
+        self._collect()
+        due, ready = self._due, self._ready
+        while due and self.error is None:
+            seq, stamp, due_tick = due[0]
+            if seq not in ready or (not realtime and due_tick > tick):
+                break
+            due.popleft()
+            if tick > due_tick:
+                self.late += 1
+            self.rendered += 1
+            self.topic.publish(Frame(stamp=stamp * dt, seq=seq, image=ready.pop(seq)))
+
     def close(self) -> None:
-        """Release the renderer and end the topic (idempotent)."""
-        renderer, self._renderer = self._renderer, None
-        if renderer is not None:
-            renderer.close()
-        self.topic.close()
+        """Stop the worker and end the topic (idempotent)."""
+        worker, self._worker = self._worker, None
+        if worker is not None:
+            worker.close()
+        if not self.topic.closed:
+            self.topic.close()

@@ -1,0 +1,296 @@
+"""Rendering off the control path: the camera's images are drawn by a worker, never by the
+stepping task.
+
+The stepping task hands the worker a snapshot of the state at a frame's tick (``mj_getState`` of
+the positions and mocap poses: a few hundred bytes) and goes on stepping; the worker, which owns
+its own ``MjModel``/``MjData`` copy and GL context, sets that state, draws it and hands the image
+back. Two workers exist, measured side by side by ``arm-async bench`` (figure "camera"):
+
+* ``ProcessRenderer`` (the default): a child process (``python -m arm_async._core.render_worker``)
+  fed over a socket pair, images in shared memory. It shares nothing with the control loop, not
+  even the GIL.
+* ``ThreadRenderer``: a thread of this process. Cheaper to start, but its Python parts compete for
+  the GIL with the stepping task.
+
+Both expose the same synchronous, non-blocking face to the stepping task (``submit``, ``collect``)
+plus one awaitable (``wait``) for when fast mode must wait for a frame; and ``error`` once the
+worker has failed or died.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+import queue
+import socket
+import struct
+import subprocess
+import sys
+import tempfile
+import threading
+from collections import deque
+from multiprocessing import shared_memory
+from typing import Protocol
+
+import anyio
+import numpy as np
+
+from .._mujoco import mujoco
+from ..camera import CameraConfig, Renderer
+from ..errors import RenderError
+from ..scene import Scene
+
+__all__ = ("STATE", "FrameRenderer", "ProcessRenderer", "ThreadRenderer", "make_renderer")
+
+#: What a frame's snapshot holds: everything that moves what the camera sees.
+STATE = int(mujoco.mjtState.mjSTATE_QPOS | mujoco.mjtState.mjSTATE_MOCAP_POS | mujoco.mjtState.mjSTATE_MOCAP_QUAT)
+#: Frames a worker may have in hand at once (rendering or done but not yet collected).
+SLOTS = 4
+
+
+class FrameRenderer(Protocol):
+    """What the stepping task needs from a worker."""
+
+    error: RenderError | None
+
+    def start(self) -> None: ...
+    def submit(self, seq: int, state: np.ndarray) -> bool: ...
+    def collect(self) -> list[tuple[int, np.ndarray]]: ...
+    async def wait(self) -> None: ...
+    def close(self) -> None: ...
+
+
+def make_renderer(scene: Scene, config: CameraConfig, kind: str = "process", cores: int | None = None) -> FrameRenderer:
+    """A worker of ``kind`` ("process" or "thread") for ``scene``'s camera; ``cores`` caps the
+    threads a CPU rasteriser (llvmpipe) may use in a process worker (None: its default)."""
+    if kind == "process":
+        return ProcessRenderer(scene, config, cores)
+    if kind == "thread":
+        return ThreadRenderer(scene, config)
+    raise ValueError(f"renderer must be 'process' or 'thread', got {kind!r}")
+
+
+def _failed(why: str) -> RenderError:
+    return RenderError(
+        f"the camera renderer stopped: {why}. The arm runs on without images; open it with "
+        "camera=False (CLI: --no-camera) if this machine cannot render"
+    )
+
+
+class _Signal:
+    """A self-pipe: a worker writes a byte per event; the stepping task waits on it with
+    ``anyio.wait_readable`` (both backends) and drains it without blocking."""
+
+    __slots__ = ("r", "w")
+
+    def __init__(self) -> None:
+        self.r, self.w = os.pipe()
+        os.set_blocking(self.r, False)
+
+    def drain(self) -> None:
+        try:
+            while os.read(self.r, 4096):
+                pass
+        except BlockingIOError:
+            pass
+
+    def close(self) -> None:
+        for fd in (self.r, self.w):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+
+
+class ThreadRenderer:
+    """A render thread: creates its GL context and draws on that thread only."""
+
+    def __init__(self, scene: Scene, config: CameraConfig) -> None:
+        self._scene = scene
+        self._config = config
+        self._jobs: queue.SimpleQueue[tuple[int, np.ndarray] | None] = queue.SimpleQueue()
+        self._done: deque[tuple[int, np.ndarray]] = deque()
+        self._signal = _Signal()
+        self._busy = 0
+        self._thread: threading.Thread | None = None
+        self.error: RenderError | None = None
+
+    def start(self) -> None:
+        self._thread = threading.Thread(target=self._run, name="arm_async renderer", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        model = copy.copy(self._scene.model)  # the renderer adjusts its model: never the arm's
+        data = mujoco.MjData(model)
+        renderer = None
+        try:
+            renderer = Renderer(model, self._config, self._scene.name)
+            while (job := self._jobs.get()) is not None:
+                seq, state = job
+                mujoco.mj_setState(model, data, state, STATE)
+                mujoco.mj_forward(model, data)
+                self._done.append((seq, renderer.render(data)))
+                os.write(self._signal.w, b".")
+        except BaseException as exc:  # noqa: BLE001 - reported to the stepping task, never lost
+            self.error = exc if isinstance(exc, RenderError) else _failed(f"{type(exc).__name__}: {exc}")
+            try:
+                os.write(self._signal.w, b"!")
+            except OSError:
+                pass
+        finally:
+            if renderer is not None:
+                renderer.close()
+
+    def submit(self, seq: int, state: np.ndarray) -> bool:
+        if self.error is not None or self._busy >= SLOTS:
+            return False
+        self._busy += 1
+        self._jobs.put((seq, state))
+        return True
+
+    def collect(self) -> list[tuple[int, np.ndarray]]:
+        self._signal.drain()
+        out = []
+        while self._done:
+            out.append(self._done.popleft())
+        self._busy -= len(out)
+        return out
+
+    async def wait(self) -> None:
+        await anyio.wait_readable(self._signal.r)
+
+    def close(self) -> None:
+        thread, self._thread = self._thread, None
+        if thread is not None:
+            self._jobs.put(None)
+            thread.join()
+        self._signal.close()
+
+
+# -- the process -----------------------------------------------------------------------------------
+
+_JOB = struct.Struct("<iI")  # seq, slot
+_DONE = struct.Struct("<ciI")  # b"d" done / b"r" ready / b"e" error, seq, slot
+
+
+class ProcessRenderer:
+    """A render process: a socket pair for jobs and replies, shared memory for the images."""
+
+    def __init__(self, scene: Scene, config: CameraConfig, cores: int | None = None) -> None:
+        self._scene = scene
+        self._config = config
+        self._cores = cores
+        self._frame_bytes = config.width * config.height * 3
+        self._shm: shared_memory.SharedMemory | None = None
+        self._sock: socket.socket | None = None
+        self._proc: subprocess.Popen[bytes] | None = None
+        self._free = list(range(SLOTS))
+        self._slot_of: dict[int, int] = {}
+        self._buffer = b""
+        self._state_size = 0
+        self.error: RenderError | None = None
+
+    def start(self) -> None:
+        model = self._scene.model
+        self._state_size = mujoco.mj_stateSize(model, STATE)
+        self._shm = shared_memory.SharedMemory(create=True, size=SLOTS * self._frame_bytes)
+        ours, theirs = socket.socketpair()
+        ours.setblocking(False)
+        self._sock = ours
+        with tempfile.NamedTemporaryFile(suffix=".mjb", delete=False) as f:
+            path = f.name
+        mujoco.mj_saveModel(model, path, None)  # the compiled model, meshes and all
+        settings = json.dumps({
+            "model": path, "shm": self._shm.name, "slots": SLOTS, "fd": theirs.fileno(),
+            "state_size": self._state_size, "camera": _config_dict(self._config), "scene": self._scene.name,
+        })
+        env = dict(os.environ)
+        if self._cores is not None and "LP_NUM_THREADS" not in env:  # the user's choice wins
+            env["LP_NUM_THREADS"] = str(self._cores)
+        self._proc = subprocess.Popen(
+            [sys.executable, "-m", "arm_async._core.render_worker", settings],
+            pass_fds=(theirs.fileno(),), env=env, stdin=subprocess.DEVNULL,
+        )
+        theirs.close()
+
+    def submit(self, seq: int, state: np.ndarray) -> bool:
+        if self.error is not None or not self._free or self._sock is None:
+            return False
+        slot = self._free.pop()
+        self._slot_of[seq] = slot
+        try:
+            self._sock.send(_JOB.pack(seq, slot) + state.tobytes())
+        except (BlockingIOError, OSError) as exc:
+            self._die(f"the render process stopped taking frames ({exc})")
+            return False
+        return True
+
+    def _die(self, why: str) -> None:
+        if self.error is None:
+            code = None
+            if self._proc is not None:
+                try:
+                    code = self._proc.wait(timeout=0.5)  # once, on failure: reap it for the message
+                except subprocess.TimeoutExpired:
+                    pass
+            self.error = _failed(why if code is None else f"{why} (exit code {code})")
+
+    def collect(self) -> list[tuple[int, np.ndarray]]:
+        if self._sock is None:
+            return []
+        try:
+            while chunk := self._sock.recv(65536):
+                self._buffer += chunk
+            else:
+                self._die("the render process died")
+        except BlockingIOError:
+            pass
+        except OSError as exc:
+            self._die(f"the render process died ({exc.strerror})")
+        out = []
+        size = _DONE.size
+        while len(self._buffer) >= size:
+            kind, seq, slot = _DONE.unpack_from(self._buffer)
+            self._buffer = self._buffer[size:]
+            if kind == b"e":
+                message = self._buffer.decode(errors="replace")
+                self._buffer = b""
+                self.error = message and RenderError(message) or _failed("the render process failed")
+                break
+            if kind == b"d":
+                assert self._shm is not None
+                start = slot * self._frame_bytes
+                image = np.frombuffer(self._shm.buf, np.uint8, self._frame_bytes, start).copy()
+                image = image.reshape(self._config.height, self._config.width, 3)
+                image.setflags(write=False)
+                self._free.append(self._slot_of.pop(seq))
+                out.append((seq, image))
+        return out
+
+    async def wait(self) -> None:
+        assert self._sock is not None
+        await anyio.wait_readable(self._sock)
+
+    def close(self) -> None:
+        sock, self._sock = self._sock, None
+        if sock is not None:
+            sock.close()  # the worker reads EOF and exits
+        proc, self._proc = self._proc, None
+        if proc is not None:
+            try:
+                proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+        shm, self._shm = self._shm, None
+        if shm is not None:
+            shm.close()
+            try:
+                shm.unlink()
+            except FileNotFoundError:
+                pass
+
+
+def _config_dict(config: CameraConfig) -> dict[str, object]:
+    return {name: getattr(config, name) for name in config.__dataclass_fields__}

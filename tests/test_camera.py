@@ -1,0 +1,116 @@
+"""The camera off the control path: exact frames at their stamps, a fixed delivery latency in
+fast mode, and a renderer whose failure or death leaves the arm running."""
+
+from __future__ import annotations
+
+import os
+import signal
+
+import anyio
+import numpy as np
+import pytest
+
+import arm_async._core.publishers as publishers
+from arm_async import CameraConfig, RenderError, open_arm
+from arm_async._mujoco import mujoco
+from arm_async.camera import Renderer
+from arm_async.scene import load_scene
+from arm_async.testing import sim_arm
+
+pytestmark = pytest.mark.anyio
+
+SMALL = CameraConfig(width=80, height=60)
+
+
+@pytest.fixture(params=["process", "thread"])
+def worker(request, monkeypatch) -> str:
+    monkeypatch.setattr(publishers, "RENDERER", request.param)
+    return request.param
+
+
+def render_independently(positions: np.ndarray, config: CameraConfig) -> list[np.ndarray]:
+    """The camera's view of each joint configuration, drawn here with a renderer of our own."""
+    scene = load_scene()
+    data = mujoco.MjData(scene.model)
+    renderer = Renderer(scene.model, config)
+    try:
+        images = []
+        for q in positions:
+            data.qpos[scene.qpos] = q
+            mujoco.mj_forward(scene.model, data)
+            images.append(renderer.render(data).copy())
+        return images
+    finally:
+        renderer.close()
+
+
+async def test_each_frame_shows_the_state_at_its_stamp_and_arrives_one_period_later(worker) -> None:
+    async with sim_arm(camera=SMALL) as arm:
+        frames = []
+
+        async def watch() -> None:
+            async with arm.frames(queue_size=100) as sub:
+                async for frame in sub:
+                    frames.append((arm.time, frame))
+
+        async with anyio.create_task_group() as tg:
+            tg.start_soon(watch)
+            await arm.safe_move(1.57, 1.57)  # the view sweeps from the sky to the boards
+            tg.cancel_scope.cancel()
+        measured = {round(row[0] / arm.dt): row[1:3] for row in arm.monitor.arrays()[1]}
+        assert len(frames) >= 60
+        period = 1 / SMALL.rate
+        for delivered, frame in frames:
+            assert delivered == pytest.approx(frame.stamp + period, abs=arm.dt)  # the default latency
+        # The state at each stamp's tick, recorded independently, drawn again here: identical.
+        picks = frames[::10]
+        positions = np.array([measured[round(f.stamp / arm.dt)] for _, f in picks])
+        for (_, frame), image in zip(picks, render_independently(positions, SMALL)):
+            assert np.array_equal(frame.image, image), f"frame at t={frame.stamp:.3f} s"
+        moving = [f for _, f in picks if not f.is_uniform()]
+        assert moving and len({f.image.tobytes() for _, f in picks}) >= 3  # it did show a changing view
+
+
+async def test_a_custom_latency_is_the_delivery_time_after_the_stamp() -> None:
+    async with open_arm(camera=CameraConfig(width=32, height=24, rate=10.0, latency=0.25)) as arm:
+        async with arm.frames(queue_size=10) as sub:
+            got = [(await sub.receive(), arm.time) for _ in range(3)]
+    for frame, delivered in got:
+        assert delivered == pytest.approx(frame.stamp + 0.25)
+    assert [f.seq for f, _ in got] == [got[0][0].seq + k for k in range(3)]
+
+
+async def test_a_renderer_that_cannot_start_breaks_only_the_frames_stream(monkeypatch) -> None:
+    monkeypatch.setenv("MUJOCO_GL", "bogus")  # the render process inherits it; this one has GL already
+    async with sim_arm(camera=SMALL) as arm:
+        with pytest.raises(RenderError, match="MUJOCO_GL=bogus"):
+            async with arm.frames() as sub:
+                await sub.receive()
+        with pytest.raises(RenderError, match="MUJOCO_GL=bogus"):
+            arm.frames()  # the camera stays broken, and says why
+        assert (await arm.safe_move(1.0, 1.0)).succeeded  # the arm runs on
+        async with arm.joint_states() as states:
+            assert (await states.receive()).stamp >= arm.time - 0.02
+
+
+async def test_a_render_process_that_dies_breaks_only_the_frames_stream() -> None:
+    async with sim_arm(camera=SMALL) as arm:
+        async with arm.frames(queue_size=100) as sub:
+            await sub.receive()
+            handle = await arm.start_move(1.57, 1.57)
+            os.kill(arm._core.camera._worker._proc.pid, signal.SIGKILL)  # the renderer dies mid-move
+            with pytest.raises(RenderError, match="the render process died"):
+                async for _ in sub:
+                    pass
+        assert (await handle.wait()).succeeded  # the goal it did not watch went on
+        assert arm.statistics().frames_rendered >= 1
+
+
+async def test_closing_the_arm_ends_the_frames_stream_and_the_render_process() -> None:
+    async with open_arm(camera=SMALL) as arm:
+        sub = arm.frames()
+        await sub.receive()
+        proc = arm._core.camera._worker._proc
+    assert proc.poll() is not None  # no render process outlives open_arm
+    with anyio.fail_after(5):
+        assert [f async for f in sub] == []  # ended, not broken

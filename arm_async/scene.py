@@ -100,6 +100,15 @@ class Scene:
         return self.name == LESSON
 
     @property
+    def servo_block(self) -> slice | None:
+        """``ctrl`` slice of the position servos followed by the velocity servos when they lie
+        that way (simple_arm), so one write sets both; else None."""
+        pos, vel = self.position_actuators, self.velocity_actuators
+        if isinstance(pos, slice) and isinstance(vel, slice) and pos.stop == vel.start:
+            return slice(pos.start, vel.stop)
+        return None
+
+    @property
     def feedforward(self) -> bool:
         """Whether the velocity feed-forward goes through the position setpoint."""
         return self.velocity_actuators is None

@@ -10,7 +10,8 @@ import pytest
 
 from arm_async import CameraConfig, GoalStatus, look_away, open_arm, simple_mover
 
-RERUNS = 20
+RERUNS = 20  # per program without the camera
+CAMERA_RERUNS = 5  # with it: each rerun starts a render process (about 0.6 s)
 
 
 async def preempt_after_a_sleep() -> tuple:
@@ -75,14 +76,35 @@ async def lesson_nodes() -> tuple:
         return tuple((r.status, r.time_elapsed, r.position) for r in results), tuple(frames), arm.joint_state
 
 
-PROGRAMS = [preempt_after_a_sleep, feedback_and_states_side_by_side, lesson_nodes]
+async def a_watcher_started_just_before_the_physics() -> tuple:
+    """A frame watcher spawned right as the block begins, beside a command: on trio it is woken in
+    the same scheduling batch as the stepping task, whose clock must still wait for it."""
+    async with open_arm(camera=CameraConfig(width=16, height=16)) as arm:
+        frames = []
+
+        async def watch() -> None:
+            async with arm.frames(queue_size=100) as sub:
+                async for f in sub:
+                    frames.append((f.stamp, f.seq))
+
+        async with anyio.create_task_group() as tg:
+            tg.start_soon(watch)
+            arm.command(1.0, 0.5)
+            await arm.sleep(0.5)
+            tg.cancel_scope.cancel()
+        return tuple(frames), arm.joint_state
+
+
+PROGRAMS = [preempt_after_a_sleep, feedback_and_states_side_by_side, lesson_nodes,
+            a_watcher_started_just_before_the_physics]
 
 
 @pytest.mark.parametrize("backend", ["asyncio", "trio"])
 @pytest.mark.parametrize("program", PROGRAMS, ids=lambda p: p.__name__)
 def test_reruns_are_bit_identical(program, backend: str) -> None:
     first = anyio.run(program, backend=backend)
-    for _ in range(RERUNS - 1):
+    reruns = CAMERA_RERUNS if program in (lesson_nodes, a_watcher_started_just_before_the_physics) else RERUNS
+    for _ in range(reruns - 1):
         assert anyio.run(program, backend=backend) == first
     if program is preempt_after_a_sleep:
         assert first[2] is GoalStatus.PREEMPTED and first[3] == pytest.approx(0.4)

@@ -123,6 +123,14 @@ class Plan:
         k = 1 if t >= self._starts[1] else 0
         return segs[k].at_time(t - self._starts[k])
 
+    def samples(self, times: list[float]) -> list[tuple[list[float], list[float], list[float]]]:
+        """``sample`` at each of ``times`` [s] (increasing)."""
+        segs = self._segments
+        if len(segs) == 1 and times and 0.0 <= times[0] and times[-1] < self.duration:
+            at_time = segs[0].at_time  # the common case: inside one segment
+            return [at_time(t) for t in times]
+        return [self.sample(t) for t in times]
+
     def at(self, t: float) -> Sample:
         """The plan at ``t`` [s], jerk included."""
         p, vel, a = self.sample(t)

@@ -137,6 +137,13 @@ class Stepper:
         self._tick += 1
         return self._plan.sample(self._tick * self._dt)
 
+    def advance(self, n: int) -> list[tuple[list[float], list[float], list[float]]]:
+        """Advance ``n`` ticks; return each tick's commanded position, velocity and acceleration
+        (the same as ``n`` calls of ``step``, with less Python per tick)."""
+        k0, dt, plan = self._tick, self._dt, self._plan
+        self._tick = k0 + n
+        return plan.samples([(k0 + i) * dt for i in range(1, n + 1)])
+
     def _start(self, plan: Plan) -> Plan:
         self._plan = plan
         self._tick = 0

@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import enum
 import logging
+import math
+import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -29,13 +31,14 @@ from .._mujoco import mujoco
 from ..camera import CameraConfig
 from ..errors import ArmClosed, SimulationError
 from ..events import Cause, GoalChanged, Observer, PlanStarted
+from ..messages import JointState
 from ..params import Params
 from ..scene import Scene
 from .clock import SimClock
 from .envelope import Envelope
 from .follower import Follower
 from .publishers import Camera, JointStates
-from .settle import conductor
+from .settle import YIELD_EVERY, conductor, runnable
 from .supervisor import GoalRequest, Supervisor
 
 __all__ = ("FAST_BATCH", "MAX_CATCH_UP", "REALTIME_BATCH", "Core", "Statistics")
@@ -133,6 +136,7 @@ class Core:
         mujoco.mj_forward(self.model, data)
         self._write(q0, (0.0,) * scene.dofs)
         self.envelope = Envelope(params.snapshot().limits, self.clock.dt, q0)
+        self._desired: list[float] = list(q0)  # the reference position of the last tick stepped
         self.joint_states = JointStates(scene, data)
         self.camera = Camera(scene, camera)
         self.observers: list[Observer] = []
@@ -149,6 +153,8 @@ class Core:
         self._crash: BaseException | None = None
         self._batches = 0
         self._busy_waits = 0
+        self._settled = False  # whether every other task was blocked at the last settle, with no yield since
+        self._yielded = 0.0
         self._lateness: deque[float] = deque(maxlen=100_000)
         self._lateness_max = 0.0
         self._resyncs = 0
@@ -296,8 +302,17 @@ class Core:
             self._close()
 
     async def _settle(self) -> None:
+        """Fast mode's clock rule (``settle``): return once every other task is blocked."""
+        if (
+            self._settled
+            and self._conductor.members == 1
+            and time.perf_counter() - self._yielded < YIELD_EVERY
+            and not runnable()
+        ):
+            return  # nobody became runnable since the last settle, and this task has not yielded
         if not await self._conductor.settle():
             self._busy_waits += 1
+        self._settled, self._yielded = True, time.perf_counter()
 
     async def _loop(self) -> None:
         clock = anyio.current_time
@@ -336,6 +351,7 @@ class Core:
             self.camera.snapshot(self.clock.tick, dt, self.data)
             if not realtime and self.camera.owed(self.clock.tick):
                 await self.camera.wait_owed(self.clock.tick)  # a frame due now is still rendering
+                self._settled = False  # others may have run meanwhile
             self._after_batch()
 
     def _batch_size(self) -> int:
@@ -375,26 +391,39 @@ class Core:
         scene = self.scene
         pos_act, vel_act = scene.position_actuators, scene.velocity_actuators
         step, mj_step = stepper.step, mujoco.mj_step
-        clock = self.clock
-        if scene.feedforward:  # the velocity feed-forward and the bias go through the setpoint
-            dof, kv, kp = scene.dof, scene.kv, scene.kp
-            bias, gravcomp, asarray = d.qfrc_bias, d.qfrc_gravcomp, np.asarray
-        for _ in range(n):
-            p, v, a = step()
-            if vel_act is not None:
-                ctrl[pos_act] = p
-                ctrl[vel_act] = v
-            else:
-                ctrl[pos_act] = asarray(p) + (kv * asarray(v) + bias[dof] - gravcomp[dof]) / kp
-            mj_step(m, d)
-            if observers:
+        p: list[float] = []
+        if observers:
+            clock = self.clock
+            for _ in range(n):
+                p, v, a = step()
+                self._write(p, v)
+                mj_step(m, d)
                 clock.tick += 1
                 q, qd = d.qpos[scene.qpos].tolist(), d.qvel[scene.dof].tolist()
                 effort = d.qfrc_actuator[scene.dof].tolist()
                 for observer in observers:
                     observer.on_tick(clock.tick, (p, v, a), q, qd, effort)
-        if not observers:
-            clock.tick += n
+            self._desired = p
+            return
+        block = scene.servo_block
+        samples = stepper.advance(n)
+        if block is not None:  # the hot loop: as little Python per tick as there can be
+            for p, v, _ in samples:
+                ctrl[block] = p + v
+                mj_step(m, d)
+        elif vel_act is not None:
+            for p, v, _ in samples:
+                ctrl[pos_act] = p
+                ctrl[vel_act] = v
+                mj_step(m, d)
+        else:  # the velocity feed-forward and the bias go through the setpoint
+            dof, kv, kp, asarray = scene.dof, scene.kv, scene.kp, np.asarray
+            bias, gravcomp = d.qfrc_bias, d.qfrc_gravcomp
+            for p, v, _ in samples:
+                ctrl[pos_act] = asarray(p) + (kv * asarray(v) + bias[dof] - gravcomp[dof]) / kp
+                mj_step(m, d)
+        self._desired = p
+        self.clock.tick += n
 
     # -- at tick boundaries ------------------------------------------------------------------
 
@@ -457,21 +486,21 @@ class Core:
         return PlanStarted(self.clock.tick, Cause.BRAKE, plan.kind, None, None, 1.0, plan.target, why)
 
     def _finite(self) -> bool:
-        d = self.data
-        return bool(np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()) and not d.warning[
-            mujoco.mjtWarning.mjWARN_BADQACC
-        ].number
+        d = self.data  # a NaN or an inf anywhere makes the sums non-finite
+        return math.isfinite(d.qpos.sum() + d.qvel.sum())
 
     def _after_batch(self) -> None:
-        d = self.data
+        d, s = self.data, self.scene
         if not self._finite():
             self._diverged()
             return
-        tick = self.clock.tick
+        q, qd = d.qpos[s.qpos].tolist(), d.qvel[s.dof].tolist()
+        tick, stamp = self.clock.tick, self.clock.time
         publish = self.joint_states.due(tick)
         if publish:
-            self.joint_states.publish(self.clock.time)
-        self.supervisor.supervise(publish)
+            self.joint_states.publish(JointState(stamp, s.joints, tuple(q), tuple(qd),
+                                                 tuple(d.qfrc_actuator[s.dof].tolist())))
+        self.supervisor.supervise(q, qd, self._desired, publish)
         self.camera.publish(tick, self.clock.dt, self.realtime)
         self.clock.wake_due()
 

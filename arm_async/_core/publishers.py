@@ -58,10 +58,10 @@ class JointStates:
         """The first publishing tick after ``tick``."""
         return (tick // self.every + 1) * self.every
 
-    def publish(self, stamp: float) -> None:
-        """Read and publish the joint state at ``stamp`` [s]."""
-        self.latest = self.read(stamp)
-        self.topic.publish(self.latest)
+    def publish(self, state: JointState) -> None:
+        """Publish ``state`` (read by the stepping task at its stamp)."""
+        self.latest = state
+        self.topic.publish(state)
 
 
 #: Which render worker the camera uses ("process" or "thread"; see ``arm_async._core.render``).

@@ -8,6 +8,13 @@ state, and its requests apply at the same tick. Tasks waiting on wall-clock thin
 
 A task that never blocks (it spins on ``await anyio.sleep(0)``) would hold the clock forever; after
 ``MAX_WAIT`` seconds of wall time the stepping task goes on anyway, and counts it.
+
+When no task has become runnable since the stepping task last settled, and it has not yielded
+since (nothing was published to a waiting receiver, no sleeper woke), every other task is still
+blocked: the rule holds without yielding at all, so a lone arm skips the yield (``runnable`` tells),
+except once every ``YIELD_EVERY`` seconds of wall time so that the event loop still serves I/O and
+signals. (Only since a settle: on trio, tasks woken together with the stepping task wait in a batch
+that ``runnable`` cannot see.)
 """
 
 from __future__ import annotations
@@ -19,10 +26,21 @@ import time
 import anyio
 from anyio.lowlevel import RunVar
 
-__all__ = ("MAX_WAIT", "Conductor", "conductor", "settle")
+__all__ = ("MAX_WAIT", "YIELD_EVERY", "Conductor", "conductor", "runnable", "settle")
 
 #: Longest wall time [s] one settle waits for busy tasks before the physics goes on regardless.
 MAX_WAIT = 0.05
+#: Longest wall time [s] a lone arm in fast mode steps without yielding to the event loop.
+YIELD_EVERY = 0.005
+
+
+def runnable() -> bool:
+    """Whether some task other than the current one may be ready to run (True when unsure)."""
+    trio = sys.modules.get("trio")
+    if trio is not None and trio.lowlevel.in_trio_run():
+        return trio.lowlevel.current_statistics().tasks_runnable > 0
+    ready = getattr(asyncio.get_running_loop(), "_ready", None)
+    return True if ready is None else bool(ready)
 
 
 async def settle() -> bool:

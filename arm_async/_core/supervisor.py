@@ -71,11 +71,17 @@ class Phase(enum.Enum):
 
 
 class _Active:
-    __slots__ = ("announced", "end_tick", "handle", "lesson_elapsed", "phase", "progress")
+    __slots__ = ("announced", "end_tick", "goal_time", "goal_tolerance", "handle", "lesson_elapsed", "path_tolerance",
+                 "phase", "progress", "stopped")
 
-    def __init__(self, handle: GoalHandle, end_tick: int) -> None:
+    def __init__(self, handle: GoalHandle, params: ParamSet, end_tick: int) -> None:
         self.announced = False
         self.handle = handle
+        values = params.values  # read once: the goal's tolerances never change
+        self.path_tolerance = float(values["path_tolerance"])  # type: ignore[arg-type]
+        self.goal_tolerance = float(values["goal_tolerance"])  # type: ignore[arg-type]
+        self.stopped = float(values["stopped_velocity"])  # type: ignore[arg-type]
+        self.goal_time = float(values["goal_time_tolerance"])  # type: ignore[arg-type]
         self.end_tick = end_tick
         self.phase = Phase.MOVING
         self.progress = 0.0
@@ -165,7 +171,7 @@ class Supervisor:
             self.preempt(f"preempted by goal #{request.id}")
         plan = self._envelope.start(motion)
         self._emit(PlanStarted(clock.tick, Cause.GOAL, plan.kind, request.id, ps, request.speed, plan.target))
-        self._active = _Active(handle, clock.tick + self._envelope.stepper.ticks_remaining)
+        self._active = _Active(handle, ps, clock.tick + self._envelope.stepper.ticks_remaining)
         handle._transition(GoalStatus.EXECUTING)
         self._emit(GoalChanged(clock.tick, handle.id, GoalStatus.EXECUTING, "accepted"))
         request.handle = handle
@@ -193,24 +199,20 @@ class Supervisor:
         else:
             self._end(GoalStatus.PREEMPTED, message)
 
-    def supervise(self, publish: bool) -> bool:
+    def supervise(self, q: list[float], qd: list[float], desired: list[float], publish: bool) -> bool:
         """Publish feedback (when ``publish``) and end the active goal if its time has come.
 
-        Returns whether a waiting task was woken (the goal ended).
+        ``q``, ``qd``: the measured joints [rad, rad/s]; ``desired``: the reference position of the
+        tick just stepped [rad]. Returns whether a waiting task was woken (the goal ended).
         """
         active = self._active
         if active is None:
             return False
-        handle, ps, clock = active.handle, active.handle.params, self._clock
-        assert isinstance(ps, ParamSet)
-        q, qd = self._measure()
-        desired = self._envelope.state.position
-        error = max(abs(a - b) for a, b in zip(q, desired))
+        handle, clock = active.handle, self._clock
+        error = max([abs(a - b) for a, b in zip(q, desired)])
         status = handle.status
         if publish:
-            if active.lesson_elapsed is None and all(
-                abs(a - b) <= LESSON_TOLERANCE for a, b in zip(q, handle.target)
-            ):
+            if active.lesson_elapsed is None and max([abs(a - b) for a, b in zip(q, handle.target)]) <= LESSON_TOLERANCE:
                 active.lesson_elapsed = clock.time - handle.accepted_at
             remaining = self._envelope.stepper.remaining
             if active.phase is Phase.MOVING:
@@ -218,31 +220,34 @@ class Supervisor:
                 progress = 1.0 if duration <= 0 else min(max(1.0 - remaining / duration, 0.0), 1.0)
             else:
                 progress = active.progress
-            handle._feedback.publish(Feedback(clock.time, status, q, qd, desired, error, progress, remaining))
-        still = all(abs(v) <= ps.stopped_velocity for v in qd)
+            handle._feedback.publish(
+                Feedback(clock.time, status, tuple(q), tuple(qd), tuple(desired), error, progress, remaining)
+            )
         late = clock.tick - active.end_tick
         if status is GoalStatus.EXECUTING:
-            if late < 0:
-                if error > ps.path_tolerance:
+            if late < 0:  # moving: only an obstruction can end it
+                if error > active.path_tolerance:
                     joint = max(range(len(q)), key=lambda i: abs(q[i] - desired[i]))
                     self.abort(
                         f"tracking error {error:.4f} rad on joint {joint + 1} exceeds path_tolerance "
-                        f"{ps.path_tolerance:g} rad: the arm is obstructed"
+                        f"{active.path_tolerance:g} rad: the arm is obstructed"
                     )
                     return True
                 return False
-            if all(abs(a - b) <= ps.goal_tolerance for a, b in zip(q, handle.target)) and still:
+            still = max([abs(v) for v in qd]) <= active.stopped
+            if still and max([abs(a - b) for a, b in zip(q, handle.target)]) <= active.goal_tolerance:
                 self._end(GoalStatus.SUCCEEDED, "reached the target")
                 return True
-            if late * clock.dt > ps.goal_time_tolerance:
+            if late * clock.dt > active.goal_time:
                 self.abort(
-                    f"not within goal_tolerance {ps.goal_tolerance:g} rad of {handle.target} "
-                    f"{ps.goal_time_tolerance:g} s after the planned end (at {q})"
+                    f"not within goal_tolerance {active.goal_tolerance:g} rad of {handle.target} "
+                    f"{active.goal_time:g} s after the planned end (at {tuple(q)})"
                 )
                 return True
-        elif active.phase is Phase.BRAKING and late >= 0 and (still or late * clock.dt > ps.goal_time_tolerance):
-            self._end(GoalStatus.CANCELED, f"canceled; braked to a stop at {q}")
-            return True
+        elif active.phase is Phase.BRAKING and late >= 0:
+            if max([abs(v) for v in qd]) <= active.stopped or late * clock.dt > active.goal_time:
+                self._end(GoalStatus.CANCELED, f"canceled; braked to a stop at {tuple(q)}")
+                return True
         return False
 
     def abort(self, message: str) -> None:

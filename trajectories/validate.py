@@ -56,13 +56,14 @@ def number(
     range; the message names ``name``, the interval and ``unit``, e.g.
     ``speed must be finite and in (0, 1], got 2.0``.
     """
-    span = _interval(low, high, open_low, open_high) + (f" {unit}" if unit else "")
     if type(value) is not float and (isinstance(value, bool) or not isinstance(value, Real)):
+        span = _interval(low, high, open_low, open_high) + (f" {unit}" if unit else "")
         raise error(f"{name} must be a number in {span}, got {value!r} ({type(value).__name__})")
     x = float(value)
     below = x <= low if open_low else x < low
     above = x >= high if open_high else x > high
-    if not math.isfinite(x) or below or above:
+    if below or above or not math.isfinite(x):
+        span = _interval(low, high, open_low, open_high) + (f" {unit}" if unit else "")
         raise error(f"{name} must be finite and in {span}, got {x!r}")
     return x
 
@@ -94,10 +95,13 @@ def vector(
     items = list(values)
     if len(items) != n:
         raise error(f"{name} must have {n} values (one per joint), got {len(items)}")
-    return tuple(
-        number(f"{name}[{i}]", v, low, high, unit=unit, open_low=open_low, error=error)
-        for i, v in enumerate(items)
-    )
+    out = []
+    for i, v in enumerate(items):
+        if type(v) is float and (low < v < high) and v == v:  # the common case, checked without a call
+            out.append(v)
+        else:
+            out.append(number(f"{name}[{i}]", v, low, high, unit=unit, open_low=open_low, error=error))
+    return tuple(out)
 
 
 def position(name: str, values: object, n: int) -> tuple[float, ...]:

@@ -303,13 +303,10 @@ class Core:
 
     async def _settle(self) -> None:
         """Fast mode's clock rule (``settle``): return once every other task is blocked."""
-        if (
-            self._settled
-            and self._conductor.members == 1
-            and time.perf_counter() - self._yielded < YIELD_EVERY
-            and not runnable()
-        ):
-            return  # nobody became runnable since the last settle, and this task has not yielded
+        if self._settled and time.perf_counter() - self._yielded < YIELD_EVERY and not runnable():
+            # Nobody became runnable since the last settle and this task has not yielded: every
+            # other task (other arms' stepping tasks too, parked in the conductor) is still blocked.
+            return
         if not await self._conductor.settle():
             self._busy_waits += 1
         self._settled, self._yielded = True, time.perf_counter()

@@ -7,7 +7,6 @@ through synchronous, non-blocking requests; only the waits are async.
 from __future__ import annotations
 
 import logging
-import math
 import os
 from collections.abc import AsyncIterator, Callable, Mapping, Sequence
 from contextlib import asynccontextmanager
@@ -16,11 +15,13 @@ from typing import TypeVar
 import anyio
 
 import scenes
-from trajectories import MAX_DURATION, MAX_POSITION
-from trajectories.validate import number
+from trajectories import MAX_DURATION
 
 from ._core import Core, GoalRequest, Statistics
 from ._core.clock import SimCancelScope
+from ._inputs import goal_options, targets, vector
+from ._inputs import joint as _joint
+from ._inputs import seconds as _seconds
 from ._mujoco import mujoco
 from .camera import CameraConfig
 from .errors import (
@@ -85,7 +86,7 @@ async def open_arm(
         raise TypeError(f"camera must be a bool or a CameraConfig, got {camera!r}")
     loaded = load_scene(scene, joints)
     live = Params(params, specs_for(loaded))
-    first = None if start is None else _vector("start", start, loaded.joints, InvalidCommand)
+    first = None if start is None else vector("start", start, loaded.joints, InvalidCommand)
     core = Core(loaded, params=live, realtime=bool(realtime), camera=cam, start=first)
     core.start_camera()
     body_error: BaseException | None = None
@@ -116,24 +117,6 @@ async def open_arm(
         ) from None
     if body_error is not None:
         raise body_error
-
-
-def _joint(name: str, value: object, error: type[ValueError]) -> float:
-    return number(name, value, -MAX_POSITION, MAX_POSITION, unit="rad", error=error)
-
-
-def _is_vector(value: object) -> bool:
-    """A sequence of numbers (a tuple, a list, a NumPy array), not a string or a mapping."""
-    return hasattr(value, "__len__") and hasattr(value, "__getitem__") and not isinstance(value, (str, bytes, Mapping))
-
-
-def _vector(what: str, values: object, joints: tuple[str, ...], error: type[ValueError]) -> tuple[float, ...]:
-    if not _is_vector(values):
-        raise error(f"{what} must be {len(joints)} joint angles [rad] ({', '.join(joints)}), got {values!r}")
-    items = list(values)  # type: ignore[call-overload]
-    if len(items) != len(joints):
-        raise error(f"{what} must be {len(joints)} joint angles [rad] ({', '.join(joints)}), got {len(items)} values")
-    return tuple(_joint(f"{what} {name}", x, error) for name, x in zip(joints, items))
 
 
 class Arm:
@@ -256,22 +239,13 @@ class Arm:
     def _targets(self, values: tuple[object, ...], what: str, error: type[ValueError]) -> tuple[float, ...]:
         """Joint targets from N positional values, one sequence of N, or a mapping by name (the
         joints it does not name keep the reference's current target)."""
-        joints = self.joint_names
-        if len(values) == 1 and isinstance(values[0], Mapping):
-            current = list(self._core.envelope.plan.target)
-            for name, x in values[0].items():
-                if name not in joints:
-                    raise error(f"{what}: unknown joint {name!r}; this arm's joints are {', '.join(joints)}")
-                current[joints.index(name)] = _joint(name, x, error)
-            return tuple(current)
-        if len(values) == 1 and _is_vector(values[0]):
-            values = tuple(values[0])  # type: ignore[arg-type]
-        if len(values) != len(joints):
-            raise error(
-                f"{what} takes {len(joints)} joint angles [rad] ({', '.join(joints)}) or a mapping by joint "
-                f"name, got {len(values)} values"
-            )
-        return tuple(_joint(name, x, error) for name, x in zip(joints, values))
+        checked = targets(values, self.joint_names, what, error)
+        if isinstance(checked, tuple):
+            return checked
+        current = list(self._core.envelope.plan.target)
+        for name, x in checked.items():
+            current[self.joint_names.index(name)] = x
+        return tuple(current)
 
     def command(self, *target: float | Mapping[str, float]) -> None:
         """Stream a position target [rad] (the lesson's ``joint_N_position_controller/command``).
@@ -323,9 +297,7 @@ class Arm:
         core = self._core
         core.check_open()
         requested = self._targets(target, "start_move", GoalRejected)
-        speed = number("speed", speed, 0.0, 1.0, open_low=True, error=GoalRejected)
-        if not isinstance(clamp, bool):
-            raise GoalRejected(f"clamp must be True or False, got {clamp!r}")
+        clamp, speed = goal_options(clamp, speed, GoalRejected)
         params = core.params.snapshot()
         stamp = {"sim_time": core.time}
         listed = ", ".join(f"j{i + 1}:{x}" for i, x in enumerate(requested))
@@ -392,7 +364,3 @@ class Arm:
         """Cancel every goal, brake, stop the physics (idempotent; the block's end does it too)."""
         with anyio.CancelScope(shield=True):
             await self._core.shutdown()
-
-
-def _seconds(name: str, value: object) -> float:
-    return number(name, value, 0.0, math.inf, unit="s", error=ValueError)

@@ -40,6 +40,7 @@ if TYPE_CHECKING:
     from .messages import Frame, JointState
     from .nodes import look_away, simple_mover
     from .params import PARAMS, Params
+    from .remote import ConnectionLost, RemoteArm, connect, serve
     from .topics import Subscription
 
     __version__: str
@@ -51,6 +52,7 @@ __all__ = (
     "ArmError",
     "CameraConfig",
     "ConfigError",
+    "ConnectionLost",
     "Feedback",
     "Frame",
     "GoalHandle",
@@ -68,13 +70,16 @@ __all__ = (
     "ParameterError",
     "Params",
     "PlanningError",
+    "RemoteArm",
     "RenderError",
     "SceneError",
     "SimulationError",
     "Statistics",
     "Subscription",
+    "connect",
     "look_away",
     "open_arm",
+    "serve",
     "simple_mover",
 )
 
@@ -95,6 +100,7 @@ _MODULES: dict[str, str] = {
     "look_away": ".nodes", "simple_mover": ".nodes",
     "PARAMS": ".params", "Params": ".params",
     "Subscription": ".topics",
+    "ConnectionLost": ".remote", "RemoteArm": ".remote", "connect": ".remote", "serve": ".remote",
 }
 
 

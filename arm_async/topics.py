@@ -56,12 +56,16 @@ class Topic(Generic[T]):
         """A new subscription that keeps at most ``queue_size`` (>= 1) unread items."""
         if isinstance(queue_size, bool) or not isinstance(queue_size, int) or queue_size < 1:
             raise ValueError(f"queue_size must be an int >= 1, got {queue_size!r}")
-        sub: Subscription[T] = Subscription(self, queue_size)
+        sub = self._new_subscription(queue_size)
         if self._closed:
             sub._closed = True
         else:
             self._subs.append(weakref.ref(sub, self._forget))
         return sub
+
+    def _new_subscription(self, queue_size: int) -> Subscription[T]:
+        """The subscription ``subscribe`` registers (a hook for topics with another kind)."""
+        return Subscription(self, queue_size)
 
     def _forget(self, ref: weakref.ref[Subscription[T]]) -> None:
         try:

@@ -1,0 +1,475 @@
+"""``serve(arm)``: an open arm as a Zenoh service (the wire: ``arm_async.remote.wire``, ``docs/wire.md``).
+
+Everything runs in the tasks of the ``serve`` block's own task group, on the arm's event loop:
+
+* one dispatcher handles every request in the order it arrived (a parameter change sent before a
+  goal applies before that goal reads the parameters); a ``send_goal`` is answered once the arm has
+  accepted the goal and it executes, or with the arm's ``GoalRejected``;
+* one task per accepted goal publishes its feedback, then answers its ``get_result`` queries;
+* publishers of joint states (every one the arm publishes) and camera frames (only while a remote
+  subscriber exists, so the camera renders only then);
+* a liveliness subscriber: a client whose token lapses (its process died, its network went away) has
+  its goals canceled, so the arm brakes.
+
+A bad request (too large, not JSON, another wire version, a wrong field) gets an error reply
+``ProtocolError`` and changes nothing; an arm error (``GoalRejected``, ``InvalidCommand``,
+``ParameterError``, ...) comes back by name, with its message.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections import OrderedDict, deque
+from collections.abc import AsyncIterator, Iterable, Mapping
+from contextlib import asynccontextmanager
+from dataclasses import dataclass
+from typing import Any
+
+import anyio
+import anyio.abc
+
+from .._inputs import seconds
+from ..errors import ArmError, GoalRejected
+from ..goals import GoalHandle
+from . import _zenoh, wire
+from .errors import Busy, ProtocolError, ServeError, require_zenoh
+
+__all__ = ("Server", "ServerStatistics", "serve")
+
+log = logging.getLogger("arm_async.remote")
+
+#: Requests waiting for the dispatcher before new ones get the error reply ``Busy``.
+QUEUE = 256
+#: Queries a server keeps open at once (``get_result`` of running goals, sleeps).
+MAX_OPEN = 4096
+#: Results of ended goals a server keeps for late ``get_result`` queries.
+RESULTS_KEPT = 1024
+
+
+@dataclass(frozen=True, slots=True)
+class ServerStatistics:
+    """What a server has done so far (``Server.statistics()``).
+
+    Attributes:
+        requests: Queries received.
+        bad_requests: Queries refused as malformed (error reply ``ProtocolError``).
+        errors: Queries answered with an arm error (``GoalRejected``, ``ParameterError``, ...).
+        goals: Goals accepted.
+        clients: Clients whose liveliness token is alive now.
+        departed: Clients whose token lapsed.
+        orphaned: Goals canceled because their client's token lapsed.
+        joint_states: Joint states published.
+        frames: Camera frames published.
+    """
+
+    requests: int
+    bad_requests: int
+    errors: int
+    goals: int
+    clients: int
+    departed: int
+    orphaned: int
+    joint_states: int
+    frames: int
+
+
+class _Goal:
+    __slots__ = ("client", "handle", "result", "uuid", "waiters")
+
+    def __init__(self, uuid: str, client: str | None, handle: GoalHandle) -> None:
+        self.uuid = uuid
+        self.client = client
+        self.handle = handle
+        self.result: bytes | None = None
+        self.waiters: list[Any] = []
+
+
+@asynccontextmanager
+async def serve(
+    arm: Any,
+    *,
+    prefix: str = "simple_arm",
+    listen: str | Iterable[str] = "tcp/127.0.0.1:7447",
+    zenoh_config: str | os.PathLike[str] | Mapping[str, object] | None = None,
+) -> AsyncIterator[Server]:
+    """Serve the open ``arm`` over Zenoh for as long as the block runs.
+
+    Args:
+        arm: An open ``Arm`` (from ``open_arm``; serve it realtime, as remote clients live in wall time).
+        prefix: The first chunks of every key expression (``simple_arm/joint_states``, ...); serve
+            several arms under different prefixes (on different endpoints, or through a router).
+        listen: The endpoint(s) to listen on. The default stays on this machine; another interface
+            is served only when named here, with an ``InsecureListenWarning``.
+        zenoh_config: Zenoh's own configuration: a JSON5 file or a mapping of ``"path/to/key": value``
+            (TLS certificates, ``transport/auth/usrpwd``, a router to connect to, ...).
+
+    Leaving the block withdraws the server's liveliness token (clients get ``ConnectionLost``),
+    cancels the goals that came through it (the arm brakes) and closes the Zenoh session. The arm
+    stays open.
+
+    Raises:
+        ServeError: the endpoint cannot be listened on (the port is taken, a bad address).
+    """
+    require_zenoh()
+    keys = wire.Keys(prefix)
+    endpoints = [listen] if isinstance(listen, str) else list(listen)
+    _zenoh.warn_if_exposed(endpoints)
+    conf = _zenoh.session_config("peer", listen=endpoints, user=zenoh_config)
+    where = ", ".join(endpoints) or "no endpoint"
+    session = _zenoh.open_session(conf, lambda why: ServeError(
+        f"cannot serve {prefix!r} on {where}: {why} (is another arm-async serve running there? pick "
+        "another endpoint with --listen)"))
+    server = Server(arm, session, keys, endpoints)
+    try:
+        async with anyio.create_task_group() as tg:
+            await tg.start(server._run)
+            try:
+                yield server
+            finally:
+                server._stop()
+                tg.cancel_scope.cancel()
+    finally:
+        server._close()
+
+
+class Server:
+    """A served arm (yielded by ``serve``): its prefix, endpoints, clients and statistics."""
+
+    def __init__(self, arm: Any, session: Any, keys: wire.Keys, endpoints: list[str]) -> None:
+        self.arm = arm
+        self.keys = keys
+        self.endpoints = tuple(endpoints)
+        self._session = session
+        self._decls: list[Any] = []
+        self._token: Any = None
+        self._bridge: _zenoh.Bridge | None = None
+        self._tg: anyio.abc.TaskGroup | None = None
+        self._goals: OrderedDict[str, _Goal] = OrderedDict()
+        self._early_cancels: deque[str] = deque(maxlen=1024)
+        self._clients: set[str] = set()
+        self._departed: deque[str] = deque(maxlen=4096)
+        self._open = 0
+        self._revision = 0
+        self._params = arm.params.snapshot()
+        self._image_wanted = anyio.Event()
+        self._counts = dict.fromkeys(("requests", "bad_requests", "errors", "goals", "orphaned", "joint_states",
+                                      "frames"), 0)
+        self._send, self._receive = anyio.create_memory_object_stream[tuple[str, Any]](QUEUE)
+        self._info = wire.encode_info(self._describe())
+
+    def __repr__(self) -> str:
+        return f"<Server {self.keys.prefix!r} on {', '.join(self.endpoints)} clients={len(self._clients)}>"
+
+    @property
+    def prefix(self) -> str:
+        """The prefix of every key expression."""
+        return self.keys.prefix
+
+    @property
+    def clients(self) -> frozenset[str]:
+        """The ids of the clients whose liveliness token is alive."""
+        return frozenset(self._clients)
+
+    def statistics(self) -> ServerStatistics:
+        """Counters of requests, goals, clients and publications."""
+        c = self._counts
+        return ServerStatistics(c["requests"], c["bad_requests"], c["errors"], c["goals"], len(self._clients),
+                                len(self._departed), c["orphaned"], c["joint_states"], c["frames"])
+
+    def _describe(self) -> wire.Info:
+        from .. import __version__
+
+        arm = self.arm
+        cam = arm.camera
+        camera = None if cam is None else {"width": cam.width, "height": cam.height, "rate": cam.rate,
+                                           "fov": cam.fov, "shadows": cam.shadows, "name": cam.name}
+        core = arm._core
+        return wire.Info(
+            wire=wire.WIRE_VERSION, version=__version__, prefix=self.keys.prefix, scene=core.scene.name,
+            joints=arm.joint_names, home=arm.home, dt=arm.dt, realtime=arm.realtime, camera=camera,
+            specs=dict(arm.params.specs), keys=self.keys.table(), stamp=0.0,
+        )
+
+    # -- life ------------------------------------------------------------------------------------
+
+    async def _run(self, *, task_status: anyio.abc.TaskStatus[None] = anyio.TASK_STATUS_IGNORED) -> None:
+        zenoh: Any = require_zenoh()
+        s, k = self._session, self.keys
+        bridge = self._bridge = _zenoh.Bridge()
+        block = zenoh.CongestionControl.BLOCK
+        self._pubs = {
+            "joint_states": s.declare_publisher(k.joint_states, encoding="application/json"),
+            "feedback": s.declare_publisher(k.feedback, encoding="application/json"),
+            "status": s.declare_publisher(k.status, encoding="application/json", congestion_control=block),
+            "parameter_events": s.declare_publisher(k.parameter_events, encoding="application/json",
+                                                    congestion_control=block),
+            "image": s.declare_publisher(k.image, encoding="zenoh/bytes;arm_async/frame"),
+        }
+        self._decls.extend(self._pubs.values())
+        self._decls.append(self._pubs["image"].declare_matching_listener(bridge.handler(self._on_image_matching)))
+        for kind, key in (("info", k.info), ("send_goal", k.send_goal), ("cancel_goal", k.cancel_goal),
+                          ("get_result", k.get_result), ("command", k.command), ("get_parameters", k.get_parameters),
+                          ("set_parameters", k.set_parameters), ("sleep", k.sleep)):
+            self._decls.append(s.declare_queryable(key, bridge.query_handler(lambda q, kind=kind: self._queue(kind, q)),
+                                                   complete=True))
+        self._decls.append(s.liveliness().declare_subscriber(k.client_tokens, bridge.handler(self._on_client),
+                                                             history=True))
+        async with anyio.create_task_group() as tg:
+            self._tg = tg
+            tg.start_soon(self._dispatch)
+            tg.start_soon(self._joint_states)
+            if self.arm.camera is not None:
+                tg.start_soon(self._frames)
+            self._token = s.liveliness().declare_token(k.server_token)  # last: clients may now come
+            log.info("serving %s on %s", k.prefix, ", ".join(self.endpoints))
+            task_status.started()
+
+    def _stop(self) -> None:
+        """Withdraw the token (clients see the server go) and cancel the goals sent through it."""
+        if self._token is not None:
+            self._token.undeclare()
+            self._token = None
+        for goal in self._goals.values():
+            goal.handle.cancel()
+
+    def _close(self) -> None:
+        self._stop()
+        if self._bridge is not None:
+            self._bridge.close()
+        for goal in self._goals.values():
+            for q in goal.waiters:
+                q.drop()
+            goal.waiters.clear()
+        for decl in reversed(self._decls):
+            try:
+                decl.undeclare()
+            except Exception:  # noqa: BLE001 - already undeclared with the session
+                pass
+        self._decls.clear()
+        self._session.close()
+
+    # -- requests --------------------------------------------------------------------------------
+
+    def _queue(self, kind: str, q: Any) -> None:
+        self._counts["requests"] += 1
+        try:
+            self._send.send_nowait((kind, q))
+        except anyio.WouldBlock:
+            self._reply_error(q, "Busy", f"the server has {QUEUE} requests waiting; retry later")
+
+    async def _dispatch(self) -> None:
+        handlers = {
+            "info": self._on_info, "send_goal": self._on_send_goal, "cancel_goal": self._on_cancel,
+            "get_result": self._on_get_result, "command": self._on_command, "get_parameters": self._on_get_parameters,
+            "set_parameters": self._on_set_parameters, "sleep": self._on_sleep,
+        }
+        async for kind, q in self._receive:
+            keep = False
+            try:
+                payload = q.payload.to_bytes() if q.payload is not None else b""
+                keep = bool(await handlers[kind](q, payload))
+            except ProtocolError as exc:
+                self._counts["bad_requests"] += 1
+                log.debug("bad %s request: %s", kind, exc)
+                self._reply_error(q, "ProtocolError", str(exc))
+            except (ArmError, ValueError) as exc:
+                self._reply_error(q, wire.error_name(exc), str(exc))
+            finally:
+                if not keep:
+                    q.drop()
+
+    def _reply(self, q: Any, payload: bytes) -> None:
+        q.reply(q.key_expr, payload, encoding="application/json")
+
+    def _reply_error(self, q: Any, name: str, message: str) -> None:
+        if name != "ProtocolError":
+            self._counts["errors"] += 1
+        try:
+            q.reply_err(wire.encode_error(name, message), encoding="application/json")
+        except Exception:  # noqa: BLE001 - the query was finalised meanwhile
+            pass
+
+    async def _on_info(self, q: Any, payload: bytes) -> None:
+        self._reply(q, self._info)  # any payload: a client of another wire version learns ours
+
+    async def _on_send_goal(self, q: Any, payload: bytes) -> None:
+        req = wire.decode_goal(payload)
+        if req.goal_id in self._goals:
+            raise ProtocolError(f"goal_id {req.goal_id} is already used by goal #{self._goals[req.goal_id].handle.id}")
+        if req.goal_id in self._early_cancels:
+            raise GoalRejected(f"goal {req.goal_id} was canceled before it arrived")
+        target = (req.target,) if isinstance(req.target, dict) else req.target
+        handle = await self.arm.start_move(*target, clamp=req.clamp, speed=req.speed)
+        goal = _Goal(req.goal_id, req.client, handle)
+        self._goals[req.goal_id] = goal
+        self._counts["goals"] += 1
+        self._reply(q, wire.encode_accepted(req.goal_id, handle, self.arm.time))
+        assert self._tg is not None
+        self._tg.start_soon(self._watch, goal)
+        if req.client is not None and req.client in self._departed:
+            self._orphan(goal)
+        self._publish_status()
+        self._forget_old()
+
+    async def _watch(self, goal: _Goal) -> None:
+        pub, uuid = self._pubs["feedback"], goal.uuid
+        async with goal.handle.feedback(queue_size=64) as feedback:
+            async for fb in feedback:
+                if pub.matching_status:
+                    pub.put(wire.encode_feedback(uuid, fb), timestamp=self._session.new_timestamp())
+        result = await goal.handle.wait()
+        goal.result = wire.encode_result(uuid, result)
+        for q in goal.waiters:
+            self._reply(q, goal.result)
+            q.drop()
+        self._open -= len(goal.waiters)
+        goal.waiters.clear()
+        self._publish_status()
+
+    async def _on_get_result(self, q: Any, payload: bytes) -> bool:
+        uuid = wire.decode_goal_ref(payload, "get_result")
+        goal = self._goals.get(uuid)  # type: ignore[arg-type]
+        if goal is None:
+            self._reply_error(q, "UnknownGoal", f"no goal {uuid} on {self.keys.prefix} (or its result has expired)")
+            return False
+        if goal.result is not None:
+            self._reply(q, goal.result)
+            return False
+        self._hold()
+        goal.waiters.append(q)
+        return True
+
+    def _hold(self) -> None:
+        if self._open >= MAX_OPEN:
+            raise Busy(f"the server keeps {MAX_OPEN} queries open already; retry later")
+        self._open += 1
+
+    async def _on_cancel(self, q: Any, payload: bytes) -> None:
+        uuid = wire.decode_goal_ref(payload, "cancel_goal", allow_all=True)
+        if uuid is None:
+            goals = [g for g in self._goals.values() if not g.handle.done]
+        elif uuid in self._goals:
+            goals = [self._goals[uuid]]
+        else:
+            self._early_cancels.append(uuid)
+            self._reply(q, wire.encode_cancel_reply(wire.CANCEL_UNKNOWN_GOAL, [], self.arm.time))
+            return
+        if uuid is not None and goals[0].handle.done:
+            self._reply(q, wire.encode_cancel_reply(wire.CANCEL_TERMINATED, [], self.arm.time))
+            return
+        for goal in goals:
+            goal.handle.cancel()
+        canceling = [g.uuid for g in goals]
+        self._reply(q, wire.encode_cancel_reply(wire.CANCEL_OK, canceling, self.arm.time))
+        if goals:
+            self._publish_status()
+
+    async def _on_command(self, q: Any, payload: bytes) -> None:
+        target = wire.decode_command(payload)
+        self.arm.command(*((target,) if isinstance(target, dict) else target))
+        self._reply(q, wire.encode_stamp(self.arm.time))
+
+    async def _on_get_parameters(self, q: Any, payload: bytes) -> None:
+        wire.decode_empty(payload, "get_parameters")
+        self._check_params()
+        self._reply(q, wire.encode_parameters(self.arm.params, self._revision, self.arm.time))
+
+    async def _on_set_parameters(self, q: Any, payload: bytes) -> None:
+        values = wire.decode_set_parameters(payload)
+        self.arm.params.update(values)  # ParameterError: nothing changed
+        self._check_params()
+        self._reply(q, wire.encode_parameters(self.arm.params, self._revision, self.arm.time))
+
+    async def _on_sleep(self, q: Any, payload: bytes) -> bool:
+        kind, value = wire.decode_sleep(payload)
+        seconds(kind, value)
+        self._hold()
+        assert self._tg is not None
+        self._tg.start_soon(self._sleep, q, kind, value)
+        return True
+
+    async def _sleep(self, q: Any, kind: str, value: float) -> None:
+        try:
+            if kind == "seconds":
+                await self.arm.sleep(value)
+            else:
+                await self.arm.wait_until(value)
+            self._reply(q, wire.encode_stamp(self.arm.time))
+        except ArmError as exc:
+            self._reply_error(q, wire.error_name(exc), str(exc))
+        finally:
+            self._open -= 1
+            q.drop()
+
+    # -- goals, clients --------------------------------------------------------------------------
+
+    def _publish_status(self) -> None:
+        infos = [wire.GoalInfo(g.uuid, g.handle.id, g.handle.status, g.handle.accepted_at, g.client)
+                 for g in list(self._goals.values())[-32:]]
+        self._pubs["status"].put(wire.encode_status(infos, self.arm.time))
+
+    def _forget_old(self) -> None:
+        while len(self._goals) > RESULTS_KEPT:
+            uuid, oldest = next(iter(self._goals.items()))
+            if not oldest.handle.done:
+                break
+            del self._goals[uuid]
+
+    def _on_client(self, sample: Any) -> None:
+        zenoh: Any = require_zenoh()
+        client = str(sample.key_expr).rsplit("/", 1)[-1]
+        if sample.kind == zenoh.SampleKind.PUT:
+            self._clients.add(client)
+            return
+        self._clients.discard(client)
+        self._departed.append(client)
+        for goal in self._goals.values():
+            if goal.client == client and not goal.handle.done:
+                self._orphan(goal)
+
+    def _orphan(self, goal: _Goal) -> None:
+        if goal.handle.cancel():
+            self._counts["orphaned"] += 1
+            log.warning("client %s disappeared: canceling its goal #%d", goal.client, goal.handle.id,
+                        extra={"sim_time": self.arm.time})
+            self._publish_status()
+
+    # -- streams ---------------------------------------------------------------------------------
+
+    def _check_params(self) -> None:
+        """Publish a parameter event when the parameters changed (here, or in the server's own code)."""
+        snapshot = self.arm.params.snapshot()
+        if snapshot is not self._params:
+            self._params = snapshot
+            self._revision += 1
+            self._pubs["parameter_events"].put(wire.encode_parameters(snapshot.values, self._revision, self.arm.time))
+
+    async def _joint_states(self) -> None:
+        pub, session = self._pubs["joint_states"], self._session
+        async with self.arm.joint_states(queue_size=64) as states:
+            async for state in states:
+                self._check_params()
+                if pub.matching_status:
+                    pub.put(wire.encode_joint_state(state), timestamp=session.new_timestamp())
+                    self._counts["joint_states"] += 1
+
+    def _on_image_matching(self, status: Any) -> None:
+        if status.matching:
+            self._image_wanted.set()
+        elif self._image_wanted.is_set():
+            self._image_wanted = anyio.Event()
+
+    async def _frames(self) -> None:
+        pub, session = self._pubs["image"], self._session
+        buffer: bytearray | None = None
+        while True:
+            await self._image_wanted.wait()
+            async with self.arm.frames(queue_size=1) as frames:  # the camera renders while this is open
+                async for frame in frames:
+                    if not pub.matching_status:
+                        break
+                    buffer = wire.encode_frame(frame, buffer)
+                    pub.put(buffer, timestamp=session.new_timestamp())
+                    self._counts["frames"] += 1
+

@@ -1,7 +1,9 @@
 """The ``arm-async`` command line: the lesson's rosrun/roslaunch/rosservice/rosparam, the async way.
 
 Commands: ``demo`` (the launch file), ``move`` (rosservice call /arm_mover/safe_move),
-``mover`` (rosrun simple_arm simple_mover), ``params`` (rosparam list/get), ``bench``.
+``mover`` (rosrun simple_arm simple_mover), ``params`` (rosparam list/get), ``bench``; and, for an
+arm served over Zenoh (``arm_async.remote.commands``): ``serve``, ``call``, ``echo``, ``param``,
+``list``, ``cancel``.
 Bad arguments give a one-line error and exit code 2.
 """
 
@@ -105,6 +107,10 @@ def _parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="measure the async design against the bare loop and the lesson's way",
                            description=_bench_args.DESCRIPTION)
     _bench_args.add_arguments(bench)
+
+    from .remote.commands import add_commands  # argparse only: no Zenoh, no MuJoCo
+
+    add_commands(sub, _scene_options)
     return parser
 
 
@@ -365,6 +371,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             from .bench import run_cli
 
             return run_cli(args)
+        from .remote.commands import COMMANDS, run
+
+        if args.command in COMMANDS:
+            return run(args, config=_config, configure_logging=_logging, print_result=_print_result)
         _logging(args.log_level, args.log_file)
         cfg = _config(args)
         runner = {"demo": _demo, "move": _move, "mover": _mover}[args.command]

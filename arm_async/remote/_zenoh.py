@@ -232,3 +232,27 @@ def get(session: Any, bridge: Bridge, key: str, payload: bytes, timeout: float,
         pending.fail(ConnectionLost(f"cannot send to {key}: {_reason(exc)}"))
     return pending
 
+
+
+class Tokens:
+    """The keys of the liveliness tokens a liveliness query found."""
+
+    __slots__ = ("done", "keys")
+
+    def __init__(self) -> None:
+        self.keys: list[str] = []
+        self.done = anyio.Event()
+
+    def reply(self, reply: Any) -> None:
+        if reply.ok is not None:
+            self.keys.append(str(reply.ok.key_expr))
+
+
+def get_liveliness(session: Any, bridge: Bridge, key: str, timeout: float = 2.0) -> Tokens:
+    """Ask which liveliness tokens match ``key`` (non-blocking; ``await tokens.done.wait()``)."""
+    zenoh: Any = require_zenoh()
+    tokens = Tokens()
+    post = bridge.post
+    handler = zenoh.handlers.Callback(lambda r: post(tokens.reply, r), lambda: post(tokens.done.set), indirect=False)
+    session.liveliness().get(key, handler, timeout=timeout)
+    return tokens

@@ -98,6 +98,26 @@ class Keys:
         return {name: getattr(self, name) for name in names}
 
 
+#: The ROS 2 interface each key of ``Keys.table()`` corresponds to (what a rmw_zenoh adapter would map).
+ROS_TYPES: Mapping[str, str] = {
+    "info": "(arm_async: the server's description)",
+    "server_token": "(liveliness: the server is alive)",
+    "client_tokens": "(liveliness: a client is alive)",
+    "joint_states": "topic sensor_msgs/msg/JointState",
+    "image": "topic sensor_msgs/msg/Image (rgb8)",
+    "send_goal": "action control_msgs/action/FollowJointTrajectory: send_goal",
+    "cancel_goal": "action: cancel_goal (action_msgs/srv/CancelGoal)",
+    "get_result": "action: get_result",
+    "feedback": "action: feedback",
+    "status": "action: status (action_msgs/msg/GoalStatusArray)",
+    "command": "topic std_msgs/msg/Float64MultiArray (forward_command_controller)",
+    "get_parameters": "service rcl_interfaces/srv/GetParameters",
+    "set_parameters": "service rcl_interfaces/srv/SetParametersAtomically",
+    "parameter_events": "topic rcl_interfaces/msg/ParameterEvent",
+    "sleep": "(arm_async: wait for sim time; ROS: /clock, rosgraph_msgs/msg/Clock)",
+}
+
+
 # -- JSON envelope -------------------------------------------------------------------------------
 
 

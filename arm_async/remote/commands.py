@@ -1,0 +1,279 @@
+"""The ``arm-async`` tools of a served arm, as ROS has them.
+
+``serve`` (rosrun the arm as a node), ``call safe_move Q...`` (rosservice call: a progress bar from the
+feedback, then the result), ``echo joint_states|feedback|rgb_camera/image_raw`` (rostopic echo),
+``param list|get|set`` (rosparam), ``list`` (what a server offers), ``cancel`` (cancel goals). Each
+client tool takes ``--connect ENDPOINT`` (default: a server on this machine, tcp/127.0.0.1:7447),
+``--prefix`` and ``--zenoh-config``.
+
+``add_commands`` adds the subcommands to the CLI's parser and imports nothing else; ``run`` runs one.
+Without eclipse-zenoh every one of them says which extra to install.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+from typing import Any
+
+__all__ = ("COMMANDS", "DEFAULT_ENDPOINT", "add_commands", "run")
+
+COMMANDS = ("serve", "call", "echo", "param", "list", "cancel")
+DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+TOPICS = ("joint_states", "feedback", "rgb_camera/image_raw")
+
+
+def _client_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--connect", default=DEFAULT_ENDPOINT, metavar="ENDPOINT",
+                   help=f"where the server (or a Zenoh router) listens (default {DEFAULT_ENDPOINT})")
+    p.add_argument("--prefix", default="simple_arm", help="the prefix the arm is served under (default simple_arm)")
+    p.add_argument("--zenoh-config", metavar="FILE", help="Zenoh configuration (JSON5): TLS root certificate, "
+                   "user and password")
+
+
+def add_commands(sub: Any, scene_options: Callable[[argparse.ArgumentParser], None]) -> None:
+    """Add ``serve`` and the client tools to the CLI's subparsers (``scene_options`` adds --config, --scene)."""
+    serve = sub.add_parser("serve", help="serve an arm over Zenoh for other processes and machines",
+                           description="Open the arm of the launch config and serve it over Zenoh until "
+                           "interrupted (Ctrl-C or SIGTERM). Realtime by default: remote clients live in wall "
+                           "time. Loopback only unless --listen names another interface. The config's "
+                           "[nodes] do not run: clients drive the arm.")
+    scene_options(serve)
+    serve.add_argument("--prefix", default="simple_arm", help="prefix of every key expression (default simple_arm)")
+    serve.add_argument("--listen", action="append", metavar="ENDPOINT",
+                       help=f"endpoint to listen on (default {DEFAULT_ENDPOINT}; repeatable); another interface "
+                       "than loopback gets a warning: configure TLS and a password with --zenoh-config")
+    serve.add_argument("--zenoh-config", metavar="FILE", help="Zenoh configuration (JSON5): TLS certificates, "
+                       "transport/auth/usrpwd, a router to connect to")
+    serve.add_argument("--no-camera", action="store_true", help="serve without the camera (no OpenGL needed)")
+    serve.add_argument("--fast", action="store_true",
+                       help="run as fast as possible instead of realtime (sim time races ahead of the clients)")
+    serve.add_argument("--log-level", default="INFO", metavar="LEVEL", help="console log level (default INFO)")
+    serve.add_argument("--log-file", metavar="FILE", help="also write every log record to FILE")
+
+    call = sub.add_parser("call", help="call the safe_move action of a served arm (rosservice call)",
+                          description="Send one safe_move goal, show its progress from the feedback, print the "
+                          "result. Ctrl-C cancels the goal (the arm brakes).")
+    call.add_argument("action", choices=("safe_move",), help="the action (safe_move)")
+    call.add_argument("target", type=float, nargs="+", metavar="Q", help="target of each joint, in order [rad]")
+    call.add_argument("--speed", type=float, default=1.0, help="fraction (0, 1] of the limits (default 1)")
+    call.add_argument("--no-clamp", action="store_true", help="reject an out-of-zone target instead of clamping")
+    call.add_argument("--no-progress", action="store_true", help="print no progress bar")
+    _client_options(call)
+
+    echo = sub.add_parser("echo", help="print a served arm's topic (rostopic echo)",
+                          description="Print each message of a topic; camera frames as a one-line summary.")
+    echo.add_argument("topic", choices=TOPICS, help="the topic")
+    echo.add_argument("--once", action="store_true", help="print one message and exit")
+    _client_options(echo)
+
+    param = sub.add_parser("param", help="list, get or set a served arm's parameters (rosparam)",
+                           description="rosparam for a served arm: list, get NAME, set NAME VALUE [VALUE ...] "
+                           "(one value, or one per joint for max_velocity, max_acceleration, max_jerk).")
+    param.add_argument("verb", choices=("list", "get", "set"))
+    param.add_argument("name", nargs="?", help="the parameter (get, set)")
+    param.add_argument("value", nargs="*", type=float, help="the value(s) (set)")
+    _client_options(param)
+
+    listing = sub.add_parser("list", help="what a server offers: its arms, joints, topics, action, parameters",
+                             description="List the arms served at the endpoint, and for each its joints, camera, "
+                             "key expressions with their ROS 2 types, and connected clients.")
+    _client_options(listing)
+
+    cancel = sub.add_parser("cancel", help="cancel the goals running on a served arm",
+                            description="Cancel every running goal (or one, with --goal); the arm brakes.")
+    cancel.add_argument("--goal", metavar="ID", help="the goal id (32 hex digits) to cancel; default every goal")
+    _client_options(cancel)
+
+
+def run(args: argparse.Namespace, *, config: Callable[[argparse.Namespace], Any],
+        configure_logging: Callable[[str, str | None], None],
+        print_result: Callable[[Any, Sequence[str]], None]) -> int:
+    """Run the subcommand ``args.command`` (one of ``COMMANDS``); returns the exit code."""
+    from .errors import require_zenoh
+
+    require_zenoh()  # MissingExtra (an ArmError): the CLI prints it on one line
+    import anyio
+
+    if args.command == "serve":
+        configure_logging(args.log_level, args.log_file)
+        return anyio.run(_serve, args, config(args))
+    runner = {"call": _call, "echo": _echo, "param": _param, "list": _list, "cancel": _cancel}[args.command]
+    return anyio.run(runner, args, print_result)
+
+
+async def _serve(args: argparse.Namespace, cfg: Any) -> int:
+    import signal
+    import warnings
+
+    import anyio
+
+    from ..arm import open_arm
+    from .server import serve
+
+    listen = args.listen or [DEFAULT_ENDPOINT]
+    camera = None if args.no_camera else cfg.camera
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        async with open_arm(cfg.scene, joints=cfg.joints, realtime=not args.fast, camera=camera or False,
+                            params=cfg.params, start=cfg.start) as arm:
+            async with serve(arm, prefix=args.prefix, listen=listen, zenoh_config=args.zenoh_config):
+                for w in caught:
+                    print(f"arm-async serve: warning: {w.message}", file=sys.stderr)
+                joints = ", ".join(arm.joint_names)
+                cam = "off" if camera is None else f"{camera.width}x{camera.height} @ {camera.rate:g} Hz"
+                print(f"serving {args.prefix} ({cfg.scene}: {joints}; camera {cam}; "
+                      f"{'fast' if args.fast else 'realtime'}) on {', '.join(listen)}", flush=True)
+                with anyio.open_signal_receiver(signal.SIGINT, signal.SIGTERM) as signals:
+                    async for signum in signals:
+                        print(f"arm-async serve: {signal.Signals(signum).name}: stopping (goals canceled, "
+                              "the arm brakes)", file=sys.stderr, flush=True)
+                        break
+    return 0
+
+
+def _connect(args: argparse.Namespace) -> Any:
+    from .client import connect
+
+    return connect(args.connect, prefix=args.prefix, zenoh_config=args.zenoh_config)
+
+
+def _bar(fraction: float, width: int = 30) -> str:
+    filled = round(max(0.0, min(fraction, 1.0)) * width)
+    return "[" + "#" * filled + " " * (width - filled) + "]"
+
+
+async def _call(args: argparse.Namespace, print_result: Callable[[Any, Sequence[str]], None]) -> int:
+    async with _connect(args) as arm:
+        handle = await arm.start_move(*args.target, clamp=not args.no_clamp, speed=args.speed)
+        show = not args.no_progress
+        async for fb in handle.feedback():
+            if show:
+                print(f"\r{_bar(fb.progress)} {fb.progress * 100:5.1f}%  t={fb.stamp:7.3f} s  "
+                      f"{fb.status.name.lower():<9} remaining {fb.time_remaining:5.2f} s", end="", flush=True)
+        if show:
+            print()
+        result = await handle.wait()
+        print_result(result, arm.joint_names)
+    return 0 if result.succeeded else 1
+
+
+def _numbers(values: Sequence[float], fmt: str = ".6g") -> str:
+    return "[" + ", ".join(format(v, fmt) for v in values) + "]"
+
+
+async def _echo(args: argparse.Namespace, print_result: Any) -> int:
+    async with _connect(args) as arm:
+        if args.topic == "joint_states":
+            async with arm.joint_states(queue_size=100) as states:
+                async for s in states:
+                    print(f"stamp: {s.stamp:.3f}\nname: [{', '.join(s.name)}]\nposition: {_numbers(s.position)}\n"
+                          f"velocity: {_numbers(s.velocity)}\neffort: {_numbers(s.effort)}\n---", flush=True)
+                    if args.once:
+                        break
+        elif args.topic == "feedback":
+            async with arm.action_feedback(queue_size=100) as feedback:
+                async for goal_id, fb in feedback:
+                    print(f"goal_id: {goal_id}\nstamp: {fb.stamp:.3f}\nstatus: {fb.status.name}\n"
+                          f"progress: {fb.progress:.4f}\ntime_remaining: {fb.time_remaining:.3f}\n"
+                          f"tracking_error: {fb.tracking_error:.6f}\nposition: {_numbers(fb.position)}\n"
+                          f"desired: {_numbers(fb.desired)}\n---", flush=True)
+                    if args.once:
+                        break
+        else:
+            async with arm.frames(queue_size=1) as frames:
+                async for f in frames:
+                    mean = f.image.reshape(-1, 3).mean(axis=0)
+                    print(f"stamp={f.stamp:.3f} seq={f.seq} {f.width}x{f.height} rgb8 "
+                          f"mean=({mean[0]:.1f}, {mean[1]:.1f}, {mean[2]:.1f}) uniform={f.is_uniform()}", flush=True)
+                    if args.once:
+                        break
+    return 0
+
+
+def _show(value: Any) -> str:
+    return f"{value:.6g}" if isinstance(value, float) else _numbers(value)
+
+
+async def _param(args: argparse.Namespace, print_result: Any) -> int:
+    from ..errors import ParameterError
+
+    async with _connect(args) as arm:
+        params = arm.params
+        if args.verb == "list":
+            width = max(len(s.doc) for s in params.specs.values())
+            print(f"{'name':<22} {'value':>12} {'default':>12}  {'unit':<8} {'meaning':<{width}}")
+            for name, spec in params.specs.items():
+                print(f"{name:<22} {_show(params[name]):>12} {_show(spec.default):>12}  {spec.unit:<8} "
+                      f"{spec.doc:<{width}}")
+            return 0
+        if not args.name:
+            raise ParameterError(f"param {args.verb} needs a parameter name; `arm-async param list` lists them")
+        if args.verb == "get":
+            if args.value:
+                raise ParameterError("param get takes a name only")
+            print(_show(params[args.name]))
+            return 0
+        if not args.value:
+            raise ParameterError(f"param set {args.name} needs a value (or one per joint)")
+        params[args.name] = args.value[0] if len(args.value) == 1 else args.value
+        await params.wait_applied()
+        print(f"{args.name}: {_show(params[args.name])}")
+    return 0
+
+
+async def _list(args: argparse.Namespace, print_result: Any) -> int:
+    from . import _zenoh, wire
+    from .errors import ConnectionLost
+
+    conf = _zenoh.session_config("client", connect=[args.connect], user=args.zenoh_config)
+    session = _zenoh.open_session(conf, lambda why: ConnectionLost(f"cannot reach {args.connect}: {why}"))
+    try:
+        bridge = _zenoh.Bridge()
+        tokens = _zenoh.get_liveliness(session, bridge, "**/_alive/server")
+        await tokens.done.wait()
+        prefixes = sorted({key.rsplit("/_alive/server", 1)[0] for key in tokens.keys})
+        if not prefixes:
+            print(f"no arm is served at {args.connect}")
+            return 1
+        print(f"arms served at {args.connect}:")
+        for prefix in prefixes:
+            keys = wire.Keys(prefix)
+            pending = _zenoh.get(session, bridge, keys.info, wire.dump({}), 5.0)
+            clients = _zenoh.get_liveliness(session, bridge, keys.client_tokens)
+            await pending.done.wait()
+            await clients.done.wait()
+            if not pending.replies or not pending.replies[0][0]:
+                print(f"  {prefix}: no reply to {keys.info}")
+                continue
+            info = wire.decode_info(pending.replies[0][1])
+            cam = info.camera
+            camera = "off" if cam is None else f"{cam['width']}x{cam['height']} rgb8 @ {cam['rate']:g} Hz"
+            print(f"  {prefix}: {info.scene}, joints {', '.join(info.joints)}; camera {camera}; "
+                  f"{'realtime' if info.realtime else 'fast'}; arm_async {info.version}, wire v{info.wire}; "
+                  f"{len(clients.keys)} client(s) connected")
+            for name, key in info.keys.items():
+                ros = wire.ROS_TYPES.get(name, "")
+                print(f"    {key:<48} {ros}")
+            print(f"    parameters: {', '.join(info.specs)}")
+    finally:
+        session.close()
+    return 0
+
+
+async def _cancel(args: argparse.Namespace, print_result: Any) -> int:
+    from . import wire
+
+    async with _connect(args) as arm:
+        if args.goal:
+            goal_id = wire.ident("--goal", args.goal)
+            data = await arm._request(arm._keys.cancel_goal, wire.encode_goal_ref(goal_id), "cancel")
+            code, canceling, _ = wire.decode_cancel_reply(data)
+            print({wire.CANCEL_OK: f"canceling {goal_id}", wire.CANCEL_UNKNOWN_GOAL: f"no goal {goal_id}",
+                   wire.CANCEL_TERMINATED: f"goal {goal_id} had already ended",
+                   wire.CANCEL_REJECTED: f"the server refused to cancel {goal_id}"}[code])
+            return 0 if code == wire.CANCEL_OK else 1
+        canceling = await arm.cancel_all()
+        print(f"canceling {len(canceling)} goal(s)" + "".join(f"\n  {g}" for g in canceling))
+    return 0

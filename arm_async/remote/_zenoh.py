@@ -33,13 +33,16 @@ __all__ = ("DEFAULTS", "Bridge", "InsecureListenWarning", "is_loopback", "sessio
 log = logging.getLogger("arm_async.remote")
 
 #: What arm_async sets where the given configuration keeps Zenoh's own default: multicast and
-#: gossip scouting off (nothing is announced or discovered: endpoints are explicit), and a 1 s
-#: lease (a frozen peer is declared gone after about 1 s instead of 10 s).
+#: gossip scouting off (nothing is announced or discovered: endpoints are explicit); a 1 s lease (a
+#: frozen peer is declared gone after about 1 s instead of 10 s); 2 s to open or accept a link
+#: instead of 10 (a client retrying a frozen server blocks its own close that long at most).
 DEFAULTS: Mapping[str, object] = {
     "scouting/multicast/enabled": False,
     "scouting/gossip/enabled": False,
     "transport/link/tx/lease": 1000,
     "transport/link/tx/keep_alive": 4,
+    "transport/unicast/open_timeout": 2000,
+    "transport/unicast/accept_timeout": 2000,
 }
 
 
@@ -111,6 +114,15 @@ def open_session(conf: Any, failure: Callable[[str], BaseException]) -> Any:
         return zenoh.open(conf)
     except zenoh.ZError as exc:
         raise failure(_reason(exc)) from None
+
+
+def close_session(session: Any) -> None:
+    """Close ``session`` (idempotent); a close that times out is logged, not raised."""
+    zenoh: Any = require_zenoh()
+    try:
+        session.close()
+    except zenoh.ZError as exc:
+        log.warning("closing the Zenoh session: %s", _reason(exc))
 
 
 def make_call_soon() -> Callable[..., object]:

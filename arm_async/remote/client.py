@@ -112,7 +112,7 @@ async def connect(
     finally:
         if arm is not None:
             arm._close()
-        session.close()
+        _zenoh.close_session(session)
 
 
 class _LossTopic(Topic[T]):

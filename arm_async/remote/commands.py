@@ -258,7 +258,7 @@ async def _list(args: argparse.Namespace, print_result: Any) -> int:
                 print(f"    {key:<48} {ros}")
             print(f"    parameters: {', '.join(info.specs)}")
     finally:
-        session.close()
+        _zenoh.close_session(session)
     return 0
 
 

@@ -222,7 +222,7 @@ class Server:
             if self.arm.camera is not None:
                 tg.start_soon(self._frames)
             self._token = s.liveliness().declare_token(k.server_token)  # last: clients may now come
-            log.info("serving %s on %s", k.prefix, ", ".join(self.endpoints))
+            log.debug("serving %s on %s", k.prefix, ", ".join(self.endpoints))
             task_status.started()
 
     def _stop(self) -> None:
@@ -247,7 +247,7 @@ class Server:
             except Exception:  # noqa: BLE001 - already undeclared with the session
                 pass
         self._decls.clear()
-        self._session.close()
+        _zenoh.close_session(self._session)
 
     # -- requests --------------------------------------------------------------------------------
 

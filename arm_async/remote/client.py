@@ -60,10 +60,10 @@ CONNECT_TIMEOUT = 5.0
 LEAVE_TIMEOUT = 3.0
 _FOREVER = 1e9
 
-_ERRORS: Mapping[str, type[ArmError]] = {
+_ERRORS: Mapping[str, type[Exception]] = {
     "GoalRejected": GoalRejected, "InvalidCommand": InvalidCommand, "ParameterError": ParameterError,
     "ArmClosed": ArmClosed, "SimulationError": SimulationError, "ProtocolError": ProtocolError,
-    "UnknownGoal": UnknownGoal, "Busy": Busy, "ArmError": ArmError,
+    "UnknownGoal": UnknownGoal, "Busy": Busy, "ArmError": ArmError, "ValueError": ValueError,
 }
 _OUTCOME_ERRORS: Mapping[GoalStatus, type[MoveError]] = {
     GoalStatus.ABORTED: MoveAborted, GoalStatus.CANCELED: MoveCanceled, GoalStatus.PREEMPTED: MovePreempted,

@@ -227,14 +227,14 @@ def _target(value: object) -> tuple[float, ...] | dict[str, float]:
 #: The error names an error reply may carry, and the class each stands for on the client.
 ERRORS = (
     "GoalRejected", "InvalidCommand", "ParameterError", "ArmClosed", "SimulationError", "ProtocolError",
-    "UnknownGoal", "Busy", "ArmError",
+    "UnknownGoal", "Busy", "ArmError", "ValueError",
 )
 
 
 def error_name(exc: BaseException) -> str:
     """The name an error reply carries for ``exc`` (its class, or its nearest listed base)."""
     for cls in type(exc).__mro__:
-        if cls.__name__ in ERRORS:
+        if cls.__name__ in ERRORS and cls.__module__.startswith(("arm_async", "trajectories", "builtins")):
             return cls.__name__
     return "ArmError"
 

@@ -29,6 +29,8 @@ def test_bench_quick_writes_every_figure(tmp_path) -> None:
     assert {"step_us", "retarget_tick_us", "plan_us"} <= set(report["planning"])
     assert {"lesson", "arm_async"} <= set(report["lesson_vs_ours"])
     assert "640x480_ms" in report["render"]
+    remote = report["remote"]  # skipped with a note without eclipse-zenoh, else every remote figure
+    assert remote.get("skipped") or {"goals", "joint_states", "frames", "lateness_with_frames"} <= set(remote)
     assert "How each figure was measured" in out.stdout
 
 

@@ -148,13 +148,17 @@ async def _call(args: argparse.Namespace, print_result: Callable[[Any, Sequence[
     async with _connect(args) as arm:
         handle = await arm.start_move(*args.target, clamp=not args.no_clamp, speed=args.speed)
         show = not args.no_progress
+        progress = 0.0
         async for fb in handle.feedback():
+            progress = fb.progress
             if show:
                 print(f"\r{_bar(fb.progress)} {fb.progress * 100:5.1f}%  t={fb.stamp:7.3f} s  "
                       f"{fb.status.name.lower():<9} remaining {fb.time_remaining:5.2f} s", end="", flush=True)
-        if show:
-            print()
         result = await handle.wait()
+        if show:
+            done = 1.0 if result.succeeded else progress
+            print(f"\r{_bar(done)} {done * 100:5.1f}%  {result.status.name} after {result.time_elapsed:.3f} s"
+                  + " " * 20, flush=True)
         print_result(result, arm.joint_names)
     return 0 if result.succeeded else 1
 

@@ -120,6 +120,7 @@ async def test_a_server_that_disappears_gives_every_client_connection_lost_withi
             took = await _lost_after(
                 kill, 2.0, handle.wait, lambda: drain(states), lambda: arm.sleep(60.0), lambda: arm.wait_until(1e5),
             )
+            print(f"{how}: ConnectionLost after {max(took):.3f} s")
             assert len(took) == 4 and max(took) < 2.0, took
             with pytest.raises(ConnectionLost, match="went away"):  # and every later call, at once
                 arm.command(0.0, 0.0)

@@ -205,6 +205,121 @@ MUTANTS = [
         "            self.__dict__['_pending_cancel'] = True\n            return True",
         ("tests/test_lifecycle.py",),
     ),
+    Mutant(
+        "remote-orphans-kept",
+        "the server keeps running the goals of a client whose liveliness token lapsed",
+        "arm_async/remote/server.py",
+        "            if goal.client == client and not goal.handle.done:\n                self._orphan(goal)",
+        "            if goal.client == client and not goal.handle.done:\n                pass",
+        ("tests/test_remote_faults.py::test_a_client_killed_mid_goal_has_its_goal_canceled_and_the_arm_brakes",),
+    ),
+    Mutant(
+        "remote-server-loss-ignored",
+        "a client ignores the lapse of the server's liveliness token",
+        "arm_async/remote/client.py",
+        "        if sample.kind == zenoh.SampleKind.DELETE:\n            self._lose(",
+        "        if False:\n            self._lose(",
+        ("tests/test_remote_faults.py::test_a_server_that_disappears_gives_every_client_connection_lost_within_2_s",),
+    ),
+    Mutant(
+        "remote-nonfinite-accepted",
+        "the wire lets non-finite numbers through",
+        "arm_async/remote/wire.py",
+        "    if not math.isfinite(x):\n        raise ProtocolError(f\"{what} must be finite, got {x!r}\")",
+        "    if False:\n        raise ProtocolError(f\"{what} must be finite, got {x!r}\")",
+        ("tests/test_remote_wire.py",),
+    ),
+    Mutant(
+        "remote-unknown-fields-accepted",
+        "the wire accepts fields it does not know",
+        "arm_async/remote/wire.py",
+        "    unknown = [k for k in obj if k not in required and k not in optional]",
+        "    unknown = []",
+        ("tests/test_remote_wire.py",),
+    ),
+    Mutant(
+        "remote-cancel-local-only",
+        "RemoteGoalHandle.cancel() turns CANCELING locally but never tells the server",
+        "arm_async/remote/client.py",
+        "        if requested:\n            self._arm._send_cancel(self.goal_id)",
+        "        if False:\n            self._arm._send_cancel(self.goal_id)",
+        ("tests/test_remote_api.py::test_cancel_turns_canceling_at_once_and_the_arm_brakes",),
+    ),
+    Mutant(
+        "remote-params-not-sent",
+        "RemoteParams validates and updates its mirror but never sends the change",
+        "arm_async/remote/client.py",
+        "        self._arm._send(self._arm._keys.set_parameters, payload, self._applied)",
+        "        self._in_flight -= 1\n        self._idle.set()",
+        ("tests/test_remote_api.py::test_safe_move_reaches_the_clamped_target",),
+    ),
+    Mutant(
+        "remote-clamp-dropped",
+        "the server ignores a goal's clamp=False",
+        "arm_async/remote/server.py",
+        "handle = await self.arm.start_move(*target, clamp=req.clamp, speed=req.speed)",
+        "handle = await self.arm.start_move(*target, clamp=True, speed=req.speed)",
+        ("tests/test_remote_api.py::test_the_served_arms_own_refusals_arrive_typed",),
+    ),
+    Mutant(
+        "remote-errors-untyped",
+        "the client raises every server error as a plain ArmError",
+        "arm_async/remote/client.py",
+        "        return _ERRORS.get(name, ArmError)(message)",
+        "        return ArmError(message)",
+        ("tests/test_remote_api.py::test_the_served_arms_own_refusals_arrive_typed",),
+    ),
+    Mutant(
+        "remote-feedback-dropped",
+        "the client never hands feedback to the goal's handle",
+        "arm_async/remote/client.py",
+        "            handle._update(fb.status)\n            handle._feedback.publish(fb)",
+        "            handle._update(fb.status)",
+        ("tests/test_remote_api.py::test_feedback_runs_until_the_goal_ends",),
+    ),
+    Mutant(
+        "remote-frame-header-stamp",
+        "a frame's header carries its seq where its stamp belongs",
+        "arm_async/remote/wire.py",
+        "h, w, w * 3, frame.seq, frame.stamp)",
+        "h, w, w * 3, frame.seq, float(frame.seq))",
+        ("tests/test_remote_wire.py",),
+    ),
+    Mutant(
+        "remote-everything-loopback",
+        "every endpoint counts as loopback: serving 0.0.0.0 gives no warning",
+        "arm_async/remote/_zenoh.py",
+        '    return host == "localhost" or host == "::1" or host.startswith("127.")',
+        "    return True",
+        ("tests/test_remote_security.py",),
+    ),
+    Mutant(
+        "remote-goals-in-parallel",
+        "the server's dispatcher starts each goal in its own task: a later parameter change can overtake it",
+        "arm_async/remote/server.py",
+        "                keep = bool(await handlers[kind](q, payload))",
+        "                if kind == 'send_goal':\n"
+        "                    async def detached(q=q, payload=payload):\n"
+        "                        try:\n"
+        "                            await handlers['send_goal'](q, payload)\n"
+        "                        except Exception as exc:\n"
+        "                            self._reply_error(q, wire.error_name(exc), str(exc))\n"
+        "                        finally:\n"
+        "                            q.drop()\n"
+        "                    keep = True\n"
+        "                    self._tg.start_soon(detached)\n"
+        "                    continue\n"
+        "                keep = bool(await handlers[kind](q, payload))",
+        ("tests/test_remote_wire.py::test_requests_apply_in_the_order_they_were_sent",),
+    ),
+    Mutant(
+        "remote-cancel-all-noop",
+        "cancel_goal with no id cancels nothing",
+        "arm_async/remote/server.py",
+        "            goals = [g for g in self._goals.values() if not g.handle.done]",
+        "            goals = []",
+        ("tests/test_remote_cli.py::test_serve_then_call_echo_param_list_cancel",),
+    ),
 ]
 
 

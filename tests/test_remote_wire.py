@@ -139,3 +139,21 @@ async def test_malformed_payloads_get_an_error_reply_and_disturb_nothing() -> No
         assert result.status is GoalStatus.SUCCEEDED and result.planned_duration == planned
         assert dict(arm.params) == params
         assert server.statistics().bad_requests == sum(1 for row in MALFORMED if row[2] == "ProtocolError")
+
+
+@pytest.mark.parametrize("anyio_backend", ["asyncio", "trio"])
+async def test_requests_apply_in_the_order_they_were_sent() -> None:
+    """A goal, then at once a tighter zone, from one session: the goal obeys the zone it was sent under."""
+    async with served() as (arm, server):
+        session = open_session(session_config("client", connect=[server.endpoints[0]]), RuntimeError)
+        try:
+            bridge = Bridge()
+            goal = get(session, bridge, server.keys.send_goal, _goal(target=[1.0, 1.0]), 5.0)
+            zone = get(session, bridge, server.keys.set_parameters, b'{"v":1,"values":{"max_joint_1_angle":0.5}}', 5.0)
+            await goal.done.wait()
+            await zone.done.wait()
+            accepted = wire.decode_accepted(goal.replies[0][1], 2)
+            assert accepted.target == (1.0, 1.0) and accepted.params["max_joint_1_angle"] == pytest.approx(6.2832, 1e-4)
+            assert wire.decode_parameters(zone.replies[0][1])[0]["max_joint_1_angle"] == 0.5
+        finally:
+            session.close()

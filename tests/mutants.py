@@ -313,6 +313,14 @@ MUTANTS = [
         ("tests/test_remote_wire.py::test_requests_apply_in_the_order_they_were_sent",),
     ),
     Mutant(
+        "remote-outlives-its-arm",
+        "the server keeps its liveliness token after the served arm closed: clients never learn",
+        "arm_async/remote/server.py",
+        "        self._stop()  # the arm closed (or failed): clients see the server go",
+        "        pass",
+        ("tests/test_remote_faults.py::test_when_the_served_arm_closes_its_clients_lose_the_server",),
+    ),
+    Mutant(
         "remote-cancel-all-noop",
         "cancel_goal with no id cancels nothing",
         "arm_async/remote/server.py",

@@ -165,3 +165,16 @@ async def test_ten_clients_at_once_follow_the_preemption_rule_and_every_goal_get
         assert sorted(final) == sorted(accepted)  # the arm's own record: every goal ended, once
         assert {final[r["id"]].status.name for r in order[:-1]} == {"PREEMPTED"}
         assert arm.joint_state.position == pytest.approx(tuple(order[-1]["target"]), abs=0.01)
+
+
+@pytest.mark.parametrize("anyio_backend", ["asyncio"])
+async def test_when_the_served_arm_closes_its_clients_lose_the_server() -> None:
+    async with served() as (arm, server), connect(server.endpoints[0]) as remote:
+        handle = await remote.start_move(2.0, 2.0)
+        states = remote.joint_states()
+        await arm.aclose()  # the arm in the server's process ends: its goal is canceled, its physics stops
+        assert (await handle.wait()).status is GoalStatus.CANCELED  # the goal's end still arrives
+        with anyio.fail_after(2), pytest.raises(ConnectionLost, match="went away"):
+            await drain(states)  # then the server withdraws
+        with pytest.raises(ConnectionLost):
+            remote.command(0.0, 0.0)

@@ -168,7 +168,7 @@ async def _bench(seconds: float, camera: bool) -> dict[str, Any]:
 
 def remote_figures(quick: bool = False, camera: bool = True) -> dict[str, Any]:
     """The remote figures (see the module docstring); ``quick`` for a smoke run."""
-    seconds = 2.0 if quick else 10.0
+    seconds = 1.0 if quick else 10.0
     figures = anyio.run(_bench, seconds, camera)
     figures["how"] = (
         f"a realtime simple_arm served over TCP loopback in this process, {seconds:g} s per phase; clients in other "
@@ -203,13 +203,28 @@ def rows(figure: dict[str, Any]) -> list[tuple[str, Any, str]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m arm_async.remote.bench")
-    parser.add_argument("--role", choices=("states", "frames", "goals"), required=True)
-    parser.add_argument("--connect", required=True)
-    parser.add_argument("--seconds", type=float, default=5.0)
+    """``python -m arm_async.remote.bench [--quick] [--no-camera] [--json FILE]``: figure 9 alone (the
+    whole bench is ``arm-async bench``); with ``--role``, one client of it."""
+    parser = argparse.ArgumentParser(prog="python -m arm_async.remote.bench", description=main.__doc__)
+    parser.add_argument("--quick", action="store_true", help="1 s per phase instead of 10")
+    parser.add_argument("--no-camera", action="store_true", help="skip the frame subscribers")
+    parser.add_argument("--json", metavar="FILE", help="also write the figure as JSON")
+    parser.add_argument("--role", choices=("states", "frames", "goals"), help=argparse.SUPPRESS)
+    parser.add_argument("--connect", help=argparse.SUPPRESS)
+    parser.add_argument("--seconds", type=float, default=5.0, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
-    runner = {"states": _role_states, "frames": _role_frames, "goals": _role_goals}[args.role]
-    print(json.dumps(anyio.run(runner, args.connect, args.seconds)))
+    if args.role:
+        runner = {"states": _role_states, "frames": _role_frames, "goals": _role_goals}[args.role]
+        print(json.dumps(anyio.run(runner, args.connect, args.seconds)))
+        return 0
+    figure = remote_figures(quick=args.quick, camera=not args.no_camera)
+    for name, value, goal in rows(figure):
+        text = f"{value:.4g}" if isinstance(value, float) else str(value)
+        print(f"  {name:<44} {text:>10}  {goal}")
+    print(f"How: {figure['how']}")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(figure, f, indent=2)
     return 0
 
 

@@ -453,6 +453,8 @@ class Server:
                 if pub.matching_status:
                     pub.put(wire.encode_joint_state(state), timestamp=session.new_timestamp())
                     self._counts["joint_states"] += 1
+        log.warning("the served arm %s has closed: withdrawing the server", self.keys.prefix)
+        self._stop()  # the arm closed (or failed): clients see the server go
 
     def _on_image_matching(self, status: Any) -> None:
         if status.matching:
@@ -472,4 +474,6 @@ class Server:
                     buffer = wire.encode_frame(frame, buffer)
                     pub.put(buffer, timestamp=session.new_timestamp())
                     self._counts["frames"] += 1
+                else:
+                    return  # the camera's topic ended: the arm has closed
 

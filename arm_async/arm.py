@@ -20,7 +20,6 @@ from trajectories import MAX_DURATION
 from ._core import Core, GoalRequest, Statistics
 from ._core.clock import SimCancelScope
 from ._inputs import goal_options, targets, vector
-from ._inputs import joint as _joint
 from ._inputs import seconds as _seconds
 from ._mujoco import mujoco
 from .camera import CameraConfig

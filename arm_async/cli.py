@@ -176,9 +176,7 @@ def _print_result(result: MoveResult, joints: Sequence[str]) -> None:
 async def _move(args: argparse.Namespace, cfg: LaunchConfig) -> int:
     from .arm import open_arm
     from .errors import MoveError
-    from .params import Params
-
-    from .params import specs_for
+    from .params import Params, specs_for
     from .scene import load_scene
 
     params = Params(cfg.params, specs_for(load_scene(cfg.scene, cfg.joints)))

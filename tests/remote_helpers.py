@@ -15,8 +15,8 @@ import pytest
 
 zenoh = pytest.importorskip("zenoh", reason="the remote tests need eclipse-zenoh (pip install -e '.[test]')")
 
-from arm_async.remote import ServeError, connect, serve  # noqa: E402
-from arm_async.testing import sim_arm  # noqa: E402
+from arm_async.remote import ServeError, connect, serve
+from arm_async.testing import sim_arm
 
 
 def free_port() -> int:

@@ -8,12 +8,13 @@ joint state, its safety monitor), never the client's own bookkeeping.
 from __future__ import annotations
 
 import math
+from itertools import pairwise
 from typing import Any
 
 import anyio
 import pytest
-
 from remote_helpers import remote
+
 from arm_async import GoalRejected, GoalStatus, InvalidCommand, MoveCanceled, MovePreempted, ParameterError
 from arm_async.testing import sim_arm
 
@@ -59,7 +60,7 @@ async def test_feedback_runs_until_the_goal_ends(any_arm) -> None:
     assert result.status is GoalStatus.SUCCEEDED and handle.done and handle.result == result
     assert len(feedback) >= 0.8 * result.planned_duration / 0.02  # 50 Hz of sim time
     stamps = [fb.stamp for fb in feedback]
-    assert stamps == sorted(stamps) and all(b - a == pytest.approx(0.02, abs=1e-9) for a, b in zip(stamps, stamps[1:]))
+    assert stamps == sorted(stamps) and all(b - a == pytest.approx(0.02, abs=1e-9) for a, b in pairwise(stamps))
     progress = [fb.progress for fb in feedback]
     assert progress == sorted(progress) and progress[-1] == pytest.approx(1.0)
     assert all(fb.status is GoalStatus.EXECUTING for fb in feedback)
@@ -188,7 +189,7 @@ async def test_joint_states_at_50_hz_and_sim_time(any_arm) -> None:
     async with any_arm.joint_states(queue_size=100) as states:
         got = [await states.receive() for _ in range(10)]
     stamps = [s.stamp for s in got]
-    assert all(b - a == pytest.approx(0.02, abs=1e-9) for a, b in zip(stamps, stamps[1:]))
+    assert all(b - a == pytest.approx(0.02, abs=1e-9) for a, b in pairwise(stamps))
     assert all(s.name == any_arm.joint_names == ("joint_1", "joint_2") for s in got)
     t0 = any_arm.time
     await any_arm.sleep(0.3)
@@ -229,9 +230,10 @@ async def test_a_served_ur5e_is_six_joints_with_its_own_parameters() -> None:
 
 @pytest.mark.parametrize("anyio_backend", ["trio"])
 async def test_two_arms_served_at_once_under_their_prefixes() -> None:
+    from remote_helpers import served
+
     from arm_async import ConnectionLost
     from arm_async.remote import connect
-    from remote_helpers import served
 
     async with served(prefix="lab/left") as (left, ls), served(prefix="lab/right", start=(0.5, 0.5)) as (right, rs):
         async with connect(ls.endpoints[0], prefix="lab/left") as a, connect(rs.endpoints[0], prefix="lab/right") as b:
@@ -245,3 +247,19 @@ async def test_two_arms_served_at_once_under_their_prefixes() -> None:
         with pytest.raises(ConnectionLost, match="no arm is served there under that prefix"):
             async with connect(ls.endpoints[0], prefix="lab/middle"):
                 pass
+
+
+async def test_sim_time_scopes_cancel_a_goal_at_their_deadline(any_arm) -> None:
+    start = truth(any_arm).time
+    with pytest.raises(TimeoutError, match="sim-time deadline"):
+        with any_arm.fail_after(0.3):
+            await any_arm.safe_move(2.0, 2.0, speed=0.1)
+    assert 0.3 - 0.021 <= truth(any_arm).time - start <= 0.3 + 0.1  # to the 20 ms of the joint states remotely
+    await any_arm.sleep(1.0)
+    assert max(abs(v) for v in truth(any_arm).joint_state.velocity) <= 0.02  # the goal was canceled: braked
+    with any_arm.move_on_after(0.2) as scope:
+        await any_arm.sleep(5.0)
+    assert scope.cancelled_caught and scope.cancel_called
+    with any_arm.move_on_at(any_arm.time - 1.0) as past:  # a deadline already passed: cancelled at once
+        await any_arm.sleep(1.0)
+    assert past.cancelled_caught

@@ -7,12 +7,13 @@ import json
 import os
 import signal
 import time
+from itertools import pairwise
 from pathlib import Path
 
 import anyio
 import pytest
-
 from remote_helpers import child, endpoint, served
+
 from arm_async import ConnectionLost, GoalStatus
 from arm_async.events import GoalChanged
 from arm_async.remote import connect
@@ -158,7 +159,7 @@ async def test_ten_clients_at_once_follow_the_preemption_rule_and_every_goal_get
         # The rule: goals are accepted one after another; each one preempts the goal before it, so
         # every goal but the last accepted ends PREEMPTED naming its successor, and the last succeeds.
         order = sorted(results, key=lambda r: r["id"])
-        for before, after in zip(order, order[1:]):
+        for before, after in pairwise(order):
             assert before["status"] == "PREEMPTED" and before["message"] == f"preempted by goal #{after['id']}"
         assert order[-1]["status"] == "SUCCEEDED"
         final = goals.final()

@@ -10,8 +10,8 @@ import json
 
 import anyio
 import pytest
+from remote_helpers import endpoint, free_port, zenoh
 
-from remote_helpers import endpoint, free_port, served, zenoh
 from arm_async.remote import ConnectionLost, InsecureListenWarning, connect, serve
 from arm_async.remote._zenoh import is_loopback, session_config
 from arm_async.testing import sim_arm
@@ -26,9 +26,9 @@ def make_certificates(folder) -> dict[str, str]:
     from cryptography.hazmat.primitives.asymmetric import ec
     from cryptography.x509.oid import ExtendedKeyUsageOID, NameOID
 
-    now = datetime.datetime.now(datetime.timezone.utc)
-    name = lambda cn: x509.Name([x509.NameAttribute(NameOID.COMMON_NAME, cn)])  # noqa: E731
-    valid = lambda b: b.not_valid_before(now - datetime.timedelta(minutes=5)).not_valid_after(  # noqa: E731
+    now = datetime.datetime.now(datetime.UTC)
+    name = lambda cn: x509.Name([x509.NameAttribute(NameOID.COMMON_NAME, cn)])
+    valid = lambda b: b.not_valid_before(now - datetime.timedelta(minutes=5)).not_valid_after(
         now + datetime.timedelta(days=1)).serial_number(x509.random_serial_number())
     ca_key = ec.generate_private_key(ec.SECP256R1())
     ca = valid(x509.CertificateBuilder().subject_name(name("test-ca")).issuer_name(name("test-ca"))

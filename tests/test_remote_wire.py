@@ -8,8 +8,8 @@ import re
 
 import numpy as np
 import pytest
-
 from remote_helpers import served, zenoh  # noqa: F401 - skips without eclipse-zenoh
+
 from arm_async import Feedback, Frame, GoalStatus, JointState, MoveResult
 from arm_async.remote import ProtocolError, wire
 from arm_async.remote._zenoh import Bridge, get, open_session, session_config
@@ -144,7 +144,7 @@ async def test_malformed_payloads_get_an_error_reply_and_disturb_nothing() -> No
 @pytest.mark.parametrize("anyio_backend", ["asyncio", "trio"])
 async def test_requests_apply_in_the_order_they_were_sent() -> None:
     """A goal, then at once a tighter zone, from one session: the goal obeys the zone it was sent under."""
-    async with served() as (arm, server):
+    async with served() as (_arm, server):
         session = open_session(session_config("client", connect=[server.endpoints[0]]), RuntimeError)
         try:
             bridge = Bridge()

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from ._zenoh import InsecureListenWarning
-    from .client import RemoteArm, RemoteGoalHandle, RemoteParams, connect
+    from .client import RemoteArm, RemoteCancelScope, RemoteGoalHandle, RemoteParams, connect
     from .errors import Busy, ConnectionLost, MissingExtra, ProtocolError, ServeError, UnknownGoal
     from .server import Server, ServerStatistics, serve
     from .wire import WIRE_VERSION
@@ -26,6 +26,7 @@ __all__ = (
     "MissingExtra",
     "ProtocolError",
     "RemoteArm",
+    "RemoteCancelScope",
     "RemoteGoalHandle",
     "RemoteParams",
     "ServeError",
@@ -38,7 +39,7 @@ __all__ = (
 
 _MODULES = {
     "InsecureListenWarning": "._zenoh",
-    "RemoteArm": ".client", "RemoteGoalHandle": ".client", "RemoteParams": ".client", "connect": ".client",
+    "RemoteArm": ".client", "RemoteCancelScope": ".client", "RemoteGoalHandle": ".client", "RemoteParams": ".client", "connect": ".client",
     **{name: ".errors" for name in ("Busy", "ConnectionLost", "MissingExtra", "ProtocolError", "ServeError",
                                     "UnknownGoal")},
     "Server": ".server", "ServerStatistics": ".server", "serve": ".server",

@@ -116,6 +116,16 @@ def open_session(conf: Any, failure: Callable[[str], BaseException]) -> Any:
         raise failure(_reason(exc)) from None
 
 
+def undeclare_all(decls: list[Any]) -> None:
+    """Undeclare Zenoh entities, newest first (one already gone with its session is skipped)."""
+    for decl in reversed(decls):
+        try:
+            decl.undeclare()
+        except Exception as exc:  # noqa: BLE001 - e.g. ZError: session closed
+            log.debug("undeclare %r: %s", decl, exc)
+    decls.clear()
+
+
 def close_session(session: Any) -> None:
     """Close ``session`` (idempotent); a close that times out is logged, not raised."""
     zenoh: Any = require_zenoh()
@@ -175,7 +185,7 @@ class Bridge:
             self.items += 1
             try:
                 fn(*args)
-            except Exception:  # noqa: BLE001 - one bad item must not stop the loop (trio would crash)
+            except Exception:
                 log.exception("arm_async.remote: a handler failed on %r", fn)
 
     def handler(self, fn: Callable[[Any], None]) -> Any:

@@ -45,7 +45,7 @@ from ..topics import Subscription, Topic
 from . import _zenoh, wire
 from .errors import Busy, ConnectionLost, ProtocolError, UnknownGoal, require_zenoh
 
-__all__ = ("RemoteArm", "RemoteGoalHandle", "RemoteParams", "connect")
+__all__ = ("RemoteArm", "RemoteCancelScope", "RemoteGoalHandle", "RemoteParams", "connect")
 
 log = logging.getLogger("arm_async.remote")
 
@@ -278,13 +278,65 @@ class RemoteParams(Params):
         self._snapshot = None
 
 
+class RemoteCancelScope:
+    """A cancel scope cancelled when the served arm's sim time reaches ``deadline`` [s], as this
+    client hears it: on the first joint state stamped at or after it (they come every 20 ms of sim
+    time). ``RemoteArm.move_on_after`` and friends; used like anyio's ``move_on_after``."""
+
+    def __init__(self, arm: RemoteArm, deadline: float, *, fail: bool) -> None:
+        self._arm = arm
+        self.deadline = deadline
+        """The deadline [sim s]."""
+        self._fail = fail
+        self._fired = False
+        self._scope = anyio.CancelScope()
+
+    def __repr__(self) -> str:
+        return f"<RemoteCancelScope deadline={self.deadline:.3f}s cancel_called={self.cancel_called}>"
+
+    @property
+    def cancel_called(self) -> bool:
+        """Whether the scope was cancelled (by its deadline or by ``cancel()``)."""
+        return self._scope.cancel_called
+
+    @property
+    def cancelled_caught(self) -> bool:
+        """Whether the scope swallowed the cancellation it caused."""
+        return self._scope.cancelled_caught
+
+    def cancel(self) -> None:
+        """Cancel the scope now."""
+        self._scope.cancel()
+
+    def _fire(self) -> None:
+        self._fired = True
+        self._scope.cancel()
+
+    def __enter__(self) -> RemoteCancelScope:
+        self._scope.__enter__()
+        if self._arm.time >= self.deadline:
+            self._fire()
+        else:
+            self._arm._deadlines.add(self)
+        return self
+
+    def __exit__(self, *exc: Any) -> bool:
+        self._arm._deadlines.discard(self)
+        swallowed = bool(self._scope.__exit__(*exc))
+        if self._fail and self._fired and self._scope.cancelled_caught:
+            raise TimeoutError(f"the sim-time deadline t={self.deadline:.3f} s passed")
+        return swallowed
+
+
 class RemoteArm:
     """A served arm, reached over Zenoh: the API of ``Arm`` (see ``connect``).
 
     Differences, all from being elsewhere: ``time`` is the latest sim time heard from the server (joint
     states come at 50 Hz of sim time); ``sleep`` and ``wait_until`` wait on the server's clock, exact
-    to its tick, plus the network's latency; ``command`` raises the server's refusal of a command at
-    the next ``command``; there is no ``call_in_sim`` and no observer (they run inside the stepping task).
+    to its tick, plus the network's latency; the sim-time cancel scopes (``move_on_after``, ...) fire
+    on the first joint state at or past their deadline (20 ms of sim time at most, plus latency);
+    ``command`` raises the server's refusal of a command at the next ``command``; there is no
+    ``call_in_sim`` and no observer (they run inside the stepping task).
     """
 
     def __init__(self, session: Any, keys: wire.Keys, where: str) -> None:
@@ -312,6 +364,7 @@ class RemoteArm:
         """Messages from the server that broke the wire and were dropped."""
         self._info: wire.Info | None = None
         self._params: RemoteParams | None = None
+        self._deadlines: set[RemoteCancelScope] = set()
 
     def __repr__(self) -> str:
         state = "lost" if self._lost else "closed" if self._closed else f"t={self._time:.3f}s"
@@ -356,12 +409,7 @@ class RemoteArm:
         self._closed = True
         if self._bridge is not None:
             self._bridge.close()
-        for decl in reversed(self._decls):
-            try:
-                decl.undeclare()
-            except Exception:  # noqa: BLE001 - already gone with the session
-                pass
-        self._decls.clear()
+        _zenoh.undeclare_all(self._decls)
         if self._frame_sub is not None:
             self._frame_sub = None
 
@@ -393,8 +441,7 @@ class RemoteArm:
             raise ArmClosed(f"the connection to {self._keys.prefix} is closed: its connect block has ended")
 
     def _saw(self, stamp: float) -> None:
-        if stamp > self._time:
-            self._time = stamp
+        self._time = max(self._time, stamp)
 
     def _error_from(self, data: bytes, what: str) -> BaseException:
         if data == b"Timeout":
@@ -447,6 +494,10 @@ class RemoteArm:
         self._saw(state.stamp)
         self._first_state.set()
         self._states.publish(state)
+        if self._deadlines:
+            for scope in [d for d in self._deadlines if d.deadline <= self._time]:
+                self._deadlines.discard(scope)
+                scope._fire()
 
     def _on_feedback(self, sample: Any) -> None:
         item = self._decode(wire.decode_feedback, sample)
@@ -563,6 +614,25 @@ class RemoteArm:
         s = _seconds("t", t)
         self._saw(wire.decode_stamp(await self._request(self._keys.sleep, wire.encode_sleep(until=s), "wait_until",
                                                         timeout=_FOREVER), "sleep reply"))
+
+    def move_on_at(self, t: float) -> RemoteCancelScope:
+        """A cancel scope cancelled at the served arm's sim time ``t`` [s] (heard from its joint
+        states, every 20 ms of sim time); like ``Arm.move_on_at``."""
+        self._check()
+        return RemoteCancelScope(self, _seconds("t", t), fail=False)
+
+    def move_on_after(self, seconds: float) -> RemoteCancelScope:
+        """A cancel scope cancelled ``seconds`` [s] of sim time after ``time`` (the latest heard)."""
+        return self.move_on_at(self._time + _seconds("seconds", seconds))
+
+    def fail_at(self, t: float) -> RemoteCancelScope:
+        """Like ``move_on_at``, but leaving the scope by its deadline raises ``TimeoutError``."""
+        self._check()
+        return RemoteCancelScope(self, _seconds("t", t), fail=True)
+
+    def fail_after(self, seconds: float) -> RemoteCancelScope:
+        """Like ``move_on_after``, but leaving the scope by its deadline raises ``TimeoutError``."""
+        return self.fail_at(self._time + _seconds("seconds", seconds))
 
     def joint_states(self, queue_size: int = 10) -> Subscription[JointState]:
         """Joint states at 50 Hz of sim time; keeps the newest ``queue_size`` unread. Raises

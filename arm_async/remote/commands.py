@@ -110,26 +110,31 @@ async def _serve(args: argparse.Namespace, cfg: Any) -> int:
     import anyio
 
     from ..arm import open_arm
+    from ._zenoh import InsecureListenWarning, is_loopback
     from .server import serve
 
     listen = args.listen or [DEFAULT_ENDPOINT]
     camera = None if args.no_camera else cfg.camera
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        async with open_arm(cfg.scene, joints=cfg.joints, realtime=not args.fast, camera=camera or False,
-                            params=cfg.params, start=cfg.start) as arm:
-            async with serve(arm, prefix=args.prefix, listen=listen, zenoh_config=args.zenoh_config):
-                for w in caught:
-                    print(f"arm-async serve: warning: {w.message}", file=sys.stderr)
-                joints = ", ".join(arm.joint_names)
-                cam = "off" if camera is None else f"{camera.width}x{camera.height} @ {camera.rate:g} Hz"
-                print(f"serving {args.prefix} ({cfg.scene}: {joints}; camera {cam}; "
-                      f"{'fast' if args.fast else 'realtime'}) on {', '.join(listen)}", flush=True)
-                with anyio.open_signal_receiver(signal.SIGINT, signal.SIGTERM) as signals:
-                    async for signum in signals:
-                        print(f"arm-async serve: {signal.Signals(signum).name}: stopping (goals canceled, "
-                              "the arm brakes)", file=sys.stderr, flush=True)
-                        break
+    for ep in listen:
+        if not is_loopback(ep):
+            print(f"arm-async serve: warning: listening on {ep}: beyond this machine, anyone who reaches this port "
+                  "can drive the arm; configure TLS and a password with --zenoh-config", file=sys.stderr)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InsecureListenWarning)  # said above, on one line
+        async with (
+            open_arm(cfg.scene, joints=cfg.joints, realtime=not args.fast, camera=camera or False,
+                     params=cfg.params, start=cfg.start) as arm,
+            serve(arm, prefix=args.prefix, listen=listen, zenoh_config=args.zenoh_config),
+        ):
+            joints = ", ".join(arm.joint_names)
+            cam = "off" if camera is None else f"{camera.width}x{camera.height} @ {camera.rate:g} Hz"
+            print(f"serving {args.prefix} ({cfg.scene}: {joints}; camera {cam}; "
+                  f"{'fast' if args.fast else 'realtime'}) on {', '.join(listen)}", flush=True)
+            with anyio.open_signal_receiver(signal.SIGINT, signal.SIGTERM) as signals:
+                async for signum in signals:
+                    print(f"arm-async serve: {signal.Signals(signum).name}: stopping (goals canceled, "
+                          "the arm brakes)", file=sys.stderr, flush=True)
+                    break
     return 0
 
 

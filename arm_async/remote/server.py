@@ -241,12 +241,7 @@ class Server:
             for q in goal.waiters:
                 q.drop()
             goal.waiters.clear()
-        for decl in reversed(self._decls):
-            try:
-                decl.undeclare()
-            except Exception:  # noqa: BLE001 - already undeclared with the session
-                pass
-        self._decls.clear()
+        _zenoh.undeclare_all(self._decls)
         _zenoh.close_session(self._session)
 
     # -- requests --------------------------------------------------------------------------------
@@ -287,8 +282,8 @@ class Server:
             self._counts["errors"] += 1
         try:
             q.reply_err(wire.encode_error(name, message), encoding="application/json")
-        except Exception:  # noqa: BLE001 - the query was finalised meanwhile
-            pass
+        except Exception as exc:  # noqa: BLE001 - the query was finalised meanwhile
+            log.debug("error reply not sent (%s): %s", exc, message)
 
     async def _on_info(self, q: Any, payload: bytes) -> None:
         self._reply(q, self._info)  # any payload: a client of another wire version learns ours

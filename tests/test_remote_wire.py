@@ -129,6 +129,10 @@ async def test_malformed_payloads_get_an_error_reply_and_disturb_nothing() -> No
                 got, message = wire.decode_error(data)
                 assert got == error, (name, payload[:60], got, message)
                 assert re.search(pattern, message), (pattern, message)
+            pending = get(session, bridge, server.keys.prefix + "/**", b"", 5.0)  # a glob reaches every queryable
+            await pending.done.wait()
+            assert len(pending.replies) == 8 and sum(ok for ok, _ in pending.replies) == 1  # only _info says yes
+            assert {wire.decode_error(data)[0] for ok, data in pending.replies if not ok} == {"ProtocolError"}
             assert handle.status is GoalStatus.EXECUTING  # nothing preempted or canceled it
             pending = get(session, bridge, server.keys.info, b"", 5.0)  # still serving
             await pending.done.wait()
@@ -138,7 +142,7 @@ async def test_malformed_payloads_get_an_error_reply_and_disturb_nothing() -> No
         result = await handle.wait()
         assert result.status is GoalStatus.SUCCEEDED and result.planned_duration == planned
         assert dict(arm.params) == params
-        assert server.statistics().bad_requests == sum(1 for row in MALFORMED if row[2] == "ProtocolError")
+        assert server.statistics().bad_requests == sum(1 for row in MALFORMED if row[2] == "ProtocolError") + 7
 
 
 @pytest.mark.parametrize("anyio_backend", ["asyncio", "trio"])

@@ -74,6 +74,30 @@ class ServerStatistics:
     frames: int
 
 
+class _Query:
+    """A query with the key expression of the queryable that took it (a query's own key may be a
+    glob such as ``simple_arm/**``: replies go on the queryable's key)."""
+
+    __slots__ = ("_q", "key_expr")
+
+    def __init__(self, q: Any, key: str) -> None:
+        self._q = q
+        self.key_expr = key
+
+    @property
+    def payload(self) -> Any:
+        return self._q.payload
+
+    def reply(self, *args: Any, **kwargs: Any) -> None:
+        self._q.reply(*args, **kwargs)
+
+    def reply_err(self, *args: Any, **kwargs: Any) -> None:
+        self._q.reply_err(*args, **kwargs)
+
+    def drop(self) -> None:
+        self._q.drop()
+
+
 class _Goal:
     __slots__ = ("client", "handle", "result", "uuid", "waiters")
 
@@ -211,8 +235,8 @@ class Server:
         for kind, key in (("info", k.info), ("send_goal", k.send_goal), ("cancel_goal", k.cancel_goal),
                           ("get_result", k.get_result), ("command", k.command), ("get_parameters", k.get_parameters),
                           ("set_parameters", k.set_parameters), ("sleep", k.sleep)):
-            self._decls.append(s.declare_queryable(key, bridge.query_handler(lambda q, kind=kind: self._queue(kind, q)),
-                                                   complete=True))
+            handler = bridge.query_handler(lambda q, kind=kind, key=key: self._queue(kind, _Query(q, key)))
+            self._decls.append(s.declare_queryable(key, handler, complete=True))
         self._decls.append(s.liveliness().declare_subscriber(k.client_tokens, bridge.handler(self._on_client),
                                                              history=True))
         async with anyio.create_task_group() as tg:
@@ -270,12 +294,18 @@ class Server:
                 self._reply_error(q, "ProtocolError", str(exc))
             except (ArmError, ValueError) as exc:
                 self._reply_error(q, wire.error_name(exc), str(exc))
+            except Exception as exc:  # noqa: BLE001 - a bug or a Zenoh error must not stop the server
+                log.exception("the %s handler failed", kind)
+                self._reply_error(q, "ArmError", f"the server failed to handle {kind}: {exc!r}")
             finally:
                 if not keep:
                     q.drop()
 
     def _reply(self, q: Any, payload: bytes) -> None:
-        q.reply(q.key_expr, payload, encoding="application/json")
+        try:
+            q.reply(q.key_expr, payload, encoding="application/json")
+        except Exception as exc:  # noqa: BLE001 - the query was finalised meanwhile (its client went)
+            log.debug("reply on %s not sent: %s", q.key_expr, exc)
 
     def _reply_error(self, q: Any, name: str, message: str) -> None:
         if name != "ProtocolError":

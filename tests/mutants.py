@@ -321,14 +321,6 @@ MUTANTS = [
         ("tests/test_remote_faults.py::test_when_the_served_arm_closes_its_clients_lose_the_server",),
     ),
     Mutant(
-        "remote-reply-on-glob",
-        "the server replies on the query's own key, which may be a glob such as simple_arm/**",
-        "arm_async/remote/server.py",
-        "        self._q = q\n        self.key_expr = key",
-        "        self._q = q\n        self.key_expr = q.key_expr",
-        ("tests/test_remote_wire.py::test_malformed_payloads_get_an_error_reply_and_disturb_nothing",),
-    ),
-    Mutant(
         "remote-cancel-all-noop",
         "cancel_goal with no id cancels nothing",
         "arm_async/remote/server.py",

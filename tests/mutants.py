@@ -321,6 +321,14 @@ MUTANTS = [
         ("tests/test_remote_faults.py::test_when_the_served_arm_closes_its_clients_lose_the_server",),
     ),
     Mutant(
+        "remote-withdraw-forgotten",
+        "a start_move cancelled while waiting for acceptance leaves its goal running on the server",
+        "arm_async/remote/client.py",
+        "                self._send_cancel(goal_id)  # it may have been accepted meanwhile",
+        "                pass",
+        ("tests/test_remote_api.py::test_a_start_move_cancelled_before_acceptance_never_moves_the_arm",),
+    ),
+    Mutant(
         "remote-cancel-all-noop",
         "cancel_goal with no id cancels nothing",
         "arm_async/remote/server.py",

@@ -263,3 +263,14 @@ async def test_sim_time_scopes_cancel_a_goal_at_their_deadline(any_arm) -> None:
     with any_arm.move_on_at(any_arm.time - 1.0) as past:  # a deadline already passed: cancelled at once
         await any_arm.sleep(1.0)
     assert past.cancelled_caught
+
+
+async def test_a_start_move_cancelled_before_acceptance_never_moves_the_arm(any_arm) -> None:
+    before = truth(any_arm).joint_state.position
+    with anyio.CancelScope() as scope:
+        scope.cancel()  # the goal is sent, then its sender is cancelled at once
+        await any_arm.start_move(3.0, 3.0)
+    await any_arm.sleep(1.0)
+    state = truth(any_arm).joint_state
+    assert max(abs(a - b) for a, b in zip(state.position, before)) < 0.05  # at most the first ticks of a brake
+    assert max(abs(v) for v in state.velocity) <= 0.02

@@ -251,9 +251,8 @@ async def test_two_arms_served_at_once_under_their_prefixes() -> None:
 
 async def test_sim_time_scopes_cancel_a_goal_at_their_deadline(any_arm) -> None:
     start = truth(any_arm).time
-    with pytest.raises(TimeoutError, match="sim-time deadline"):
-        with any_arm.fail_after(0.3):
-            await any_arm.safe_move(2.0, 2.0, speed=0.1)
+    with pytest.raises(TimeoutError, match="sim-time deadline"), any_arm.fail_after(0.3):
+        await any_arm.safe_move(2.0, 2.0, speed=0.1)
     assert 0.3 - 0.021 <= truth(any_arm).time - start <= 0.3 + 0.1  # to the 20 ms of the joint states remotely
     await any_arm.sleep(1.0)
     assert max(abs(v) for v in truth(any_arm).joint_state.velocity) <= 0.02  # the goal was canceled: braked

@@ -152,10 +152,16 @@ async def test_requests_apply_in_the_order_they_were_sent() -> None:
         session = open_session(session_config("client", connect=[server.endpoints[0]]), RuntimeError)
         try:
             bridge = Bridge()
-            goal = get(session, bridge, server.keys.send_goal, _goal(target=[1.0, 1.0]), 5.0)
-            zone = get(session, bridge, server.keys.set_parameters, b'{"v":1,"values":{"max_joint_1_angle":0.5}}', 5.0)
+            answered: list[str] = []
+            goal = get(session, bridge, server.keys.send_goal, _goal(target=[1.0, 1.0]), 5.0,
+                       lambda _: answered.append("goal"))
+            zone = get(session, bridge, server.keys.set_parameters, b'{"v":1,"values":{"max_joint_1_angle":0.5}}', 5.0,
+                       lambda _: answered.append("zone"))
             await goal.done.wait()
             await zone.done.wait()
+            # One at a time, in arrival order: the zone change waited for the goal's acceptance (the next
+            # tick boundary) although it needs no tick itself.
+            assert answered == ["goal", "zone"]
             accepted = wire.decode_accepted(goal.replies[0][1], 2)
             assert accepted.target == (1.0, 1.0) and accepted.params["max_joint_1_angle"] == pytest.approx(6.2832, 1e-4)
             assert wire.decode_parameters(zone.replies[0][1])[0]["max_joint_1_angle"] == 0.5

@@ -320,7 +320,7 @@ class RemoteCancelScope:
             self._arm._deadlines.add(self)
         return self
 
-    def __exit__(self, *exc: Any) -> bool:
+    def __exit__(self, *exc: object) -> bool:
         self._arm._deadlines.discard(self)
         swallowed = bool(self._scope.__exit__(*exc))
         if self._fail and self._fired and self._scope.cancelled_caught:

@@ -294,7 +294,7 @@ class Server:
                 self._reply_error(q, "ProtocolError", str(exc))
             except (ArmError, ValueError) as exc:
                 self._reply_error(q, wire.error_name(exc), str(exc))
-            except Exception as exc:  # noqa: BLE001 - a bug or a Zenoh error must not stop the server
+            except Exception as exc:
                 log.exception("the %s handler failed", kind)
                 self._reply_error(q, "ArmError", f"the server failed to handle {kind}: {exc!r}")
             finally:

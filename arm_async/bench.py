@@ -39,7 +39,7 @@ __all__ = ("FIGURES", "main", "run", "run_cli")
 #: Keys of the JSON report, one per figure.
 FIGURES = (
     "overhead", "realtime", "camera_designs", "subscribers", "arms", "oracle_and_clock", "time_optimality",
-    "cancel_latency", "per_goal", "lesson_vs_ours", "render", "planning",
+    "cancel_latency", "per_goal", "lesson_vs_ours", "render", "planning", "remote",
 )
 
 WORKLOAD = [(1.57, 1.57), (0.2, 0.4), (3.0, 1.0), (0.5, 2.5), (2.0, 0.1), (0.0, 0.0)]
@@ -746,11 +746,23 @@ def run(quick: bool = False, camera: bool = True, progress: Callable[[str], None
         ("lesson_vs_ours", "the lesson's way vs ours", lesson_vs_ours),
         ("render", "renderer cost", lambda: render_cost(5 if quick else 50) if camera else skipped),
         ("planning", "planning cost", lambda: planning_cost(2000 if quick else 20_000)),
+        ("remote", "the arm served over Zenoh", lambda: _remote(quick, camera)),
     ]
     for k, (key, what, measure) in enumerate(steps, 1):
         progress(f"{k}/{len(steps)} {what}")
         report[key] = measure()
     return report
+
+
+def _remote(quick: bool, camera: bool) -> dict[str, Any]:
+    """Figure 9 (``arm_async.remote.bench``), or a note when eclipse-zenoh is not installed."""
+    try:
+        import zenoh  # noqa: F401
+    except ImportError:
+        return {"how": "skipped: eclipse-zenoh is not installed (pip install 'arm_async[remote]')", "skipped": True}
+    from .remote.bench import remote_figures
+
+    return remote_figures(quick=quick, camera=camera)
 
 
 def table(report: dict[str, Any]) -> str:
@@ -827,6 +839,14 @@ def table(report: dict[str, Any]) -> str:
         add("", f"{dofs} joints: µs per retargeting tick", q["retarget_tick_us"])
         add("", f"{dofs} joints: µs per streaming tick", q["stream_tick_us"])
         add("", f"{dofs} joints: µs per full plan", q["plan_us"])
+    rm = report.get("remote", {})
+    if rm.get("skipped"):
+        add("9 remote", "skipped", "eclipse-zenoh not installed")
+    elif rm:
+        from .remote.bench import rows as remote_rows
+
+        for i, (name, value, goal) in enumerate(remote_rows(rm)):
+            add("9 remote" if i == 0 else "", name, value, goal)
     rows.append("How each figure was measured:")
     for key in FIGURES:
         rows.append(f"  {key}: {report[key]['how']}")

@@ -282,8 +282,9 @@ async def _demo(args: argparse.Namespace, cfg: LaunchConfig) -> int:
         result = results[0]
         await arm.sleep(0.5)  # settle
         state = arm.joint_state
+        lesson = "never" if result.lesson_time_elapsed is None else f"{result.lesson_time_elapsed:.3f} s"
         print(f"  t={arm.time:.3f} s  safe_move {result.status.name}: time_elapsed {result.time_elapsed:.3f} s "
-              f"(optimal plan {result.planned_duration:.3f} s)")
+              f"(optimal plan {result.planned_duration:.3f} s; by the lesson's rule, within 0.05 rad: {lesson})")
         pose = ", ".join(f"{n}={q:.4f}" for n, q in zip(state.name, state.position))
         print(f"  final pose: {pose}")
         still = False

@@ -222,6 +222,25 @@ class Arm:
         """Camera settings, or None when the camera is off."""
         return self._core.camera.config
 
+    @property
+    def model(self) -> mujoco.MjModel:
+        """The compiled ``MjModel`` the arm steps: read it, never change it.
+
+        For forward kinematics beside the arm, make your own ``mujoco.MjData(arm.model)``, write
+        the published joint positions into its ``qpos`` and call ``mujoco.mj_kinematics``: the
+        arm's own ``MjData`` belongs to its stepping task (reach it with ``call_in_sim``).
+        """
+        return self._core.model
+
+    @property
+    def active_goal(self) -> GoalHandle | None:
+        """The safe_move goal executing or canceling now, whoever sent it, or None.
+
+        A viewer uses it to follow and cancel goals it did not send (``handle.feedback()``,
+        ``handle.cancel()``).
+        """
+        return self._core.supervisor.active
+
     def joint_states(self, queue_size: int = 10) -> Subscription[JointState]:
         """Joint states at 50 Hz of sim time; keeps the newest ``queue_size`` unread."""
         return self._core.joint_states.topic.subscribe(queue_size)

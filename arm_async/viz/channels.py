@@ -1,0 +1,538 @@
+"""The channels the live view and the recording share, and the bridge that feeds them from an arm.
+
+One ``Bridge`` per arm feeds one ``foxglove.Context``; its sinks (a WebSocket server, an MCAP
+writer, or both) receive the same channels. Every message is logged with its sim time stamp as
+the log time [ns of sim time], so a recording and the live view's clock (``broadcast_time``) read
+in sim time.
+
+Channels (``{camera}`` is the arm's camera name, ``rgb_camera`` on the lesson's arm):
+
+========================================  ==========================  ===============================
+topic                                     schema                      what
+========================================  ==========================  ===============================
+``/joint_states``                         foxglove.JointStates        measured joints at 50 Hz
+``/arm_mover/reference``                  JSON                        commanded p, v, a, jerk at 50 Hz
+``/tf``                                   foxglove.FrameTransforms    every body (and camera) at 50 Hz
+``/scene``                                foxglove.SceneUpdate        the geometry, once per subscriber
+``/{camera}/image_raw``                   foxglove.RawImage           camera frames (``image="raw"``)
+``/{camera}/image_raw/compressed``        foxglove.CompressedImage    camera frames (``image="jpeg"``)
+``/{camera}/camera_info``                 foxglove.CameraCalibration  with each frame
+``/arm_mover/safe_move/status``           JSON                        every goal status change
+``/arm_mover/safe_move/feedback``         JSON                        the active goal's feedback, 50 Hz
+``/arm_mover/plans``                      JSON                        every plan the reference starts
+``/arm_mover/limits``                     JSON                        the limits and zone in force
+``/arm_mover/parameters``                 JSON                        the parameters, when they change
+========================================  ==========================  ===============================
+
+Where the work happens: the stepping task only runs the bridge's observer, which appends the
+public events and, every 20th tick, the reference to bounded queues. Everything else runs in the
+bridge's own tasks on the event loop (building and logging messages, forward kinematics on its
+own ``MjData``), except JPEG encoding, which runs on one encoder thread owned by the bridge
+(Pillow releases the GIL while it encodes). The camera renders for the bridge only while an image
+channel has a sink.
+"""
+
+from __future__ import annotations
+
+import io
+import logging
+import math
+import queue
+import threading
+from collections import deque
+from collections.abc import AsyncIterator, Callable
+from contextlib import asynccontextmanager
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import anyio
+import numpy as np
+
+from ..events import Cause, GoalChanged, PlanStarted
+from ..goals import GoalStatus
+from ._deps import need
+from .geometry import Kinematics, scene_entities
+
+if TYPE_CHECKING:
+    from trajectories import JointLimits, State
+
+    from ..arm import Arm
+    from ..goals import Feedback
+    from ..messages import Frame, JointState
+    from ..params import ParamSet
+    from ..topics import Subscription
+
+__all__ = ("IMAGE_FORMATS", "TOPICS", "Bridge", "BridgeStats", "bridge", "image_topic", "ns")
+
+log = logging.getLogger("arm_async.viz")
+
+#: Image channel formats: lossless raw RGB8, or JPEG.
+IMAGE_FORMATS = ("raw", "jpeg")
+#: JPEG quality of the compressed image channel (1-95).
+JPEG_QUALITY = 85
+#: Frames waiting for the JPEG encoder thread at most; more are dropped (and counted).
+ENCODER_QUEUE = 8
+#: How often the joints that are not the arm's (free objects) are read from the arm [Hz of sim].
+OTHERS_RATE = 5.0
+
+TOPICS = {
+    "joint_states": "/joint_states",
+    "reference": "/arm_mover/reference",
+    "tf": "/tf",
+    "scene": "/scene",
+    "status": "/arm_mover/safe_move/status",
+    "feedback": "/arm_mover/safe_move/feedback",
+    "plans": "/arm_mover/plans",
+    "limits": "/arm_mover/limits",
+    "parameters": "/arm_mover/parameters",
+}
+
+
+def image_topic(camera: str, image: str) -> str:
+    """The image channel's topic for ``camera`` in format ``image`` ("raw" or "jpeg")."""
+    return f"/{camera}/image_raw" + ("/compressed" if image == "jpeg" else "")
+
+
+def ns(stamp: float) -> int:
+    """Sim time ``stamp`` [s] as a log time [ns]."""
+    return round(stamp * 1e9)
+
+
+def _schema(title: str, properties: dict[str, Any]) -> dict[str, Any]:
+    return {"title": title, "type": "object", "properties": properties}
+
+
+_NUMBERS = {"type": "array", "items": {"type": "number"}}
+_NAMES = {"type": "array", "items": {"type": "string"}}
+SCHEMAS: dict[str, dict[str, Any]] = {
+    "reference": _schema("arm_async.Reference", {
+        "stamp": {"type": "number", "description": "sim time [s]"}, "name": _NAMES,
+        "position": _NUMBERS, "velocity": _NUMBERS, "acceleration": _NUMBERS, "jerk": _NUMBERS,
+    }),
+    "status": _schema("arm_async.GoalStatus", {
+        "stamp": {"type": "number"}, "goal_id": {"type": "integer"}, "status": {"type": "string"},
+        "terminal": {"type": "boolean"}, "message": {"type": "string"}, "target": _NUMBERS,
+    }),
+    "feedback": _schema("arm_async.Feedback", {
+        "stamp": {"type": "number"}, "goal_id": {"type": "integer"}, "status": {"type": "string"},
+        "position": _NUMBERS, "velocity": _NUMBERS, "desired": _NUMBERS, "tracking_error": {"type": "number"},
+        "progress": {"type": "number"}, "time_remaining": {"type": "number"},
+    }),
+    "plans": _schema("arm_async.PlanStarted", {
+        "stamp": {"type": "number"}, "cause": {"type": "string"}, "kind": {"type": "string"},
+        "goal_id": {"type": ["integer", "null"]}, "speed": {"type": "number"}, "target": _NUMBERS,
+        "message": {"type": "string"},
+    }),
+    "limits": _schema("arm_async.LimitsInForce", {
+        "stamp": {"type": "number"}, "cause": {"type": "string"}, "goal_id": {"type": ["integer", "null"]},
+        "max_velocity": _NUMBERS, "max_acceleration": _NUMBERS, "max_jerk": _NUMBERS,
+        "zone_min": _NUMBERS, "zone_max": _NUMBERS,
+    }),
+    "parameters": _schema("arm_async.Parameters", {"stamp": {"type": "number"}, "values": {"type": "object"}}),
+}
+
+
+@dataclass
+class BridgeStats:
+    """What a bridge logged.
+
+    Attributes:
+        messages: Messages logged per topic.
+        frames_dropped: Camera frames the JPEG encoder could not keep up with.
+    """
+
+    messages: dict[str, int] = field(default_factory=dict)
+    frames_dropped: int = 0
+
+    def count(self, topic: str) -> None:
+        self.messages[topic] = self.messages.get(topic, 0) + 1
+
+
+class _Tap:
+    """The bridge's observer: the stepping task calls it; it only appends to bounded queues."""
+
+    def __init__(self, arm: Arm, every: int) -> None:
+        self._arm = arm
+        self._every = every
+        self.events: deque[tuple[Any, Any]] = deque(maxlen=100_000)
+        self.samples: deque[tuple[int, tuple[list[float], list[float], list[float]], list[float] | None]] = deque(
+            maxlen=100_000
+        )
+        self.feedback: list[tuple[int, Subscription[Feedback]]] = []
+        self._last: tuple[list[float], list[float], list[float]] | None = None
+
+    def on_attach(self, tick: int, reference: State, params: ParamSet) -> None:
+        self.events.append(("attach", (tick, reference, params)))
+
+    def on_event(self, event: PlanStarted | GoalChanged) -> None:
+        self.events.append((event, self._last))
+        if isinstance(event, GoalChanged) and event.status is GoalStatus.EXECUTING:
+            handle = self._arm.active_goal  # the goal being accepted right now
+            if handle is not None and handle.id == event.goal_id:
+                self.feedback.append((handle.id, handle.feedback(queue_size=256)))
+
+    def on_tick(self, tick: int, reference: tuple[list[float], list[float], list[float]], position: list[float],
+                velocity: list[float], effort: list[float]) -> None:
+        if tick % self._every == 0:
+            last = self._last
+            self.samples.append((tick, reference, None if last is None else last[2]))
+        self._last = reference
+
+
+class _JpegEncoder:
+    """One thread that JPEG-encodes camera frames and logs them (Pillow releases the GIL while it
+    encodes). Owned by the bridge: started and joined by it; it waits on its queue otherwise."""
+
+    def __init__(self, log_frame: Callable[[Frame, bytes], None], quality: int, stats: BridgeStats) -> None:
+        self._image = need("PIL.Image", "the compressed image channel")
+        self._log_frame = log_frame
+        self._quality = quality
+        self._stats = stats
+        self._queue: queue.Queue[Frame | None] = queue.Queue(maxsize=ENCODER_QUEUE)
+        self._thread = threading.Thread(target=self._run, name="arm_async.viz jpeg", daemon=True)
+        self._thread.start()
+
+    def submit(self, frame: Frame, wait: bool = False) -> None:
+        """Queue ``frame``; when the queue is full, drop it (count it), or with ``wait`` block."""
+        if wait:
+            self._queue.put(frame)
+            return
+        try:
+            self._queue.put_nowait(frame)
+        except queue.Full:
+            self._stats.frames_dropped += 1
+
+    def encode(self, frame: Frame) -> bytes:
+        buf = io.BytesIO()
+        self._image.fromarray(frame.image).save(buf, "JPEG", quality=self._quality)
+        return buf.getvalue()
+
+    def _run(self) -> None:
+        while True:
+            frame = self._queue.get()
+            if frame is None:
+                return
+            try:
+                self._log_frame(frame, self.encode(frame))
+            except Exception:  # a bad frame must not kill the view; it is logged
+                log.exception("arm_async.viz: could not encode a camera frame")
+
+    def close(self) -> None:
+        """Encode what is queued, then stop the thread (blocks until it has)."""
+        self._queue.put(None)
+        self._thread.join()
+
+
+def _limits_json(limits: JointLimits) -> dict[str, list[float]]:
+    return {"max_velocity": list(limits.max_velocity), "max_acceleration": list(limits.max_acceleration),
+            "max_jerk": list(limits.max_jerk)}
+
+
+def _value(v: Any) -> Any:
+    return list(v) if isinstance(v, tuple) else v
+
+
+class Bridge:
+    """Feeds the shared channels of one ``foxglove.Context`` from one arm (see the module doc).
+
+    Created and run by ``bridge()``; the live view and the recording use it.
+    """
+
+    def __init__(self, arm: Arm, context: Any, image: str = "raw", jpeg_quality: int = JPEG_QUALITY) -> None:
+        fg = need("foxglove", "the Foxglove live view and the MCAP recording")
+        from foxglove import channels as ch
+
+        if image not in IMAGE_FORMATS:
+            raise ValueError(f"image must be one of {', '.join(map(repr, IMAGE_FORMATS))}, got {image!r}")
+        if not (isinstance(jpeg_quality, int) and 1 <= jpeg_quality <= 95):
+            raise ValueError(f"jpeg_quality must be an int in [1, 95], got {jpeg_quality!r}")
+        self.arm = arm
+        self.context = context
+        self.image = image
+        self.jpeg_quality = jpeg_quality
+        self.stats = BridgeStats()
+        self.joints = arm.joint_names
+        self.dt = arm.dt
+        model = arm.model
+        from .._mujoco import mujoco
+
+        self.kinematics = Kinematics(model, self.joints, int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home")))
+        json_channel = lambda key: fg.Channel(TOPICS[key], schema=SCHEMAS[key], context=context)
+        self.channels: dict[str, Any] = {
+            "joint_states": ch.JointStatesChannel(TOPICS["joint_states"], context=context),
+            "tf": ch.FrameTransformsChannel(TOPICS["tf"], context=context),
+            "scene": ch.SceneUpdateChannel(TOPICS["scene"], context=context),
+            **{key: json_channel(key) for key in SCHEMAS},
+        }
+        self.topics = dict(TOPICS)
+        """Topic of each channel, by key."""
+        self.camera = arm.camera
+        if self.camera is not None:
+            name = self.camera.name
+            self.topics["image"] = image_topic(name, image)
+            self.topics["camera_info"] = f"/{name}/camera_info"
+            kind = ch.RawImageChannel if image == "raw" else ch.CompressedImageChannel
+            self.channels["image"] = kind(self.topics["image"], context=context)
+            self.channels["camera_info"] = ch.CameraCalibrationChannel(self.topics["camera_info"], context=context)
+        self._m = need("foxglove.messages", "the Foxglove live view and the MCAP recording")
+        self._scene: Any = None
+        self._states: Subscription[JointState] | None = None
+        self._frames: Subscription[Frame] | None = None
+        self._tap = _Tap(arm, round(0.02 / arm.dt))
+        self._detach: Callable[[], None] | None = None
+        self._encoder: _JpegEncoder | None = None
+        self._tg: anyio.abc.TaskGroup | None = None
+        self._limits: JointLimits | None = None
+        self._zone: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+        self._targets: dict[int, list[float]] = {}
+        self._params: Any = None
+        self.last_stamp = 0.0
+        self.on_state: Callable[[float], None] = lambda stamp: None
+        """Called after each joint state is logged, with its stamp [s] (the live view broadcasts time)."""
+
+    # -- lifetime (driven by ``bridge()``) -----------------------------------------------------
+
+    def open(self, tg: anyio.abc.TaskGroup) -> None:
+        """Subscribe, attach the observer and log what every sink needs first (the geometry)."""
+        self._tg = tg
+        arm = self.arm
+        self._states = arm.joint_states(queue_size=100)
+        self._detach = arm.add_observer(self._tap)
+        self.publish_scene()
+        self._log_parameters(arm.time)
+        if self.image == "jpeg" and self.camera is not None:
+            self._encoder = _JpegEncoder(self._log_jpeg, self.jpeg_quality, self.stats)
+        self._watch_images()
+        tg.start_soon(self._run_states)
+        if self.kinematics.others.size:
+            tg.start_soon(self._run_others)
+
+    def close(self) -> None:
+        """Log what is still queued (every joint state and frame published so far), detach."""
+        if self._detach is not None:
+            self._detach()
+            self._detach = None
+        states, self._states = self._states, None
+        if states is not None:
+            while (state := states.receive_nowait()) is not None:
+                self._on_state(state)
+            states.close()
+        frames, self._frames = self._frames, None
+        if frames is not None:
+            while (frame := frames.receive_nowait()) is not None:
+                self._on_frame(frame, wait=True)
+            frames.close()
+        self._drain_tap()
+        self._drain_feedback()
+        if self._encoder is not None:
+            self._encoder.close()
+            self._encoder = None
+
+    # -- the tasks --------------------------------------------------------------------------
+
+    async def _run_states(self) -> None:
+        assert self._states is not None
+        async for state in self._states:
+            self._on_state(state)
+
+    async def _run_frames(self, frames: Subscription[Frame]) -> None:
+        async for frame in frames:
+            self._on_frame(frame)
+
+    async def _run_others(self) -> None:
+        """Keep the joints that are not the arm's (free objects) current at ``OTHERS_RATE``."""
+        from ..errors import ArmError
+
+        try:
+            while True:
+                qpos = await self.arm.call_in_sim(lambda m, d: d.qpos.copy())
+                self.kinematics.set_others(qpos)
+                await self.arm.sleep(1.0 / OTHERS_RATE)
+        except ArmError:
+            return  # the arm closed
+
+    def _watch_images(self) -> None:
+        """Render frames for the bridge only while an image channel has a sink."""
+        image = self.channels.get("image")
+        if image is None or self._tg is None:
+            return
+        wanted = image.has_sinks()
+        if wanted and self._frames is None:
+            self._frames = self.arm.frames(queue_size=4)
+            self._tg.start_soon(self._run_frames, self._frames)
+        elif not wanted and self._frames is not None:
+            frames, self._frames = self._frames, None
+            frames.close()
+
+    # -- messages ------------------------------------------------------------------------------
+
+    def _log(self, key: str, message: Any, log_time: int) -> None:
+        self.channels[key].log(message, log_time=log_time)
+        self.stats.count(self.topics[key])
+
+    def _stamp(self, log_time: int) -> Any:
+        sec, nsec = divmod(log_time, 1_000_000_000)
+        return self._m.Timestamp(sec, nsec)
+
+    def publish_scene(self) -> None:
+        """Log the geometry (again: the live view does it for each new subscriber)."""
+        if self._scene is None:
+            self._scene = self._m.SceneUpdate(entities=scene_entities(self.arm.model))
+        self._log("scene", self._scene, ns(self.arm.time))
+
+    def _on_state(self, state: JointState) -> None:
+        self._drain_tap()
+        m, t = self._m, ns(state.stamp)
+        self.last_stamp = state.stamp
+        chans = self.channels
+        if chans["joint_states"].has_sinks():
+            joints = [m.JointState(name=n, position=p, velocity=v, effort=e)
+                      for n, p, v, e in zip(state.name, state.position, state.velocity, state.effort)]
+            self._log("joint_states", m.JointStates(timestamp=self._stamp(t), joints=joints), t)
+        if chans["tf"].has_sinks():
+            kin = self.kinematics
+            kin.update(state.position)
+            stamp = self._stamp(t)
+            transforms = [
+                m.FrameTransform(timestamp=stamp, parent_frame_id=parent, child_frame_id=child,
+                                 translation=m.Vector3(x=p[0], y=p[1], z=p[2]),
+                                 rotation=m.Quaternion(w=q[0], x=q[1], y=q[2], z=q[3]))
+                for parent, child, p, q in kin.frames()
+            ]
+            self._log("tf", m.FrameTransforms(transforms=transforms), t)
+        self._drain_feedback()
+        if self.arm.params.snapshot() is not self._params:
+            self._log_parameters(state.stamp)
+        self._watch_images()
+        self.on_state(state.stamp)
+
+    def _log_parameters(self, stamp: float) -> None:
+        snapshot = self.arm.params.snapshot()
+        self._params = snapshot
+        values = {k: _value(v) for k, v in snapshot.values.items()}
+        self._log("parameters", {"stamp": stamp, "values": values}, ns(stamp))
+
+    def _drain_tap(self) -> None:
+        tap, dt = self._tap, self.dt
+        while tap.events:
+            event, extra = tap.events.popleft()
+            if event == "attach":
+                tick, _reference, params = extra
+                self._limits = params.limits
+                self._zone = (tuple(params.zone.lower), tuple(params.zone.upper))
+                self._log_limits(tick * dt, "attach", None)
+            elif isinstance(event, PlanStarted):
+                self._on_plan(event, extra)
+            else:
+                self._on_goal(event)
+        names = list(self.joints)
+        while tap.samples:
+            tick, (p, v, a), previous = tap.samples.popleft()
+            jerk = [0.0] * len(a) if previous is None else [(x - y) / dt for x, y in zip(a, previous)]
+            t = tick * dt
+            self._log("reference", {"stamp": t, "name": names, "position": list(p), "velocity": list(v),
+                                    "acceleration": list(a), "jerk": jerk}, ns(t))
+
+    def _on_plan(self, event: PlanStarted, reference: tuple[list[float], list[float], list[float]] | None) -> None:
+        from trajectories import MAX_POSITION, State
+
+        t = event.tick * self.dt
+        self._log("plans", {"stamp": t, "cause": event.cause.value, "kind": event.kind.name.lower(),
+                            "goal_id": event.goal_id, "speed": event.speed, "target": list(event.target),
+                            "message": event.message}, ns(t))
+        if event.goal_id is not None and event.cause is Cause.GOAL:
+            self._targets[event.goal_id] = list(event.target)
+        if event.cause is Cause.BRAKE or event.params is None:
+            return  # a brake keeps the limits and the zone in force
+        # The README's Safety rules 2 and 3, from the event's public facts.
+        new = event.params.limits.scaled(event.speed)
+        n = len(self.joints)
+        state = State.at_rest(event.target) if reference is None else State(tuple(reference[0]), tuple(reference[1]),
+                                                                              tuple(reference[2]))
+        if self._limits is not None and not new.admits(state):
+            new = new.widest(self._limits)
+        self._limits = new
+        if event.cause is Cause.GOAL:
+            zone = event.params.zone
+            self._zone = (tuple(map(min, zone.lower, state.position)), tuple(map(max, zone.upper, state.position)))
+        else:
+            self._zone = ((-MAX_POSITION,) * n, (MAX_POSITION,) * n)
+        self._log_limits(t, event.cause.value, event.goal_id)
+
+    def _log_limits(self, t: float, cause: str, goal_id: int | None) -> None:
+        assert self._limits is not None and self._zone is not None
+        self._log("limits", {"stamp": t, "cause": cause, "goal_id": goal_id, **_limits_json(self._limits),
+                             "zone_min": list(self._zone[0]), "zone_max": list(self._zone[1])}, ns(t))
+
+    def _on_goal(self, event: GoalChanged) -> None:
+        t = event.tick * self.dt
+        message = {"stamp": t, "goal_id": event.goal_id, "status": event.status.name,
+                   "terminal": event.status.terminal, "message": event.message}
+        target = self._targets.get(event.goal_id)
+        if target is not None:
+            message["target"] = target
+        if event.status.terminal:
+            self._targets.pop(event.goal_id, None)
+        self._log("status", message, ns(t))
+
+    def _drain_feedback(self) -> None:
+        subs = self._tap.feedback
+        for goal_id, sub in list(subs):
+            while (fb := sub.receive_nowait()) is not None:
+                self._log("feedback", {
+                    "stamp": fb.stamp, "goal_id": goal_id, "status": fb.status.name, "position": list(fb.position),
+                    "velocity": list(fb.velocity), "desired": list(fb.desired), "tracking_error": fb.tracking_error,
+                    "progress": fb.progress, "time_remaining": fb.time_remaining}, ns(fb.stamp))
+            if sub.closed:
+                subs.remove((goal_id, sub))
+
+    def _calibration(self, frame: Frame, stamp: Any) -> Any:
+        cam = self.camera
+        assert cam is not None
+        w, h = frame.width, frame.height
+        f = (w / 2) / math.tan(cam.fov / 2)
+        return self._m.CameraCalibration(
+            timestamp=stamp, frame_id=f"{cam.name}_optical", width=w, height=h, distortion_model="plumb_bob",
+            D=[0.0] * 5, K=[f, 0.0, w / 2, 0.0, f, h / 2, 0.0, 0.0, 1.0], R=[1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0],
+            P=[f, 0.0, w / 2, 0.0, 0.0, f, h / 2, 0.0, 0.0, 0.0, 1.0, 0.0],
+        )
+
+    def _on_frame(self, frame: Frame, wait: bool = False) -> None:
+        if self._encoder is not None:
+            self._encoder.submit(frame, wait)
+            return
+        t = ns(frame.stamp)
+        stamp = self._stamp(t)
+        assert self.camera is not None
+        image = self._m.RawImage(timestamp=stamp, frame_id=f"{self.camera.name}_optical", width=frame.width,
+                                 height=frame.height, encoding="rgb8", step=3 * frame.width,
+                                 data=np.ascontiguousarray(frame.image).tobytes())
+        self._log("image", image, t)
+        self._log("camera_info", self._calibration(frame, stamp), t)
+
+    def _log_jpeg(self, frame: Frame, data: bytes) -> None:
+        """From the encoder thread: log one encoded frame."""
+        t = ns(frame.stamp)
+        stamp = self._stamp(t)
+        assert self.camera is not None
+        self._log("image", self._m.CompressedImage(timestamp=stamp, frame_id=f"{self.camera.name}_optical",
+                                                   data=data, format="jpeg"), t)
+        self._log("camera_info", self._calibration(frame, stamp), t)
+
+
+@asynccontextmanager
+async def bridge(arm: Arm, context: Any, *, image: str = "raw", jpeg_quality: int = JPEG_QUALITY,
+                 ) -> AsyncIterator[Bridge]:
+    """Run a ``Bridge`` from ``arm`` into ``context`` for the block; on leaving it, log every joint
+    state and frame published until then, and stop."""
+    b = Bridge(arm, context, image=image, jpeg_quality=jpeg_quality)
+    try:
+        async with anyio.create_task_group() as tg:
+            b.open(tg)
+            try:
+                yield b
+            finally:
+                tg.cancel_scope.cancel()
+    finally:
+        b.close()
+

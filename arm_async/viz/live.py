@@ -1,0 +1,450 @@
+"""The Foxglove live view (``foxglove``): the SDK's WebSocket server, fed from an open arm.
+
+Open ``https://app.foxglove.dev`` (or the desktop app), "Open connection", ``ws://127.0.0.1:8765``.
+The server advertises the channels of ``arm_async.viz.channels`` (joint states, the camera, the
+frame of every body and the arm's geometry for the 3D panel, goal status and feedback), the
+services ``/arm_mover/safe_move`` and ``/arm_mover/cancel``, and the arm's parameters (read and
+set, validated as ``arm.params.update``: a set with any bad value changes nothing). Its clock is
+sim time (``broadcast_time``).
+
+Threads: the server runs on the SDK's Rust threads. Its service and parameter callbacks run on
+those threads too; they never touch the arm: a service call is handed to the event loop with one
+``call_soon_threadsafe`` (trio: ``TrioToken.run_sync_soon``) and served there by the view's own
+task; a parameter set is validated against a copy of the values the event loop keeps current,
+then applied on the event loop the same way. Nothing runs per tick on another thread.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import ipaddress
+import json
+import logging
+import os
+from collections.abc import AsyncIterator, Callable, Mapping
+from contextlib import asynccontextmanager
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import anyio
+
+from ..errors import ArmError, ParameterError
+from ._deps import need
+
+need("foxglove", "the Foxglove live view")
+from foxglove.websocket import ServerListener
+
+from .channels import JPEG_QUALITY, TOPICS, Bridge, ns
+from .record import recording
+
+if TYPE_CHECKING:
+    from ..arm import Arm
+    from ..goals import GoalHandle, MoveResult
+
+__all__ = ("DEFAULT_HOST", "DEFAULT_PORT", "SERVICES", "LiveView", "foxglove", "is_loopback")
+
+log = logging.getLogger("arm_async.viz")
+
+DEFAULT_HOST = "127.0.0.1"
+DEFAULT_PORT = 8765
+#: Outgoing messages buffered per client at most (the oldest data message is dropped beyond).
+BACKLOG = 32
+#: Service calls waiting for the event loop at most.
+MAX_PENDING = 64
+SERVICES = {"safe_move": "/arm_mover/safe_move", "cancel": "/arm_mover/cancel"}
+_OPTIONS = ("target", "speed", "clamp", "wait")
+#: Status ids of the view's messages to the app.
+STATUS_PARAMETERS = "arm_async/parameters"
+
+
+def is_loopback(host: str) -> bool:
+    """Whether ``host`` is reachable only from this machine (127.0.0.0/8, ::1, localhost)."""
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+class _Portal:
+    """Hands a callable to the event loop from any thread, without waiting (asyncio or trio)."""
+
+    def __init__(self) -> None:
+        import sniffio
+
+        if sniffio.current_async_library() == "trio":
+            import trio
+
+            self._call: Callable[..., Any] = trio.lowlevel.current_trio_token().run_sync_soon
+        else:
+            import asyncio
+
+            self._call = asyncio.get_running_loop().call_soon_threadsafe
+        self.open = True
+
+    def call(self, fn: Callable[..., Any], *args: Any) -> bool:
+        """Run ``fn(*args)`` soon on the event loop; False when the loop is gone or the view closed."""
+        if not self.open:
+            return False
+        try:
+            self._call(fn, *args)
+        except RuntimeError:  # the loop has closed (trio: RunFinishedError)
+            return False
+        return True
+
+
+def _json_schema(title: str, properties: dict[str, Any], description: str) -> Any:
+    from foxglove import Schema
+    from foxglove.websocket import MessageSchema
+
+    data = json.dumps({"title": title, "type": "object", "description": description, "properties": properties})
+    return MessageSchema(encoding="json", schema=Schema(name=title, encoding="jsonschema", data=data.encode()))
+
+
+def result_json(result: MoveResult) -> dict[str, Any]:
+    """A ``MoveResult`` as the safe_move service answers it."""
+    return {
+        "goal_id": result.goal_id, "status": result.status.name, "succeeded": result.succeeded,
+        "time_elapsed": result.time_elapsed, "lesson_time_elapsed": result.lesson_time_elapsed,
+        "requested": list(result.requested), "target": list(result.target), "clamped": list(result.clamped),
+        "position": list(result.position), "planned_duration": result.planned_duration, "message": result.message,
+    }
+
+
+def _parameter(name: str, value: Any) -> Any:
+    from foxglove import Parameter, ParameterType
+
+    if isinstance(value, tuple):
+        return Parameter(name, value=[float(x) for x in value], type=ParameterType.Float64Array)
+    return Parameter(name, value=float(value), type=ParameterType.Float64)
+
+
+@dataclass
+class LiveView:
+    """A running live view (``foxglove`` yields it).
+
+    Attributes:
+        host: The address it listens on.
+        port: The port it listens on (the OS's pick when opened with ``port=0``).
+        bridge: What feeds it (``bridge.stats``: messages per topic).
+        server: The SDK's ``WebSocketServer``.
+    """
+
+    host: str
+    port: int
+    bridge: Bridge
+    server: Any
+
+    @property
+    def url(self) -> str:
+        """The WebSocket URL to open in Foxglove."""
+        host = f"[{self.host}]" if ":" in self.host else self.host
+        return f"ws://{host}:{self.port}"
+
+    def app_url(self) -> str | None:
+        """A link that opens this view in the Foxglove web app."""
+        return self.server.app_url()  # type: ignore[no-any-return]
+
+
+class _Calls(ServerListener):
+    """The services and the parameters, on both sides of the thread boundary."""
+
+    def __init__(self, arm: Arm, portal: _Portal, send: Any) -> None:
+        self.arm = arm
+        self.portal = portal
+        self._send = send
+        self.joints = arm.joint_names
+        self.specs = arm.params.specs
+        self.values: Mapping[str, Any] = dict(arm.params.snapshot().values)
+        """The parameters as the event loop last saw them (replaced whole, never mutated)."""
+        self._snapshot = arm.params.snapshot()
+        self.server: Any = None
+        self.pending: set[concurrent.futures.Future[bytes]] = set()
+        self.handles: dict[int, GoalHandle] = {}
+        self.publish_scene: Callable[[], None] = lambda: None
+        """Log the geometry again (set to the bridge's, once it runs)."""
+
+    # -- on the SDK's threads -----------------------------------------------------------------
+
+    def _call(self, kind: str, request: dict[str, Any]) -> bytes:
+        future: concurrent.futures.Future[bytes] = concurrent.futures.Future()
+        self.pending.add(future)
+        try:
+            if not self.portal.call(self._enqueue, kind, request, future):
+                raise ArmError("the live view has closed")
+            return future.result()
+        finally:
+            self.pending.discard(future)
+
+    def _enqueue(self, kind: str, request: dict[str, Any], future: concurrent.futures.Future[bytes]) -> None:
+        try:
+            self._send.send_nowait((kind, request, future))
+        except (anyio.WouldBlock, anyio.ClosedResourceError, anyio.BrokenResourceError):
+            _fail(future, ArmError(f"the live view is busy or closed: {MAX_PENDING} calls wait already"))
+
+    def _request(self, payload: bytes, what: str) -> dict[str, Any]:
+        try:
+            request = json.loads(payload or b"{}")
+        except (ValueError, UnicodeDecodeError) as exc:
+            raise ValueError(f"{what}: the request is not JSON ({exc}); send an object like "
+                             + ('{"joint_1": 1.57, "joint_2": 1.57}' if what == "safe_move" else '{}')) from None
+        if not isinstance(request, dict):
+            raise ValueError(f"{what}: the request must be a JSON object, got {type(request).__name__}")
+        return request
+
+    def safe_move(self, req: Any) -> bytes:
+        """``/arm_mover/safe_move``: move, answer when the goal ends (or at acceptance with wait false)."""
+        request = self._request(req.payload, "safe_move")
+        named = {k: v for k, v in request.items() if k in self.joints}
+        unknown = [k for k in request if k not in self.joints and k not in _OPTIONS]
+        if unknown:
+            raise ValueError(f"safe_move: unknown field {unknown[0]!r}; a request has joint names "
+                             f"({', '.join(self.joints)}) or target, and optionally speed, clamp, wait")
+        if named and "target" in request:
+            raise ValueError("safe_move: give either joint names or target, not both")
+        if not named and "target" not in request:
+            raise ValueError(f"safe_move: say where to: joint names ({', '.join(self.joints)}) or target: "
+                             f"[{len(self.joints)} angles]")
+        if not isinstance(request.get("wait", True), bool):
+            raise ValueError(f"safe_move: wait must be true or false, got {request['wait']!r}")
+        return self._call("safe_move", request)
+
+    def cancel(self, req: Any) -> bytes:
+        """``/arm_mover/cancel``: cancel the active goal (or goal ``goal_id``)."""
+        request = self._request(req.payload, "cancel")
+        unknown = [k for k in request if k != "goal_id"]
+        if unknown:
+            raise ValueError(f"cancel: unknown field {unknown[0]!r}; a request is {{}} or {{\"goal_id\": N}}")
+        goal = request.get("goal_id")
+        if goal is not None and (isinstance(goal, bool) or not isinstance(goal, int)):
+            raise ValueError(f"cancel: goal_id must be an integer, got {goal!r}")
+        return self._call("cancel", request)
+
+    def on_subscribe(self, client: Any, channel: Any) -> None:
+        if channel.topic == TOPICS["scene"]:
+            self.portal.call(self.publish_scene)
+
+    def on_get_parameters(self, client: Any, param_names: list[str], request_id: str | None = None) -> list[Any]:
+        values = self.values
+        return [_parameter(n, values[n]) for n in (param_names or list(values)) if n in values]
+
+    def on_set_parameters(self, client: Any, parameters: list[Any], request_id: str | None = None) -> list[Any]:
+        from ..params import Params
+
+        values = self.values
+        changes: dict[str, Any] = {}
+        problem = None
+        for p in parameters:
+            if p.name not in self.specs:
+                problem = f"unknown parameter {p.name!r}; valid names: {', '.join(self.specs)}"
+                break
+            changes[p.name] = p.get_value()
+        if problem is None and changes:
+            try:
+                checked = Params(values, self.specs)  # the arm's own rule, on a copy: never the arm
+                checked.update(changes)
+            except ParameterError as exc:
+                problem = str(exc)
+            else:
+                values = dict(checked.snapshot().values)
+                self.portal.call(self._apply, changes)
+        if problem is not None:
+            self._status(f"parameters not set, nothing changed: {problem}", "Warning")
+            values = self.values
+        return [_parameter(p.name, values[p.name]) for p in parameters if p.name in values]
+
+    def _status(self, message: str, level: str) -> None:
+        from foxglove.websocket import StatusLevel
+
+        if self.server is not None:
+            self.server.publish_status(message, getattr(StatusLevel, level), id=STATUS_PARAMETERS)
+
+    # -- on the event loop ---------------------------------------------------------------------
+
+    def _apply(self, changes: dict[str, Any]) -> None:
+        try:
+            self.arm.params.update(changes)
+        except ParameterError as exc:  # the values changed meanwhile (code set them): say so
+            self._status(f"parameters not set, nothing changed: {exc}", "Warning")
+        self.sync_parameters()
+
+    def sync_parameters(self) -> None:
+        """Keep ``values`` current and tell subscribed clients when the parameters changed."""
+        snapshot = self.arm.params.snapshot()
+        if snapshot is self._snapshot:
+            return
+        old, self._snapshot = self.values, snapshot
+        self.values = dict(snapshot.values)
+        changed = [k for k, v in self.values.items() if old.get(k) != v]
+        if changed and self.server is not None:
+            self.server.publish_parameter_values([_parameter(k, self.values[k]) for k in changed])
+
+    async def serve(self, kind: str, request: dict[str, Any], future: concurrent.futures.Future[bytes]) -> None:
+        try:
+            if kind == "safe_move":
+                answer = await self._safe_move(request)
+            else:
+                answer = self._cancel(request)
+        except (ArmError, ValueError) as exc:
+            _fail(future, exc)
+        except BaseException:
+            _fail(future, ArmError("the live view closed before the call was answered"))
+            raise
+        else:
+            if not future.done():
+                future.set_result(json.dumps(answer).encode())
+
+    async def _safe_move(self, request: dict[str, Any]) -> dict[str, Any]:
+        arm = self.arm
+        target = request["target"] if "target" in request else {k: v for k, v in request.items() if k in self.joints}
+        if "target" in request and not isinstance(target, list):
+            raise ValueError(f"safe_move: target must be a list of {len(self.joints)} angles, got {target!r}")
+        options = {k: request[k] for k in ("speed", "clamp") if k in request}
+        handle = await arm.start_move(target, **options)
+        self.handles[handle.id] = handle
+        if len(self.handles) > 100:
+            self.handles.pop(next(iter(self.handles)))
+        if not request.get("wait", True):
+            return {"goal_id": handle.id, "status": handle.status.name, "target": list(handle.target),
+                    "clamped": list(handle.clamped), "planned_duration": handle.planned_duration}
+        try:
+            result = await handle.wait()
+        except BaseException:
+            handle.cancel()  # as safe_move: the call's end cancels the goal
+            raise
+        return result_json(result)
+
+    def _cancel(self, request: dict[str, Any]) -> dict[str, Any]:
+        goal_id = request.get("goal_id")
+        active = self.arm.active_goal
+        handle = active if goal_id is None or (active is not None and active.id == goal_id) else self.handles.get(goal_id)
+        if handle is None:
+            if goal_id is None:
+                return {"canceled": False, "goal_id": None, "status": None, "message": "no goal is active"}
+            raise ValueError(f"cancel: no goal #{goal_id} (the active goal is "
+                             f"{'none' if active is None else '#' + str(active.id)})")
+        canceled = handle.cancel()
+        return {"canceled": canceled, "goal_id": handle.id, "status": handle.status.name,
+                "message": "cancel requested" if canceled else f"goal #{handle.id} is {handle.status.name}"}
+
+
+def _fail(future: concurrent.futures.Future[bytes], exc: BaseException) -> None:
+    if not future.done():
+        future.set_exception(exc)
+
+
+def _services(calls: _Calls) -> list[Any]:
+    from foxglove.websocket import Service, ServiceSchema
+
+    angle = {"type": "number", "description": "target angle [rad or m]"}
+    move_request = _json_schema("arm_async.SafeMoveRequest", {
+        **{name: angle for name in calls.joints},
+        "target": {"type": "array", "items": {"type": "number"}, "description": "every joint's target, in order"},
+        "speed": {"type": "number", "description": "fraction (0, 1] of the kinematic limits", "default": 1.0},
+        "clamp": {"type": "boolean", "description": "clamp an out-of-zone target (false: reject it)", "default": True},
+        "wait": {"type": "boolean", "description": "answer when the goal ends (false: once accepted)", "default": True},
+    }, "the lesson's GoToPosition: joint names (the others keep their target) or target")
+    move_response = _json_schema("arm_async.MoveResult", {
+        "goal_id": {"type": "integer"}, "status": {"type": "string"}, "time_elapsed": {"type": "number"},
+        "position": {"type": "array", "items": {"type": "number"}}, "message": {"type": "string"},
+    }, "how the goal ended (arm_async.MoveResult)")
+    cancel_request = _json_schema("arm_async.CancelRequest", {"goal_id": {"type": "integer"}},
+                                  "cancel the active goal, or goal goal_id")
+    cancel_response = _json_schema("arm_async.CancelResponse", {
+        "canceled": {"type": "boolean"}, "goal_id": {"type": ["integer", "null"]}, "status": {"type": ["string", "null"]},
+    }, "whether this call requested the cancel")
+    return [
+        Service(SERVICES["safe_move"], schema=ServiceSchema(name="arm_async.SafeMove", request=move_request,
+                                                             response=move_response), handler=calls.safe_move),
+        Service(SERVICES["cancel"], schema=ServiceSchema(name="arm_async.Cancel", request=cancel_request,
+                                                          response=cancel_response), handler=calls.cancel),
+    ]
+
+
+@asynccontextmanager
+async def foxglove(
+    arm: Arm,
+    *,
+    host: str = DEFAULT_HOST,
+    port: int = DEFAULT_PORT,
+    image: str | None = None,
+    record: str | os.PathLike[str] | None = None,
+    compression: str = "zstd",
+    jpeg_quality: int = JPEG_QUALITY,
+    name: str = "arm_async",
+) -> AsyncIterator[LiveView]:
+    """Serve ``arm`` to the Foxglove app over WebSocket for the block (see the module docstring).
+
+    Args:
+        arm: An open arm (realtime mode is what you want to watch).
+        host: Address to listen on; loopback by default. Any other address lets everyone who can
+            reach it move the arm and set its parameters (a warning says so).
+        port: TCP port; 0 picks a free one (``LiveView.port``).
+        image: Camera channel format: "raw" (lossless RGB8, ~28 MB/s at 640x480 and 30 Hz) or
+            "jpeg" (~10 kB a frame, encoded on one thread of the view's own); by default raw on a
+            loopback host, jpeg otherwise (the network is then the cost).
+        record: Also record the same channels to this MCAP file (one encoding for both).
+        compression: The recording's chunk compression ("zstd", "lz4", "none").
+        jpeg_quality: JPEG quality (1-95) with ``image="jpeg"``.
+        name: Server name shown by the app.
+
+    Raises:
+        OSError: the port is in use (the message says how to pick another).
+    """
+    fg = need("foxglove", "the Foxglove live view")
+    from foxglove.websocket import Capability
+
+    if not isinstance(port, int) or isinstance(port, bool) or not 0 <= port <= 65535:
+        raise ValueError(f"port must be an int in [0, 65535] (0: any free port), got {port!r}")
+    if image is None:
+        image = "raw" if is_loopback(host) else "jpeg"
+    if not is_loopback(host):
+        log.warning("the live view listens on %s:%d: whoever reaches it can move the arm and set its parameters",
+                    host, port)
+    logging.getLogger("foxglove").setLevel(max(logging.getLogger("foxglove").level, logging.WARNING))
+    context = fg.Context()
+    portal = _Portal()
+    send, receive = anyio.create_memory_object_stream[tuple[str, dict[str, Any], Any]](MAX_PENDING)
+    calls = _Calls(arm, portal, send)
+    try:
+        server = fg.start_server(
+            name=name, host=host, port=port, context=context, server_listener=calls, services=_services(calls),
+            capabilities=[Capability.Services, Capability.Parameters, Capability.Time],
+            supported_encodings=["json"], message_backlog_size=BACKLOG,
+        )
+    except RuntimeError as exc:
+        if "in use" in str(exc) or "os error 98" in str(exc):
+            raise OSError(f"cannot serve the live view on {host}:{port}: the port is in use (another live view?); "
+                          "pick another with port=... (CLI: --foxglove-port), or port=0 for any free one") from None
+        raise OSError(f"cannot serve the live view on {host}:{port}: {exc}") from None
+    calls.server = server
+    try:
+        async with recording(arm, context, record, image=image, compression=compression, overwrite=True,
+                             jpeg_quality=jpeg_quality) as rec:
+            b = rec.bridge
+            calls.publish_scene = b.publish_scene
+
+            def on_state(stamp: float) -> None:
+                server.broadcast_time(ns(stamp))
+                calls.sync_parameters()
+
+            b.on_state = on_state
+            async with anyio.create_task_group() as tg:
+
+                async def serve_calls() -> None:
+                    async with receive:
+                        async for kind, request, future in receive:
+                            tg.start_soon(calls.serve, kind, request, future)
+
+                tg.start_soon(serve_calls)
+                try:
+                    yield LiveView(host, server.port, b, server)
+                finally:
+                    tg.cancel_scope.cancel()
+    finally:
+        portal.open = False
+        send.close()
+        for future in list(calls.pending):
+            _fail(future, ArmError("the live view has closed"))
+        server.stop()

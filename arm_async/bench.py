@@ -39,7 +39,7 @@ __all__ = ("FIGURES", "main", "run", "run_cli")
 #: Keys of the JSON report, one per figure.
 FIGURES = (
     "overhead", "realtime", "time_optimality", "cancel_latency", "per_goal", "lesson_vs_ours", "render",
-    "planning",
+    "planning", "viz",
 )
 
 WORKLOAD = [(1.57, 1.57), (0.2, 0.4), (3.0, 1.0), (0.5, 2.5), (2.0, 0.1), (0.0, 0.0)]
@@ -500,23 +500,38 @@ def planning_cost(n: int) -> dict[str, Any]:
 def run(quick: bool = False, camera: bool = True, progress: Callable[[str], None] = lambda s: None) -> dict[str, Any]:
     """Measure every figure; returns the report (as written by ``--json``)."""
     report: dict[str, Any] = {"machine": machine(), "quick": quick, "command": "arm-async bench" + (" --quick" if quick else "")}
-    progress("1/8 overhead against the bare loop")
+    progress("1/9 overhead against the bare loop")
     report["overhead"] = overhead(reps=1 if quick else 5, rounds=1 if quick else 4, camera=camera)
-    progress("2/8 realtime pacing")
+    progress("2/9 realtime pacing")
     report["realtime"] = anyio.run(_realtime, 2.0 if quick else 20.0, camera)
-    progress("3/8 time-optimality")
+    progress("3/9 time-optimality")
     report["time_optimality"] = anyio.run(_optimality, 5 if quick else 40, 7)
-    progress("4/8 cancel latency")
+    progress("4/9 cancel latency")
     report["cancel_latency"] = anyio.run(_cancel, 2 if quick else 10)
-    progress("5/8 per-goal cost and memory")
+    progress("5/9 per-goal cost and memory")
     report["per_goal"] = anyio.run(_per_goal, 100 if quick else 1000, 200 if quick else 10_000)
-    progress("6/8 the lesson's way vs ours")
+    progress("6/9 the lesson's way vs ours")
     report["lesson_vs_ours"] = lesson_vs_ours()
-    progress("7/8 renderer cost")
+    progress("7/9 renderer cost")
     report["render"] = render_cost(5 if quick else 50) if camera else {"how": "skipped (--no-camera)"}
-    progress("8/8 planning cost")
+    progress("8/9 planning cost")
     report["planning"] = planning_cost(2000 if quick else 20_000)
+    progress("9/9 live view and recording (the viz extra)")
+    report["viz"] = viz_cost(quick, camera)
     return report
+
+
+def viz_cost(quick: bool, camera: bool) -> dict[str, Any]:
+    """Figure 9 (``arm_async.viz.bench``), or a note saying why it was skipped."""
+    try:
+        from .viz._deps import need
+
+        for module in ("foxglove", "websockets", "PIL", "imageio_ffmpeg"):
+            need(module, "figure 9 (the live view's cost)")
+        from .viz.bench import live_view_cost
+    except ImportError as exc:
+        return {"how": f"skipped: {exc}", "skipped": True}
+    return live_view_cost(quick, camera)
 
 
 def table(report: dict[str, Any]) -> str:
@@ -572,6 +587,17 @@ def table(report: dict[str, Any]) -> str:
     add("", "µs per tick, retargeting every tick", p["retarget_tick_us"])
     add("", "µs per tick, streaming (pass-through)", p["stream_tick_us"])
     add("", "µs per full plan (from a moving state)", p["plan_us"])
+    v = report["viz"]
+    if v.get("skipped"):
+        add("9 live view", "skipped (the viz extra is missing)", "")
+    else:
+        first = True
+        for case, f in v["realtime"].items():
+            add("9 live view" if first else "", case, f"{f['lateness_p50_ms']:.3g} / {f['lateness_p99_ms']:.3g}",
+                "lateness p50 / p99 [ms]")
+            first = False
+        for case, rtf in v["fast_rtf"].items():
+            add("", f"fast {case}", rtf, "real-time factor")
     rows.append("How each figure was measured:")
     for key in FIGURES:
         rows.append(f"  {key}: {report[key]['how']}")

@@ -1,7 +1,9 @@
 """The ``arm-async`` command line: the lesson's rosrun/roslaunch/rosservice/rosparam, the async way.
 
 Commands: ``demo`` (the launch file), ``move`` (rosservice call /arm_mover/safe_move),
-``mover`` (rosrun simple_arm simple_mover), ``params`` (rosparam list/get), ``bench``.
+``mover`` (rosrun simple_arm simple_mover), ``params`` (rosparam list/get), ``plot`` (a recording's
+joints), ``bench``. ``demo``, ``move`` and ``mover`` take ``--foxglove``, ``--record`` and ``--video``
+(the viz extra; rviz, rosbag and rqt_image_view of today).
 Bad arguments give a one-line error and exit code 2.
 """
 
@@ -13,6 +15,7 @@ import os
 import sys
 import time
 from collections.abc import Sequence
+from contextlib import AbstractAsyncContextManager, nullcontext
 from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn
 
@@ -61,6 +64,27 @@ def _common(p: argparse.ArgumentParser, *, camera: bool = False) -> None:
         p.add_argument("--no-camera", action="store_true", help="run without the camera (no OpenGL needed)")
 
 
+def _viz_options(p: argparse.ArgumentParser, *, camera: bool) -> None:
+    """See it and keep it: the live view, the recording, the video (the viz extra)."""
+    g = p.add_argument_group("see it and keep it (the viz extra: pip install 'arm_async[viz]')")
+    g.add_argument("--foxglove", action="store_true",
+                   help="serve a Foxglove live view on ws://HOST:PORT (realtime unless --fast; stays up after the "
+                   "work until Ctrl-C, see --hold)")
+    g.add_argument("--foxglove-host", default="127.0.0.1", metavar="HOST",
+                   help="address of the live view (default 127.0.0.1: this machine only)")
+    g.add_argument("--foxglove-port", type=int, default=8765, metavar="PORT", help="port of the live view (default 8765)")
+    g.add_argument("--record", metavar="FILE.mcap", help="record the live view's channels to an MCAP file (zstd)")
+    g.add_argument("--video", metavar="FILE.mp4", help="write the camera to a video file"
+                   + ("" if camera else " (turns the camera on)"))
+    g.add_argument("--image", choices=("raw", "jpeg"), default=None,
+                   help="camera channel format (default raw; jpeg for a --foxglove-host other than loopback)")
+    g.add_argument("--hold", type=float, metavar="S", default=None,
+                   help="after the work, keep the arm and its views up S s of sim time (default 0; with --foxglove "
+                   "until Ctrl-C)")
+    if not camera:
+        g.add_argument("--camera", action="store_true", help="render the camera (for --foxglove and --record)")
+
+
 def _parser() -> argparse.ArgumentParser:
     from . import __version__
 
@@ -76,6 +100,7 @@ def _parser() -> argparse.ArgumentParser:
     demo.add_argument("--duration", type=float, default=20.0, metavar="S",
                       help="give up after S seconds of sim time (default 20)")
     demo.add_argument("--out", default=".", metavar="DIR", help="folder for before.png and after.png (default .)")
+    _viz_options(demo, camera=True)
 
     move = sub.add_parser("move", help="one safe_move on a fresh arm (rosservice call /arm_mover/safe_move)",
                           description="Open a fresh simulated arm and call safe_move once; prints the response.")
@@ -88,6 +113,7 @@ def _parser() -> argparse.ArgumentParser:
     move.add_argument("--speed", type=float, default=1.0, help="fraction (0, 1] of the limits (default 1)")
     move.add_argument("--no-clamp", action="store_true", help="reject an out-of-zone target instead of clamping")
     _common(move)
+    _viz_options(move, camera=False)
 
     mover = sub.add_parser("mover", help="run simple_mover and print joint states (rosrun simple_mover)",
                            description="Stream home + sin(2*pi*0.1*t)*pi/2 to every joint, printing joint states.")
@@ -95,12 +121,22 @@ def _parser() -> argparse.ArgumentParser:
     mover.add_argument("--print-rate", type=float, default=2.0, metavar="HZ",
                        help="joint states printed per sim second (default 2)")
     _common(mover)
+    _viz_options(mover, camera=False)
 
     params = sub.add_parser("params", help="list the arm_mover parameters as move and demo apply them",
                             description="Print every parameter as move and demo apply it (the shipped launch "
                             "file robot_spawn.toml, or --config FILE): value, default, unit, meaning, and "
                             "where the value came from.")
     _scene_options(params)
+
+    plot = sub.add_parser("plot", help="draw a recording's joints against their limits (the viz extra)",
+                          description="Draw each joint's position, velocity, acceleration and jerk from an MCAP "
+                          "recording (--record) against the limits in force, with goal phases shaded.")
+    plot.add_argument("mcap", metavar="FILE.mcap", help="a recording made with --record")
+    plot.add_argument("-o", "--out", metavar="FILE.png", help="the image (default: FILE.png beside the recording)")
+    plot.add_argument("--joints", nargs="+", metavar="NAME", help="only these joints (default: all)")
+    plot.add_argument("--lesson", action="store_true",
+                      help="instead, the lesson's step command beside the recorded move (the bench's figure 6)")
 
     bench = sub.add_parser("bench", help="measure the async design against the bare loop and the lesson's way",
                            description=_bench_args.DESCRIPTION)
@@ -118,6 +154,38 @@ def _config(args: argparse.Namespace) -> LaunchConfig:
         return LaunchConfig(scene=scene, source=f"defaults of {scene}").with_scene(scene)
     cfg = LaunchConfig.load(args.config) if args.config else LaunchConfig.default()
     return cfg.with_scene(scene) if scene else cfg
+
+
+def _views(args: argparse.Namespace, arm: Arm) -> AbstractAsyncContextManager[None]:
+    """The live view, recording and video the options ask for (nothing to import without them)."""
+    if not (args.foxglove or args.record or args.video):
+        return nullcontext()
+    from .viz.cli import views
+
+    return views(args, arm)
+
+
+async def _hold(args: argparse.Namespace, arm: Arm) -> None:
+    if args.hold is not None or args.foxglove:
+        from .viz.cli import hold
+
+        await hold(args, arm)
+
+
+def _realtime(args: argparse.Namespace, cfg: LaunchConfig) -> bool:
+    """``--realtime``/``--fast``, else the config's; a live view is watched, so realtime by default."""
+    if args.realtime is not None:
+        return bool(args.realtime)
+    return True if getattr(args, "foxglove", False) else cfg.realtime
+
+
+def _camera(args: argparse.Namespace, cfg: LaunchConfig) -> object:
+    """The camera of ``move`` and ``mover``: off, unless --camera or --video asks for it."""
+    if not (args.camera or args.video):
+        return False
+    from .camera import CameraConfig
+
+    return cfg.camera or CameraConfig()
 
 
 def _positive(name: str, value: float, what: str = "number of seconds") -> float:
@@ -186,14 +254,15 @@ async def _move(args: argparse.Namespace, cfg: LaunchConfig) -> int:
             raise UsageError(f"--param {name}: {value!r} is not a number") from None
         params[name.strip()] = number
     start = tuple(args.start) if args.start else cfg.start
-    realtime = cfg.realtime if args.realtime is None else args.realtime
-    async with open_arm(cfg.scene, joints=cfg.joints, realtime=realtime, camera=False, params=params,
-                        start=start) as arm:
+    realtime = _realtime(args, cfg)
+    async with open_arm(cfg.scene, joints=cfg.joints, realtime=realtime, camera=_camera(args, cfg), params=params,
+                        start=start) as arm, _views(args, arm):
         try:
             result = await arm.safe_move(*args.target, clamp=not args.no_clamp, speed=args.speed)
         except MoveError as exc:
             result = exc.result
-    _print_result(result, arm.joint_names)
+        _print_result(result, arm.joint_names)
+        await _hold(args, arm)
     return 0 if result.succeeded else 1
 
 
@@ -205,21 +274,23 @@ async def _mover(args: argparse.Namespace, cfg: LaunchConfig) -> int:
 
     duration = _positive("--duration", args.duration)
     every = 1.0 / _positive("--print-rate", args.print_rate, "rate in Hz (joint states per sim second)")
-    realtime = cfg.realtime if args.realtime is None else args.realtime
+    realtime = _realtime(args, cfg)
     async with (
-        open_arm(cfg.scene, joints=cfg.joints, realtime=realtime, camera=False, params=cfg.params,
+        open_arm(cfg.scene, joints=cfg.joints, realtime=realtime, camera=_camera(args, cfg), params=cfg.params,
                  start=cfg.start) as arm,
-        anyio.create_task_group() as tg,
+        _views(args, arm),
     ):
-        tg.start_soon(simple_mover, arm)
-        t = 0.0
-        while t <= duration + 1e-9:
-            await arm.wait_until(t)
-            s = arm.joint_state
-            joints = "  ".join(f"{n}={q:+.4f}" for n, q in zip(s.name, s.position))
-            print(f"t={s.stamp:7.2f} s  {joints}  effort={_listed(s.effort, '+.2f')}", flush=True)
-            t += every
-        tg.cancel_scope.cancel()
+        async with anyio.create_task_group() as tg:
+            tg.start_soon(simple_mover, arm)
+            t = 0.0
+            while t <= duration + 1e-9:
+                await arm.wait_until(t)
+                s = arm.joint_state
+                joints = "  ".join(f"{n}={q:+.4f}" for n, q in zip(s.name, s.position))
+                print(f"t={s.stamp:7.2f} s  {joints}  effort={_listed(s.effort, '+.2f')}", flush=True)
+                t += every
+            tg.cancel_scope.cancel()
+        await _hold(args, arm)
     return 0
 
 
@@ -233,7 +304,7 @@ async def _demo(args: argparse.Namespace, cfg: LaunchConfig) -> int:
     duration = _positive("--duration", args.duration)
     out = _out_dir(args.out)
     camera = None if args.no_camera else cfg.camera
-    realtime = cfg.realtime if args.realtime is None else args.realtime
+    realtime = _realtime(args, cfg)
     zone = ", ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={_listed(v)}" for k, v in cfg.params.items())
     print(f"arm_async demo: the simple_arm lesson's launch ({cfg.source})")
     cam = "off" if camera is None else f"{camera.width}x{camera.height} @ {camera.rate:g} Hz"
@@ -241,7 +312,7 @@ async def _demo(args: argparse.Namespace, cfg: LaunchConfig) -> int:
           f"arm_mover: {zone or 'defaults'}")
     wall = time.perf_counter()
     async with open_arm(cfg.scene, joints=cfg.joints, realtime=realtime, camera=camera or False,
-                        params=cfg.params, start=cfg.start) as arm:
+                        params=cfg.params, start=cfg.start) as arm, _views(args, arm):
         start = ", ".join(f"{n}={q:g}" for n, q in zip(arm.joint_names, arm.joint_state.position))
         print(f"  t={arm.time:.3f} s  start at {start}")
         results: list[MoveResult] = []
@@ -291,6 +362,7 @@ async def _demo(args: argparse.Namespace, cfg: LaunchConfig) -> int:
             what = "still a uniform image" if still else "the numbered boards, no longer the sky"
             print(f"  t={after.stamp:.3f} s  the camera sees {what} -> {path}")
         sim = arm.time
+        await _hold(args, arm)
     elapsed = time.perf_counter() - wall
     print(f"done: {sim:.2f} s of sim time in {elapsed:.2f} s of wall time ({sim / elapsed:.1f}x real time)")
     if not result.succeeded:
@@ -361,6 +433,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "params":
             return _params(args)
+        if args.command == "plot":
+            from .viz.cli import plot_command
+
+            return plot_command(args)
         if args.command == "bench":
             from .bench import run_cli
 
@@ -371,7 +447,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         import anyio
 
         return anyio.run(runner, args, cfg)
-    except (UsageError, ArmError, ValueError) as exc:
+    except (UsageError, ArmError, ValueError, OSError) as exc:
+        print(f"arm-async {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except ImportError as exc:
+        from .viz._deps import MissingExtra
+
+        if not isinstance(exc, MissingExtra):
+            raise
         print(f"arm-async {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

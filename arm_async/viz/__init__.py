@@ -21,8 +21,8 @@ if TYPE_CHECKING:
     from .channels import TOPICS
     from .live import LiveView, foxglove
     from .plot import plot_lesson_vs_recording, plot_recording, read_recording
-    from .record import Recording, record
-    from .video import Video, video
+    from .recorder import Recording, record
+    from .video_writer import Video, video
 
 __all__ = (
     "TOPICS",
@@ -43,8 +43,8 @@ _MODULES = {
     "TOPICS": ".channels",
     "LiveView": ".live", "foxglove": ".live",
     "plot_lesson_vs_recording": ".plot", "plot_recording": ".plot", "read_recording": ".plot",
-    "Recording": ".record", "record": ".record",
-    "Video": ".video", "video": ".video",
+    "Recording": ".recorder", "record": ".recorder",
+    "Video": ".video_writer", "video": ".video_writer",
 }
 
 

@@ -27,9 +27,8 @@ topic                                     schema                      what
 Where the work happens: the stepping task only runs the bridge's observer, which appends the
 public events and, every 20th tick, the reference to bounded queues. Everything else runs in the
 bridge's own tasks on the event loop (building and logging messages, forward kinematics on its
-own ``MjData``), except JPEG encoding, which runs on one encoder thread owned by the bridge
-(Pillow releases the GIL while it encodes). The camera renders for the bridge only while an image
-channel has a sink.
+own ``MjData``), JPEG encoding included: no thread of the bridge's runs Python beside the physics.
+The camera renders for the bridge only while an image channel has a sink.
 """
 
 from __future__ import annotations
@@ -37,8 +36,6 @@ from __future__ import annotations
 import io
 import logging
 import math
-import queue
-import threading
 from collections import deque
 from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
@@ -70,8 +67,6 @@ log = logging.getLogger("arm_async.viz")
 IMAGE_FORMATS = ("raw", "jpeg")
 #: JPEG quality of the compressed image channel (1-95).
 JPEG_QUALITY = 85
-#: Frames waiting for the JPEG encoder thread at most; more are dropped (and counted).
-ENCODER_QUEUE = 8
 #: How often the joints that are not the arm's (free objects) are read from the arm [Hz of sim].
 OTHERS_RATE = 5.0
 
@@ -138,11 +133,9 @@ class BridgeStats:
 
     Attributes:
         messages: Messages logged per topic.
-        frames_dropped: Camera frames the JPEG encoder could not keep up with.
     """
 
     messages: dict[str, int] = field(default_factory=dict)
-    frames_dropped: int = 0
 
     def count(self, topic: str) -> None:
         self.messages[topic] = self.messages.get(topic, 0) + 1
@@ -179,48 +172,21 @@ class _Tap:
         self._last = reference
 
 
-class _JpegEncoder:
-    """One thread that JPEG-encodes camera frames and logs them (Pillow releases the GIL while it
-    encodes). Owned by the bridge: started and joined by it; it waits on its queue otherwise."""
+class _Jpeg:
+    """JPEG encoding of camera frames with Pillow, in the caller's thread (the bridge's task).
 
-    def __init__(self, log_frame: Callable[[Frame, bytes], None], quality: int, stats: BridgeStats) -> None:
+    Not on a thread of its own: measured (``arm-async bench``, figure 9), an encoder thread beside
+    the physics made the stepping task 10 times later (GIL hand-offs on every ``mj_step``).
+    """
+
+    def __init__(self, quality: int) -> None:
         self._image = need("PIL.Image", "the compressed image channel")
-        self._log_frame = log_frame
         self._quality = quality
-        self._stats = stats
-        self._queue: queue.Queue[Frame | None] = queue.Queue(maxsize=ENCODER_QUEUE)
-        self._thread = threading.Thread(target=self._run, name="arm_async.viz jpeg", daemon=True)
-        self._thread.start()
-
-    def submit(self, frame: Frame, wait: bool = False) -> None:
-        """Queue ``frame``; when the queue is full, drop it (count it), or with ``wait`` block."""
-        if wait:
-            self._queue.put(frame)
-            return
-        try:
-            self._queue.put_nowait(frame)
-        except queue.Full:
-            self._stats.frames_dropped += 1
 
     def encode(self, frame: Frame) -> bytes:
         buf = io.BytesIO()
         self._image.fromarray(frame.image).save(buf, "JPEG", quality=self._quality)
         return buf.getvalue()
-
-    def _run(self) -> None:
-        while True:
-            frame = self._queue.get()
-            if frame is None:
-                return
-            try:
-                self._log_frame(frame, self.encode(frame))
-            except Exception:  # a bad frame must not kill the view; it is logged
-                log.exception("arm_async.viz: could not encode a camera frame")
-
-    def close(self) -> None:
-        """Encode what is queued, then stop the thread (blocks until it has)."""
-        self._queue.put(None)
-        self._thread.join()
 
 
 def _limits_json(limits: JointLimits) -> dict[str, list[float]]:
@@ -280,7 +246,7 @@ class Bridge:
         self._frames: Subscription[Frame] | None = None
         self._tap = _Tap(arm, round(0.02 / arm.dt))
         self._detach: Callable[[], None] | None = None
-        self._encoder: _JpegEncoder | None = None
+        self._jpeg = _Jpeg(jpeg_quality) if image == "jpeg" else None
         self._tg: anyio.abc.TaskGroup | None = None
         self._limits: JointLimits | None = None
         self._zone: tuple[tuple[float, ...], tuple[float, ...]] | None = None
@@ -300,8 +266,6 @@ class Bridge:
         self._detach = arm.add_observer(self._tap)
         self.publish_scene()
         self._log_parameters(arm.time)
-        if self.image == "jpeg" and self.camera is not None:
-            self._encoder = _JpegEncoder(self._log_jpeg, self.jpeg_quality, self.stats)
         self._watch_images()
         tg.start_soon(self._run_states)
         if self.kinematics.others.size:
@@ -320,13 +284,10 @@ class Bridge:
         frames, self._frames = self._frames, None
         if frames is not None:
             while (frame := frames.receive_nowait()) is not None:
-                self._on_frame(frame, wait=True)
+                self._on_frame(frame)
             frames.close()
         self._drain_tap()
         self._drain_feedback()
-        if self._encoder is not None:
-            self._encoder.close()
-            self._encoder = None
 
     # -- the tasks --------------------------------------------------------------------------
 
@@ -367,8 +328,10 @@ class Bridge:
     # -- messages ------------------------------------------------------------------------------
 
     def _log(self, key: str, message: Any, log_time: int) -> None:
-        self.channels[key].log(message, log_time=log_time)
-        self.stats.count(self.topics[key])
+        channel = self.channels[key]
+        if channel.has_sinks():  # JSON channels encode before they look: skip that work too
+            channel.log(message, log_time=log_time)
+            self.stats.count(self.topics[key])
 
     def _stamp(self, log_time: int) -> Any:
         sec, nsec = divmod(log_time, 1_000_000_000)
@@ -497,26 +460,19 @@ class Bridge:
             P=[f, 0.0, w / 2, 0.0, 0.0, f, h / 2, 0.0, 0.0, 0.0, 1.0, 0.0],
         )
 
-    def _on_frame(self, frame: Frame, wait: bool = False) -> None:
-        if self._encoder is not None:
-            self._encoder.submit(frame, wait)
-            return
+    def _on_frame(self, frame: Frame) -> None:
         t = ns(frame.stamp)
         stamp = self._stamp(t)
         assert self.camera is not None
-        image = self._m.RawImage(timestamp=stamp, frame_id=f"{self.camera.name}_optical", width=frame.width,
-                                 height=frame.height, encoding="rgb8", step=3 * frame.width,
-                                 data=np.ascontiguousarray(frame.image).tobytes())
+        frame_id = f"{self.camera.name}_optical"
+        if self._jpeg is not None:
+            image = self._m.CompressedImage(timestamp=stamp, frame_id=frame_id, data=self._jpeg.encode(frame),
+                                            format="jpeg")
+        else:
+            image = self._m.RawImage(timestamp=stamp, frame_id=frame_id, width=frame.width, height=frame.height,
+                                     encoding="rgb8", step=3 * frame.width,
+                                     data=np.ascontiguousarray(frame.image).tobytes())
         self._log("image", image, t)
-        self._log("camera_info", self._calibration(frame, stamp), t)
-
-    def _log_jpeg(self, frame: Frame, data: bytes) -> None:
-        """From the encoder thread: log one encoded frame."""
-        t = ns(frame.stamp)
-        stamp = self._stamp(t)
-        assert self.camera is not None
-        self._log("image", self._m.CompressedImage(timestamp=stamp, frame_id=f"{self.camera.name}_optical",
-                                                   data=data, format="jpeg"), t)
         self._log("camera_info", self._calibration(frame, stamp), t)
 
 

@@ -35,7 +35,7 @@ need("foxglove", "the Foxglove live view")
 from foxglove.websocket import ServerListener
 
 from .channels import JPEG_QUALITY, TOPICS, Bridge, ns
-from .record import recording
+from .recorder import recording
 
 if TYPE_CHECKING:
     from ..arm import Arm
@@ -382,7 +382,7 @@ async def foxglove(
             reach it move the arm and set its parameters (a warning says so).
         port: TCP port; 0 picks a free one (``LiveView.port``).
         image: Camera channel format: "raw" (lossless RGB8, ~28 MB/s at 640x480 and 30 Hz) or
-            "jpeg" (~10 kB a frame, encoded on one thread of the view's own); by default raw on a
+            "jpeg" (~10 kB a frame, about 1-2 ms of encoding per frame on the event loop); by default raw on a
             loopback host, jpeg otherwise (the network is then the cost).
         record: Also record the same channels to this MCAP file (one encoding for both).
         compression: The recording's chunk compression ("zstd", "lz4", "none").

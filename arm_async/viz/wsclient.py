@@ -145,17 +145,33 @@ def connect(url: str) -> Any:
     return ws_connect(url, subprotocols=[SUBPROTOCOL], max_size=None, max_queue=64)  # type: ignore[arg-type]
 
 
-async def _watch(url: str, seconds: float) -> dict[str, Any]:
-    """Subscribe to every channel for ``seconds`` of wall time; count what arrives."""
+async def _connect_retrying(url: str, within: float) -> Any:
+    deadline = time.monotonic() + within
+    while True:
+        try:
+            return await connect(url).__aenter__()
+        except OSError:
+            if time.monotonic() > deadline:
+                raise
+            await asyncio.sleep(0.05)
+
+
+async def _watch(url: str, seconds: float, wait: float) -> dict[str, Any]:
+    """Subscribe to every channel (connecting within ``wait`` s) for ``seconds`` of wall time, or
+    until the server goes away; count what arrives."""
+    from websockets.exceptions import ConnectionClosed
+
     counts: dict[str, int] = {}
     sizes: dict[str, int] = {}
-    async with connect(url) as ws:
+    print(json.dumps({"event": "ready"}), flush=True)  # imported: from here on it costs what a client costs
+    ws = await _connect_retrying(url, wait)
+    try:
         client = Client(ws)
         await client.expect(op_is("serverInfo"))
         end = time.monotonic() + 1.0
         while time.monotonic() < end and not client.channels:  # advertise comes right after serverInfo
             try:
-                m = await client.recv(end - time.monotonic())
+                await client.recv(end - time.monotonic())
             except TimeoutError:
                 break
         await client.subscribe(*client.channels)
@@ -164,21 +180,24 @@ async def _watch(url: str, seconds: float) -> dict[str, Any]:
         while (left := end - time.monotonic()) > 0:
             try:
                 m = await client.recv(left)
-            except TimeoutError:
+            except (TimeoutError, ConnectionClosed):
                 break
             if m.get("op") == "messageData":
                 topic = m["topic"]
                 counts[topic] = counts.get(topic, 0) + 1
                 sizes[topic] = sizes.get(topic, 0) + len(m["payload"])
+    finally:
+        await ws.close()
     return {"event": "done", "messages": counts, "bytes": sizes}
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m arm_async.viz.wsclient", description=__doc__.splitlines()[0])
     parser.add_argument("url")
-    parser.add_argument("--seconds", type=float, default=5.0)
+    parser.add_argument("--seconds", type=float, default=5.0, help="how long to watch [s of wall time]")
+    parser.add_argument("--wait", type=float, default=10.0, help="how long to keep trying to connect [s]")
     args = parser.parse_args(argv)
-    print(json.dumps(asyncio.run(_watch(args.url, args.seconds))), flush=True)
+    print(json.dumps(asyncio.run(_watch(args.url, args.seconds, args.wait))), flush=True)
     return 0
 
 

@@ -48,11 +48,6 @@ class Recording:
         """Messages written so far, per topic."""
         return dict(self.bridge.stats.messages)
 
-    @property
-    def frames_dropped(self) -> int:
-        """Camera frames the JPEG encoder could not keep up with (0 with raw images)."""
-        return self.bridge.stats.frames_dropped
-
 
 def metadata(arm: Arm, image: str) -> dict[str, str]:
     """The ``arm_async`` metadata record for ``arm`` (every value a string, as MCAP wants)."""

@@ -21,6 +21,7 @@ import ipaddress
 import json
 import logging
 import os
+import time
 from collections.abc import AsyncIterator, Callable, Mapping
 from contextlib import asynccontextmanager
 from dataclasses import dataclass
@@ -49,6 +50,8 @@ DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 8765
 #: Outgoing messages buffered per client at most (the oldest data message is dropped beyond).
 BACKLOG = 32
+#: Time broadcasts per second of wall time at most.
+TIME_RATE = 60.0
 #: Service calls waiting for the event loop at most.
 MAX_PENDING = 64
 SERVICES = {"safe_move": "/arm_mover/safe_move", "cancel": "/arm_mover/cancel"}
@@ -280,6 +283,13 @@ class _Calls(ServerListener):
         if changed and self.server is not None:
             self.server.publish_parameter_values([_parameter(k, self.values[k]) for k in changed])
 
+    def note(self, handle: GoalHandle | None) -> None:
+        """Remember a goal (the app's, or one the arm runs for code), so cancel can name it."""
+        if handle is not None and handle.id not in self.handles:
+            self.handles[handle.id] = handle
+            if len(self.handles) > 100:
+                self.handles.pop(next(iter(self.handles)))
+
     async def serve(self, kind: str, request: dict[str, Any], future: concurrent.futures.Future[bytes]) -> None:
         try:
             if kind == "safe_move":
@@ -302,9 +312,7 @@ class _Calls(ServerListener):
             raise ValueError(f"safe_move: target must be a list of {len(self.joints)} angles, got {target!r}")
         options = {k: request[k] for k in ("speed", "clamp") if k in request}
         handle = await arm.start_move(target, **options)
-        self.handles[handle.id] = handle
-        if len(self.handles) > 100:
-            self.handles.pop(next(iter(self.handles)))
+        self.note(handle)
         if not request.get("wait", True):
             return {"goal_id": handle.id, "status": handle.status.name, "target": list(handle.target),
                     "clamped": list(handle.clamped), "planned_duration": handle.planned_duration}
@@ -425,9 +433,17 @@ async def foxglove(
             b = rec.bridge
             calls.publish_scene = b.publish_scene
 
+            clock = {"sent": -1.0}
+
             def on_state(stamp: float) -> None:
-                server.broadcast_time(ns(stamp))
+                # The app's clock, at most TIME_RATE a second of wall time: a fast-mode arm makes
+                # thousands of joint states a second, and a client's control queue is BACKLOG long.
+                now = time.monotonic()
+                if now - clock["sent"] >= 1.0 / TIME_RATE:
+                    clock["sent"] = now
+                    server.broadcast_time(ns(stamp))
                 calls.sync_parameters()
+                calls.note(arm.active_goal)
 
             b.on_state = on_state
             async with anyio.create_task_group() as tg:

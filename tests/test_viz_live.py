@@ -1,0 +1,230 @@
+"""The live view, driven as the Foxglove app drives it: a WebSocket client of the Foxglove protocol."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import struct
+import threading
+
+import numpy as np
+import pytest
+
+pytest.importorskip("foxglove", reason="the viz extra (foxglove-sdk) is not installed")
+pytest.importorskip("websockets", reason="the viz extra (websockets) is not installed")
+pytest.importorskip("mcap_protobuf", reason="the viz extra (mcap-protobuf-support) is not installed")
+
+import anyio
+
+from arm_async import open_arm
+from arm_async.viz import foxglove
+from arm_async.viz.wsclient import Client, connect, op_is
+
+PARAMS = {"max_joint_1_angle": 1.57, "max_joint_2_angle": 1.57}
+
+
+@pytest.fixture
+def anyio_backend() -> str:
+    return "asyncio"  # the websockets client runs on asyncio; the trio test below runs it on a thread
+
+
+def payload(m: dict) -> dict:
+    """A service response's JSON payload, or the failure's message."""
+    if m["op"] == "serviceCallFailure":
+        return {"failure": m["message"]}
+    return json.loads(m["payload"])
+
+
+async def open_client(ws) -> Client:
+    client = Client(ws)
+    info = await client.expect(op_is("serverInfo"))
+    assert {"services", "parameters", "time"} <= set(info["capabilities"])
+    await client.expect(op_is("advertiseServices"))
+    return client
+
+
+@pytest.mark.anyio
+async def test_subscribe_call_safe_move_and_set_a_parameter() -> None:
+    async with open_arm(camera=True, params=PARAMS) as arm, foxglove(arm, port=0) as live:
+        assert live.url.startswith("ws://127.0.0.1:") and live.port > 0
+        async with connect(live.url) as ws:
+            client = await open_client(ws)
+            await client.subscribe("/joint_states", "/rgb_camera/image_raw", "/scene", "/tf",
+                                   "/arm_mover/safe_move/status", "/arm_mover/safe_move/feedback")
+            state_msg = await client.expect(lambda m: m.get("topic") == "/joint_states", 10)
+            state = client.decoder("/joint_states")(state_msg["payload"])
+            assert [j.name for j in state.joints] == ["joint_1", "joint_2"]
+            assert state_msg["logTime"] == round((state.timestamp.seconds + state.timestamp.nanos * 1e-9) * 1e9)
+            image_msg = await client.expect(lambda m: m.get("topic") == "/rgb_camera/image_raw", 10)
+            image = client.decoder("/rgb_camera/image_raw")(image_msg["payload"])
+            pixels = np.frombuffer(image.data, np.uint8).reshape(image.height, image.width, 3)
+            assert pixels.shape == (480, 640, 3) and (pixels == pixels.flat[0]).all()  # the grey sky
+            scene = client.decoder("/scene")((await client.expect(lambda m: m.get("topic") == "/scene", 10))["payload"])
+            assert {e.frame_id for e in scene.entities} >= {"base_link", "link_1", "link_2"}
+            tf = client.decoder("/tf")((await client.expect(lambda m: m.get("topic") == "/tf", 10))["payload"])
+            assert {t.child_frame_id for t in tf.transforms} >= {"link_1", "link_2", "rgb_camera_optical"}
+            time_msg = await client.expect(op_is("time"), 10)
+            assert time_msg["timestamp"] > 0  # the app's clock is sim time
+
+            # safe_move as the lesson calls it: joint names; the answer comes when the goal ends
+            reply = payload(await client.call("/arm_mover/safe_move", {"joint_1": 1.0, "joint_2": 2.0}, 1))
+            assert reply["status"] == "SUCCEEDED" and reply["target"] == [1.0, 1.57]  # clamped as the lesson
+            assert reply["clamped"] == [False, True]
+            assert arm.joint_state.position == pytest.approx((1.0, 1.57), abs=0.01)  # it ran
+            status = [client.decoder("/arm_mover/safe_move/status")(m["payload"]) for m in client.backlog
+                      if m.get("topic") == "/arm_mover/safe_move/status"]
+            status += [client.decoder("/arm_mover/safe_move/status")(
+                (await client.expect(lambda m: m.get("topic") == "/arm_mover/safe_move/status", 10))["payload"])]
+            assert {s["status"] for s in status} & {"EXECUTING", "SUCCEEDED"}
+            fb = await client.expect(lambda m: m.get("topic") == "/arm_mover/safe_move/feedback", 10)
+            assert json.loads(fb["payload"])["goal_id"] == reply["goal_id"]
+
+            # a parameter, set with the same validation: the reply and the arm agree
+            await client.send({"op": "setParameters", "id": "s1",
+                               "parameters": [{"name": "max_velocity", "value": 0.5, "type": "float64"}]})
+            values = await client.expect(op_is("parameterValues", id="s1"))
+            assert values["parameters"] == [{"name": "max_velocity", "type": "float64", "value": 0.5}]
+            await wait_until(lambda: arm.params["max_velocity"] == 0.5)
+            await client.send({"op": "getParameters", "id": "g1", "parameterNames": []})
+            listed = {p["name"]: p["value"] for p in (await client.expect(op_is("parameterValues", id="g1")))["parameters"]}
+            assert listed == {k: list(v) if isinstance(v, tuple) else v for k, v in arm.params.items()}
+            # the slower limit applies to the next goal sent from the app
+            reply = payload(await client.call("/arm_mover/safe_move", {"target": [0.0, 1.57]}, 2))
+            assert reply["status"] == "SUCCEEDED" and reply["planned_duration"] > 2.0  # 1 rad at 0.5 rad/s
+
+
+async def wait_until(condition, seconds: float = 5.0) -> None:
+    with anyio.fail_after(seconds):
+        while not condition():
+            await anyio.sleep(0.01)
+
+
+@pytest.mark.anyio
+async def test_cancel_from_the_app_stops_a_goal_sent_by_code() -> None:
+    async with open_arm(camera=False, realtime=True, params=PARAMS) as arm, foxglove(arm, port=0) as live:
+        async with connect(live.url) as ws:
+            client = await open_client(ws)
+            handle = await arm.start_move(1.57, 1.57)  # not the app's goal
+            await arm.sleep(0.3)
+            reply = payload(await client.call("/arm_mover/cancel", {}, 1))
+            assert reply == {"canceled": True, "goal_id": handle.id, "status": "CANCELING", "message": "cancel requested"}
+            result = await handle.wait()
+            assert result.status.name == "CANCELED" and result.position[0] < 1.0
+            again = payload(await client.call("/arm_mover/cancel", {"goal_id": handle.id}, 2))
+            assert again["canceled"] is False  # harmless after the end, as GoalHandle.cancel
+            # a goal sent with wait false answers at acceptance, and can be canceled by id
+            sent = payload(await client.call("/arm_mover/safe_move", {"target": [0.0, 0.0], "wait": False}, 3))
+            assert sent["status"] == "EXECUTING"
+            reply = payload(await client.call("/arm_mover/cancel", {"goal_id": sent["goal_id"]}, 4))
+            assert reply["canceled"] is True
+
+
+MALFORMED_FRAMES = [
+    "{not json",
+    json.dumps({"x": 1}),
+    json.dumps({"op": "frobnicate"}),
+    json.dumps({"op": "subscribe", "subscriptions": "x"}),
+    json.dumps({"op": "subscribe", "subscriptions": [{"id": 99, "channelId": 123456}]}),
+    b"\x7f\x00\x01",
+    b"\x02\x01\x00",  # a truncated service call
+    b"",
+    json.dumps({"op": "setParameters", "id": "null", "parameters": [{"name": "max_jerk", "value": None}]}),
+]
+BAD_MOVES = [
+    b"not json",
+    b"[1.0, 2.0]",
+    json.dumps({"joint_1": "far"}).encode(),
+    b'{"joint_1": NaN}',
+    json.dumps({"joint_1": 1e300}).encode(),
+    json.dumps({"joint_1": True}).encode(),
+    json.dumps({"joint_3": 1.0}).encode(),
+    json.dumps({"target": [1.0]}).encode(),
+    json.dumps({"target": "1.0, 1.0"}).encode(),
+    json.dumps({"target": [1.0, 1.0], "joint_1": 1.0}).encode(),
+    json.dumps({"target": [1.0, 1.0], "speed": -1}).encode(),
+    json.dumps({"target": [1.0, 1.0], "clamp": "yes"}).encode(),
+    json.dumps({"target": [1.0, 1.0], "wait": 0}).encode(),
+    json.dumps({}).encode(),
+]
+BAD_PARAMETERS = [
+    [{"name": "max_velocity", "value": 5.0}],  # out of range
+    [{"name": "max_velocity", "value": "fast"}],
+    [{"name": "max_velocity", "value": [0.5, 0.5, 0.5]}],  # three joints on a two-joint arm
+    [{"name": "warp_speed", "value": 1.0}],
+    [{"name": "min_joint_1_angle", "value": 1.6}],  # above max_joint_1_angle
+    [{"name": "max_jerk", "value": 5.0}, {"name": "max_velocity", "value": 7.0}],  # all or nothing
+]
+
+
+@pytest.mark.anyio
+async def test_malformed_messages_are_refused_and_change_nothing() -> None:
+    async with open_arm(camera=False, params=PARAMS) as arm, foxglove(arm, port=0) as live:
+        await arm.sleep(0.1)
+        before_params = dict(arm.params)
+        before = arm.joint_state.position
+        async with connect(live.url) as ws:
+            client = await open_client(ws)
+            await client.subscribe("/arm_mover/safe_move/status")
+            for frame in MALFORMED_FRAMES:
+                await client.send(frame)
+            sid = client.services["/arm_mover/safe_move"]["id"]
+            await ws.send(struct.pack("<BIII", 2, sid, 77, 4) + b"json")  # no payload at all
+            for k, request in enumerate(BAD_MOVES, start=100):
+                reply = await client.call("/arm_mover/safe_move", request, k)
+                assert reply["op"] == "serviceCallFailure", (request, reply)
+                assert reply["message"], request
+            unknown = await client.call("/arm_mover/safe_move", b"{}", 200)
+            assert "say where to" in unknown["message"]  # the message says what to send
+            bad = await client.call("/arm_mover/cancel", {"goal_id": "all"}, 201)
+            assert bad["op"] == "serviceCallFailure"
+            for k, parameters in enumerate(BAD_PARAMETERS):
+                await client.send({"op": "setParameters", "id": f"bad{k}", "parameters": parameters})
+                values = await client.expect(op_is("parameterValues", id=f"bad{k}"))
+                for p in values["parameters"]:  # the reply says the old value
+                    assert p["value"] == (list(before_params[p["name"]]) if isinstance(before_params[p["name"]], tuple)
+                                          else before_params[p["name"]])
+                warning = await client.expect(lambda m: m.get("op") == "status" and m.get("id") == "arm_async/parameters")
+                assert "nothing changed" in warning["message"]
+            # the connection still works, and the arm is as it was
+            await client.send({"op": "getParameters", "id": "alive", "parameterNames": ["max_velocity"]})
+            assert (await client.expect(op_is("parameterValues", id="alive")))["parameters"][0]["value"] == 1.0
+            await arm.sleep(0.1)
+            assert dict(arm.params) == before_params
+            assert arm.active_goal is None
+            assert arm.joint_state.position == pytest.approx(before, abs=1e-6)
+            assert not [m for m in client.backlog if m.get("topic") == "/arm_mover/safe_move/status"]  # no goal started
+            errors = [m for m in client.backlog if m.get("op") == "status" and m.get("level") == 2]
+            assert len(errors) >= 5  # the server answered the malformed frames with errors
+
+
+@pytest.mark.anyio
+@pytest.mark.parametrize("anyio_backend", ["trio"])
+async def test_the_live_view_serves_calls_on_trio(anyio_backend) -> None:
+    """On trio the view hands calls to the loop through its TrioToken; the client runs on its own
+    thread (websockets needs asyncio), waiting on its socket, not spinning."""
+    async with open_arm(camera=False, params=PARAMS) as arm, foxglove(arm, port=0) as live:
+        out: dict = {}
+
+        async def drive() -> None:
+            async with connect(live.url) as ws:
+                client = await open_client(ws)
+                out["move"] = payload(await client.call("/arm_mover/safe_move", {"joint_1": 0.5}, 1))
+                await client.send({"op": "setParameters", "id": "s",
+                                   "parameters": [{"name": "max_acceleration", "value": 1.5}]})
+                out["set"] = await client.expect(op_is("parameterValues", id="s"))
+
+        thread = threading.Thread(target=lambda: asyncio.run(drive()))
+        thread.start()
+        await anyio.to_thread.run_sync(thread.join)  # once, for the whole conversation
+        assert out["move"]["status"] == "SUCCEEDED" and arm.joint_state.position[0] == pytest.approx(0.5, abs=0.01)
+        assert out["set"]["parameters"][0]["value"] == 1.5
+        await arm.sleep(0.1)
+        assert arm.params["max_acceleration"] == 1.5
+
+
+@pytest.mark.anyio
+async def test_a_busy_port_says_how_to_pick_another() -> None:
+    async with open_arm(camera=False) as arm, foxglove(arm, port=0) as live:
+        with pytest.raises(OSError, match="in use.*port=0 for any free one"):
+            async with foxglove(arm, port=live.port):
+                pass

@@ -29,6 +29,9 @@ def test_bench_quick_writes_every_figure(tmp_path) -> None:
     assert {"step_us", "retarget_tick_us", "plan_us"} <= set(report["planning"])
     assert {"lesson", "arm_async"} <= set(report["lesson_vs_ours"])
     assert "640x480_ms" in report["render"]
+    viz = report["viz"]  # figure 9: the live view's cost, with a client in another process
+    assert viz["realtime"]["camera_off: view + client"]["client_messages"] > 0
+    assert {"lateness_p50_ms", "lateness_p99_ms"} <= set(viz["realtime"]["camera_on: record, raw"])
     assert "How each figure was measured" in out.stdout
 
 

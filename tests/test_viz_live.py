@@ -228,3 +228,19 @@ async def test_a_busy_port_says_how_to_pick_another() -> None:
         with pytest.raises(OSError, match="in use.*port=0 for any free one"):
             async with foxglove(arm, port=live.port):
                 pass
+
+
+@pytest.mark.anyio
+async def test_the_camera_renders_for_the_view_only_while_a_client_watches_it() -> None:
+    async with open_arm(camera=True, realtime=True) as arm, foxglove(arm, port=0) as live:
+        await arm.sleep(0.3)
+        assert arm.statistics().frames_rendered == 0  # nobody watches: no render in the stepping task
+        async with connect(live.url) as ws:
+            client = await open_client(ws)
+            subs = await client.subscribe("/rgb_camera/image_raw")
+            await client.expect(lambda m: m.get("topic") == "/rgb_camera/image_raw", 10)
+            await client.send({"op": "unsubscribe", "subscriptionIds": list(subs.values())})
+            await arm.sleep(0.2)  # the view notices at the next joint state
+            rendered = arm.statistics().frames_rendered
+            await arm.sleep(0.3)
+            assert rendered > 0 and arm.statistics().frames_rendered == rendered

@@ -131,7 +131,7 @@ MUTANTS = [
         "arm_async/viz/video_writer.py",
         "            writer.submit(frame, wait=True)",
         "            pass",
-        ("tests/test_viz_files.py",),
+        ("tests/test_viz_record.py", "tests/test_viz_files.py"),
     ),
     Mutant(
         "viz-imported-by-the-cli",

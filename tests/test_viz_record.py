@@ -168,3 +168,31 @@ async def test_the_recording_of_ur5e_carries_its_meshes_and_every_bodys_frame(tm
     last_state = [m for topic, _, m in messages if topic == "/joint_states"][-1]
     assert [j.position for j in last_state.joints] == pytest.approx(target, abs=0.01)
     assert not math.isnan(last_state.joints[0].effort)
+
+
+@pytest.mark.anyio
+async def test_leaving_right_after_a_publish_keeps_it(tmp_path) -> None:
+    """The block ends as soon as the test has a joint state (or a frame): the test subscribed first,
+    so it is woken first, and the recorder's (the video's) task is cancelled holding the item,
+    which goes back to its queue: still, it is in the file."""
+    import imageio_ffmpeg
+
+    from arm_async.viz import video
+
+    async with open_arm(camera=True) as arm, arm.joint_states(queue_size=1) as states, arm.frames(1) as cam:
+        await arm.start_move(1.0, 1.0)
+        for i in range(3):
+            t0 = arm.time
+            async with record(arm, tmp_path / f"{i}.mcap"):
+                while (state := await states.receive()).stamp <= t0:
+                    pass
+            _, _, messages = read(tmp_path / f"{i}.mcap", ["/joint_states"])
+            stamps = [t for _, t, _ in messages]
+            assert stamps[-1] == round(state.stamp * 1e9) and len(stamps) == periods(STATE_RATE, arm.dt, t0, state.stamp)
+            t0 = arm.time
+            async with video(arm, tmp_path / f"{i}.mp4") as vid:
+                while (frame := await cam.receive()).stamp <= t0:
+                    pass
+            reader = imageio_ffmpeg.read_frames(str(tmp_path / f"{i}.mp4"))
+            next(reader)
+            assert sum(1 for _ in reader) == vid.frames == periods(CAMERA_RATE, arm.dt, t0, frame.stamp), i

@@ -130,7 +130,7 @@ async def _fast(camera: bool, path: str | None, image: str = "raw") -> float:
 def live_view_cost(quick: bool = False, camera: bool = True) -> dict[str, Any]:
     """Lateness of the stepping task with and without the live view and a connected client, and the
     fast-mode cost of a recording. ``quick``: short runs (rough figures)."""
-    seconds = 2.0 if quick else 10.0
+    seconds = 1.0 if quick else 10.0
     out: dict[str, Any] = {"how": (
         f"realtime arm moving back and forth for {seconds:g} s of sim time per case, a fresh arm each; lateness "
         "of the stepping task's batches behind the wall clock (Arm.statistics); 'client' = another process "
@@ -142,17 +142,20 @@ def live_view_cost(quick: bool = False, camera: bool = True) -> dict[str, Any]:
     cases["camera_off: view + client"] = _with_client(seconds, False, "raw")
     if camera:
         cases["camera_on: no view"] = anyio.run(_case, seconds, True, None)
-        cases["camera_on: view, no client"] = anyio.run(_case, seconds, True, "live")
+        if not quick:
+            cases["camera_on: view, no client"] = anyio.run(_case, seconds, True, "live")
         cases["camera_on: view + client, raw"] = _with_client(seconds, True, "raw")
-        cases["camera_on: view + client, jpeg"] = _with_client(seconds, True, "jpeg")
+        if not quick:
+            cases["camera_on: view + client, jpeg"] = _with_client(seconds, True, "jpeg")
         with tempfile.TemporaryDirectory() as tmp:
-            for image in ("raw", "jpeg"):
+            for image in ("raw",) if quick else ("raw", "jpeg"):
                 path = os.path.join(tmp, f"bench_{image}.mcap")
                 cases[f"camera_on: record, {image}"] = anyio.run(_case, seconds, True, "record", image, 0, path)
                 cases[f"camera_on: record, {image}"]["file_mb"] = os.path.getsize(path) / 1e6
-            path = os.path.join(tmp, "bench.mp4")
-            cases["camera_on: video"] = anyio.run(_case, seconds, True, "video", "raw", 0, path)
-            cases["camera_on: video"]["file_mb"] = os.path.getsize(path) / 1e6
+            if not quick:
+                path = os.path.join(tmp, "bench.mp4")
+                cases["camera_on: video"] = anyio.run(_case, seconds, True, "video", "raw", 0, path)
+                cases["camera_on: video"]["file_mb"] = os.path.getsize(path) / 1e6
     out["realtime"] = cases
     fast: dict[str, Any] = {}
     with tempfile.TemporaryDirectory() as tmp:

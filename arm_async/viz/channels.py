@@ -272,7 +272,11 @@ class Bridge:
             tg.start_soon(self._run_others)
 
     def close(self) -> None:
-        """Log what is still queued (every joint state and frame published so far), detach."""
+        """Log what is still queued (every joint state and frame published so far), detach.
+
+        A state the task was woken with is logged by the task itself (anyio and trio cancel only
+        blocked tasks); what this drains is what was published after the task was cancelled,
+        while the block's exit awaited (in fast mode the physics may advance then)."""
         if self._detach is not None:
             self._detach()
             self._detach = None

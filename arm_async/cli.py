@@ -77,7 +77,7 @@ def _viz_options(p: argparse.ArgumentParser, *, camera: bool) -> None:
     g.add_argument("--video", metavar="FILE.mp4", help="write the camera to a video file"
                    + ("" if camera else " (turns the camera on)"))
     g.add_argument("--image", choices=("raw", "jpeg"), default=None,
-                   help="camera channel format (default raw; jpeg for a --foxglove-host other than loopback)")
+                   help="camera channel format (default: jpeg for --foxglove, raw for a --record alone)")
     g.add_argument("--hold", type=float, metavar="S", default=None,
                    help="after the work, keep the arm and its views up S s of sim time (default 0; with --foxglove "
                    "until Ctrl-C)")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import io
 import json
 import struct
 import threading
@@ -15,6 +16,7 @@ pytest.importorskip("websockets", reason="the viz extra (websockets) is not inst
 pytest.importorskip("mcap_protobuf", reason="the viz extra (mcap-protobuf-support) is not installed")
 
 import anyio
+from PIL import Image
 
 from arm_async import open_arm
 from arm_async.viz import foxglove
@@ -49,16 +51,18 @@ async def test_subscribe_call_safe_move_and_set_a_parameter() -> None:
         assert live.url.startswith("ws://127.0.0.1:") and live.port > 0
         async with connect(live.url) as ws:
             client = await open_client(ws)
-            await client.subscribe("/joint_states", "/rgb_camera/image_raw", "/scene", "/tf",
+            await client.subscribe("/joint_states", "/rgb_camera/image_raw/compressed", "/scene", "/tf",
                                    "/arm_mover/safe_move/status", "/arm_mover/safe_move/feedback")
             state_msg = await client.expect(lambda m: m.get("topic") == "/joint_states", 10)
             state = client.decoder("/joint_states")(state_msg["payload"])
             assert [j.name for j in state.joints] == ["joint_1", "joint_2"]
             assert state_msg["logTime"] == round((state.timestamp.seconds + state.timestamp.nanos * 1e-9) * 1e9)
-            image_msg = await client.expect(lambda m: m.get("topic") == "/rgb_camera/image_raw", 10)
-            image = client.decoder("/rgb_camera/image_raw")(image_msg["payload"])
-            pixels = np.frombuffer(image.data, np.uint8).reshape(image.height, image.width, 3)
-            assert pixels.shape == (480, 640, 3) and (pixels == pixels.flat[0]).all()  # the grey sky
+            image_msg = await client.expect(lambda m: m.get("topic") == "/rgb_camera/image_raw/compressed", 10)
+            image = client.decoder("/rgb_camera/image_raw/compressed")(image_msg["payload"])  # JPEG by default
+            assert image.format == "jpeg" and image.frame_id == "rgb_camera_optical"
+            pixels = np.asarray(Image.open(io.BytesIO(image.data)).convert("RGB"))
+            sky = arm.joint_state  # still at rest, looking at the sky
+            assert pixels.shape == (480, 640, 3) and np.ptp(pixels) <= 2 and sky.position == (0.0, 0.0)
             scene = client.decoder("/scene")((await client.expect(lambda m: m.get("topic") == "/scene", 10))["payload"])
             assert {e.frame_id for e in scene.entities} >= {"base_link", "link_1", "link_2"}
             tf = client.decoder("/tf")((await client.expect(lambda m: m.get("topic") == "/tf", 10))["payload"])
@@ -232,13 +236,16 @@ async def test_a_busy_port_says_how_to_pick_another() -> None:
 
 @pytest.mark.anyio
 async def test_the_camera_renders_for_the_view_only_while_a_client_watches_it() -> None:
-    async with open_arm(camera=True, realtime=True) as arm, foxglove(arm, port=0) as live:
+    async with open_arm(camera=True, realtime=True) as arm, foxglove(arm, port=0, image="raw") as live:
         await arm.sleep(0.3)
         assert arm.statistics().frames_rendered == 0  # nobody watches: no render in the stepping task
         async with connect(live.url) as ws:
             client = await open_client(ws)
             subs = await client.subscribe("/rgb_camera/image_raw")
-            await client.expect(lambda m: m.get("topic") == "/rgb_camera/image_raw", 10)
+            raw = await client.expect(lambda m: m.get("topic") == "/rgb_camera/image_raw", 10)
+            image = client.decoder("/rgb_camera/image_raw")(raw["payload"])
+            pixels = np.frombuffer(image.data, np.uint8).reshape(image.height, image.width, 3)
+            assert pixels.shape == (480, 640, 3) and (pixels == pixels.flat[0]).all()  # lossless: the grey sky
             await client.send({"op": "unsubscribe", "subscriptionIds": list(subs.values())})
             await arm.sleep(0.2)  # the view notices at the next joint state
             rendered = arm.statistics().frames_rendered

@@ -12,7 +12,9 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import socket
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -127,43 +129,56 @@ async def _fast(camera: bool, path: str | None, image: str = "raw") -> float:
         return arm.time / wall
 
 
+def _median(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    return {k: statistics.median(r[k] for r in runs) for k in runs[0]}
+
+
 def live_view_cost(quick: bool = False, camera: bool = True) -> dict[str, Any]:
     """Lateness of the stepping task with and without the live view and a connected client, and the
     fast-mode cost of a recording. ``quick``: short runs (rough figures)."""
-    seconds = 1.0 if quick else 10.0
+    seconds, reps = (1.0, 1) if quick else (6.0, 3)
     out: dict[str, Any] = {"how": (
-        f"realtime arm moving back and forth for {seconds:g} s of sim time per case, a fresh arm each; lateness "
-        "of the stepping task's batches behind the wall clock (Arm.statistics); 'client' = another process "
-        "(python -m arm_async.viz.wsclient) subscribed to every channel; camera cases render 640x480 at 30 Hz "
-        "for a frame reader in every case, so only the view's work differs; fast: real-time factor of 8 "
-        "safe_moves with and without recording")}
-    cases: dict[str, Any] = {}
-    cases["camera_off: no view"] = anyio.run(_case, seconds, False, None)
-    cases["camera_off: view + client"] = _with_client(seconds, False, "raw")
+        f"realtime arm moving back and forth for {seconds:g} s of sim time per run, a fresh arm each, {reps} "
+        "alternating repetitions of every case, medians; lateness of the stepping task's batches behind the wall "
+        "clock (Arm.statistics); 'client' = another process (python -m arm_async.viz.wsclient) subscribed to every "
+        "channel; camera cases render 640x480 at 30 Hz for a frame reader in every case, so only the view's work "
+        "differs; fast: real-time factor of 8 safe_moves with and without recording")}
+    tmp = tempfile.mkdtemp(prefix="arm_async_bench_")
+    mcap = lambda image: os.path.join(tmp, f"bench_{image}.mcap")
+    plan: dict[str, Any] = {
+        "camera_off: no view": lambda: anyio.run(_case, seconds, False, None),
+        "camera_off: view + client": lambda: _with_client(seconds, False, "raw"),
+    }
     if camera:
-        cases["camera_on: no view"] = anyio.run(_case, seconds, True, None)
+        plan["camera_on: no view"] = lambda: anyio.run(_case, seconds, True, None)
         if not quick:
-            cases["camera_on: view, no client"] = anyio.run(_case, seconds, True, "live")
-        cases["camera_on: view + client, raw"] = _with_client(seconds, True, "raw")
+            plan["camera_on: view, no client"] = lambda: anyio.run(_case, seconds, True, "live")
+        plan["camera_on: view + client, raw"] = lambda: _with_client(seconds, True, "raw")
+        for image in ("raw",) if quick else ("raw", "jpeg"):
+            if image == "jpeg":
+                plan["camera_on: view + client, jpeg"] = lambda: _with_client(seconds, True, "jpeg")
+            plan[f"camera_on: record, {image}"] = lambda image=image: {
+                **anyio.run(_case, seconds, True, "record", image, 0, mcap(image)),
+                "file_mb": os.path.getsize(mcap(image)) / 1e6}
         if not quick:
-            cases["camera_on: view + client, jpeg"] = _with_client(seconds, True, "jpeg")
-        with tempfile.TemporaryDirectory() as tmp:
-            for image in ("raw",) if quick else ("raw", "jpeg"):
-                path = os.path.join(tmp, f"bench_{image}.mcap")
-                cases[f"camera_on: record, {image}"] = anyio.run(_case, seconds, True, "record", image, 0, path)
-                cases[f"camera_on: record, {image}"]["file_mb"] = os.path.getsize(path) / 1e6
-            if not quick:
-                path = os.path.join(tmp, "bench.mp4")
-                cases["camera_on: video"] = anyio.run(_case, seconds, True, "video", "raw", 0, path)
-                cases["camera_on: video"]["file_mb"] = os.path.getsize(path) / 1e6
-    out["realtime"] = cases
-    fast: dict[str, Any] = {}
-    with tempfile.TemporaryDirectory() as tmp:
+            mp4 = os.path.join(tmp, "bench.mp4")
+            plan["camera_on: video"] = lambda: {**anyio.run(_case, seconds, True, "video", "raw", 0, mp4),
+                                                "file_mb": os.path.getsize(mp4) / 1e6}
+    runs: dict[str, list[dict[str, Any]]] = {name: [] for name in plan}
+    try:
+        for _ in range(reps):
+            for name, case in plan.items():
+                runs[name].append(case())
+        out["realtime"] = {name: _median(r) for name, r in runs.items()}
+        fast: dict[str, Any] = {}
         for cam in (False, True) if camera else (False,):
             label = "camera_on" if cam else "camera_off"
-            fast[f"{label}: no recording"] = anyio.run(_fast, cam, None)
-            fast[f"{label}: recording"] = anyio.run(_fast, cam, os.path.join(tmp, f"fast_{label}.mcap"))
-    out["fast_rtf"] = fast
+            fast[f"{label}: no recording"] = statistics.median(anyio.run(_fast, cam, None) for _ in range(reps))
+            fast[f"{label}: recording"] = statistics.median(
+                anyio.run(_fast, cam, os.path.join(tmp, f"fast_{label}.mcap")) for _ in range(reps))
+        out["fast_rtf"] = fast
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
     return out
 
 

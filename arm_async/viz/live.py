@@ -389,9 +389,11 @@ async def foxglove(
         host: Address to listen on; loopback by default. Any other address lets everyone who can
             reach it move the arm and set its parameters (a warning says so).
         port: TCP port; 0 picks a free one (``LiveView.port``).
-        image: Camera channel format: "raw" (lossless RGB8, ~28 MB/s at 640x480 and 30 Hz) or
-            "jpeg" (~10 kB a frame, about 1-2 ms of encoding per frame on the event loop); by default raw on a
-            loopback host, jpeg otherwise (the network is then the cost).
+        image: Camera channel format: "jpeg" (the default: ~10 kB a frame, 1.9 ms of encoding per
+            frame on the event loop) or "raw" (lossless RGB8, 1.0 ms a frame, but ~28 MB/s at 640x480
+            and 30 Hz for the client to take in). Measured (figure 9), the arm's lateness is the same
+            with either within this machine's noise; the client and the link pay 100 times less with
+            JPEG. With ``record``, the recording gets the same channel.
         record: Also record the same channels to this MCAP file (one encoding for both).
         compression: The recording's chunk compression ("zstd", "lz4", "none").
         jpeg_quality: JPEG quality (1-95) with ``image="jpeg"``.
@@ -406,7 +408,7 @@ async def foxglove(
     if not isinstance(port, int) or isinstance(port, bool) or not 0 <= port <= 65535:
         raise ValueError(f"port must be an int in [0, 65535] (0: any free port), got {port!r}")
     if image is None:
-        image = "raw" if is_loopback(host) else "jpeg"
+        image = "jpeg"
     if not is_loopback(host):
         log.warning("the live view listens on %s:%d: whoever reaches it can move the arm and set its parameters",
                     host, port)

@@ -16,13 +16,12 @@ pytest.importorskip("imageio_ffmpeg", reason="the viz extra (imageio-ffmpeg) is 
 import imageio_ffmpeg
 import numpy as np
 from PIL import Image
+from test_viz_record import CAMERA_RATE, periods  # tests/ is on sys.path (rootdir conftest)
 
 from arm_async import open_arm
 from arm_async.cli import main
 from arm_async.testing import SafetyMonitor
 from arm_async.viz import plot_recording, read_recording, record, video
-
-from test_viz_record import CAMERA_RATE, periods  # tests/ is on sys.path (rootdir conftest)
 
 PARAMS = {"max_joint_1_angle": 1.57, "max_joint_2_angle": 1.57}
 

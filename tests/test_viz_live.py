@@ -105,22 +105,25 @@ async def wait_until(condition, seconds: float = 5.0) -> None:
 
 @pytest.mark.anyio
 async def test_cancel_from_the_app_stops_a_goal_sent_by_code() -> None:
-    async with open_arm(camera=False, realtime=True, params=PARAMS) as arm, foxglove(arm, port=0) as live:
-        async with connect(live.url) as ws:
-            client = await open_client(ws)
-            handle = await arm.start_move(1.57, 1.57)  # not the app's goal
-            await arm.sleep(0.3)
-            reply = payload(await client.call("/arm_mover/cancel", {}, 1))
-            assert reply == {"canceled": True, "goal_id": handle.id, "status": "CANCELING", "message": "cancel requested"}
-            result = await handle.wait()
-            assert result.status.name == "CANCELED" and result.position[0] < 1.0
-            again = payload(await client.call("/arm_mover/cancel", {"goal_id": handle.id}, 2))
-            assert again["canceled"] is False  # harmless after the end, as GoalHandle.cancel
-            # a goal sent with wait false answers at acceptance, and can be canceled by id
-            sent = payload(await client.call("/arm_mover/safe_move", {"target": [0.0, 0.0], "wait": False}, 3))
-            assert sent["status"] == "EXECUTING"
-            reply = payload(await client.call("/arm_mover/cancel", {"goal_id": sent["goal_id"]}, 4))
-            assert reply["canceled"] is True
+    async with (
+        open_arm(camera=False, realtime=True, params=PARAMS) as arm,
+        foxglove(arm, port=0) as live,
+        connect(live.url) as ws,
+    ):
+        client = await open_client(ws)
+        handle = await arm.start_move(1.57, 1.57)  # not the app's goal
+        await arm.sleep(0.3)
+        reply = payload(await client.call("/arm_mover/cancel", {}, 1))
+        assert reply == {"canceled": True, "goal_id": handle.id, "status": "CANCELING", "message": "cancel requested"}
+        result = await handle.wait()
+        assert result.status.name == "CANCELED" and result.position[0] < 1.0
+        again = payload(await client.call("/arm_mover/cancel", {"goal_id": handle.id}, 2))
+        assert again["canceled"] is False  # harmless after the end, as GoalHandle.cancel
+        # a goal sent with wait false answers at acceptance, and can be canceled by id
+        sent = payload(await client.call("/arm_mover/safe_move", {"target": [0.0, 0.0], "wait": False}, 3))
+        assert sent["status"] == "EXECUTING"
+        reply = payload(await client.call("/arm_mover/cancel", {"goal_id": sent["goal_id"]}, 4))
+        assert reply["canceled"] is True
 
 
 MALFORMED_FRAMES = [

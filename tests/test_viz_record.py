@@ -67,27 +67,30 @@ async def test_a_recorded_demo_holds_what_the_arm_published(tmp_path) -> None:
     path = tmp_path / "demo.mcap"
     published: list = []
     frames: list = []
-    async with open_arm(camera=True, params={"max_joint_1_angle": 1.57, "max_joint_2_angle": 1.57}) as arm:
-        async with arm.joint_states(queue_size=100_000) as states, arm.frames(queue_size=1) as cam:
+    async with (
+        open_arm(camera=True, params={"max_joint_1_angle": 1.57, "max_joint_2_angle": 1.57}) as arm,
+        arm.joint_states(queue_size=100_000) as states,
+        arm.frames(queue_size=1) as cam,
+    ):
 
-            async def keep_frames() -> None:
-                async for frame in cam:  # the first and the latest only: 0.9 MB each
-                    frames[1:] = [frame] if frames else []
-                    if not frames:
-                        frames.append(frame)
+        async def keep_frames() -> None:
+            async for frame in cam:  # the first and the latest only: 0.9 MB each
+                frames[1:] = [frame] if frames else []
+                if not frames:
+                    frames.append(frame)
 
-            async with anyio.create_task_group() as tg:
-                tg.start_soon(keep_frames)
-                await arm.sleep(0.1)
-                t0 = arm.time
-                async with record(arm, path) as rec:
-                    results = await look_away(arm, max_moves=1)  # the demo's lesson
-                    await arm.sleep(0.5)
-                    body_end = arm.time
-                t_exit = arm.time
-                tg.cancel_scope.cancel()
-            while (s := states.receive_nowait()) is not None:
-                published.append(s)
+        async with anyio.create_task_group() as tg:
+            tg.start_soon(keep_frames)
+            await arm.sleep(0.1)
+            t0 = arm.time
+            async with record(arm, path) as rec:
+                results = await look_away(arm, max_moves=1)  # the demo's lesson
+                await arm.sleep(0.5)
+                body_end = arm.time
+            t_exit = arm.time
+            tg.cancel_scope.cancel()
+        while (s := states.receive_nowait()) is not None:
+            published.append(s)
     assert results[0].succeeded
     counts, schemas, messages = read(path, ["/joint_states", "/rgb_camera/image_raw"])
     assert set(counts) == set(TOPICS) and all(schemas[t] == name for t, name in TOPICS.items())

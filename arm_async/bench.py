@@ -39,7 +39,7 @@ __all__ = ("FIGURES", "main", "run", "run_cli")
 #: Keys of the JSON report, one per figure.
 FIGURES = (
     "overhead", "realtime", "camera_designs", "subscribers", "arms", "oracle_and_clock", "time_optimality",
-    "cancel_latency", "per_goal", "lesson_vs_ours", "render", "planning", "remote",
+    "cancel_latency", "per_goal", "lesson_vs_ours", "render", "planning", "remote", "viz",
 )
 
 WORKLOAD = [(1.57, 1.57), (0.2, 0.4), (3.0, 1.0), (0.5, 2.5), (2.0, 0.1), (0.0, 0.0)]
@@ -747,6 +747,7 @@ def run(quick: bool = False, camera: bool = True, progress: Callable[[str], None
         ("render", "renderer cost", lambda: render_cost(5 if quick else 50) if camera else skipped),
         ("planning", "planning cost", lambda: planning_cost(2000 if quick else 20_000)),
         ("remote", "the arm served over Zenoh", lambda: _remote(quick, camera)),
+        ("viz", "live view and recording (the viz extra)", lambda: viz_cost(quick, camera)),
     ]
     for k, (key, what, measure) in enumerate(steps, 1):
         progress(f"{k}/{len(steps)} {what}")
@@ -763,6 +764,19 @@ def _remote(quick: bool, camera: bool) -> dict[str, Any]:
     from .remote.bench import remote_figures
 
     return remote_figures(quick=quick, camera=camera)
+
+
+def viz_cost(quick: bool, camera: bool) -> dict[str, Any]:
+    """Figure 9 (``arm_async.viz.bench``), or a note saying why it was skipped."""
+    try:
+        from .viz._deps import need
+
+        for module in ("foxglove", "websockets", "PIL", "imageio_ffmpeg"):
+            need(module, "figure 9 (the live view's cost)")
+        from .viz.bench import live_view_cost
+    except ImportError as exc:
+        return {"how": f"skipped: {exc}", "skipped": True}
+    return live_view_cost(quick, camera)
 
 
 def table(report: dict[str, Any]) -> str:
@@ -847,6 +861,17 @@ def table(report: dict[str, Any]) -> str:
 
         for i, (name, value, goal) in enumerate(remote_rows(rm)):
             add("9 remote" if i == 0 else "", name, value, goal)
+    v = report["viz"]
+    if v.get("skipped"):
+        add("10 live view", "skipped (the viz extra is missing)", "")
+    else:
+        first = True
+        for case, f in v["realtime"].items():
+            add("10 live view" if first else "", case, f"{f['lateness_p50_ms']:.3g} / {f['lateness_p99_ms']:.3g}",
+                "lateness p50 / p99 [ms]")
+            first = False
+        for case, rtf in v["fast_rtf"].items():
+            add("", f"fast {case}", rtf, "real-time factor")
     rows.append("How each figure was measured:")
     for key in FIGURES:
         rows.append(f"  {key}: {report[key]['how']}")

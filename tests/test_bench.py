@@ -31,6 +31,9 @@ def test_bench_quick_writes_every_figure(tmp_path) -> None:
     assert "640x480_ms" in report["render"]
     remote = report["remote"]  # skipped with a note without eclipse-zenoh, else every remote figure
     assert remote.get("skipped") or {"goals", "joint_states", "frames", "lateness_with_frames"} <= set(remote)
+    viz = report["viz"]  # figure 9: the live view's cost, with a client in another process
+    assert viz["realtime"]["camera_off: view + client"]["client_messages"] > 0
+    assert {"lateness_p50_ms", "lateness_p99_ms"} <= set(viz["realtime"]["camera_on: record, raw"])
     assert "How each figure was measured" in out.stdout
 
 

@@ -65,7 +65,7 @@ def _common(p: argparse.ArgumentParser, *, camera: bool = False) -> None:
         p.add_argument("--no-camera", action="store_true", help="run without the camera (no OpenGL needed)")
 
 
-def _viz_options(p: argparse.ArgumentParser, *, camera: bool) -> None:
+def _viz_options(p: argparse.ArgumentParser, *, camera: bool, hold: bool = True) -> None:
     """See it and keep it: the live view, the recording, the video (the viz extra)."""
     g = p.add_argument_group("see it and keep it (the viz extra: pip install 'arm_async[viz]')")
     g.add_argument("--foxglove", action="store_true",
@@ -79,9 +79,10 @@ def _viz_options(p: argparse.ArgumentParser, *, camera: bool) -> None:
                    + ("" if camera else " (turns the camera on)"))
     g.add_argument("--image", choices=("raw", "jpeg"), default=None,
                    help="camera channel format (default: jpeg for --foxglove, raw for a --record alone)")
-    g.add_argument("--hold", type=float, metavar="S", default=None,
-                   help="after the work, keep the arm and its views up S s of sim time (default 0; with --foxglove "
-                   "until Ctrl-C)")
+    if hold:
+        g.add_argument("--hold", type=float, metavar="S", default=None,
+                       help="after the work, keep the arm and its views up S s of sim time (default 0; with "
+                       "--foxglove until Ctrl-C)")
     if not camera:
         g.add_argument("--camera", action="store_true", help="render the camera (for --foxglove and --record)")
 
@@ -145,7 +146,7 @@ def _parser() -> argparse.ArgumentParser:
 
     from .remote.commands import add_commands  # argparse only: no Zenoh, no MuJoCo
 
-    add_commands(sub, _scene_options)
+    add_commands(sub, _scene_options, lambda p: _viz_options(p, camera=True, hold=False))
     return parser
 
 
@@ -448,7 +449,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         from .remote.commands import COMMANDS, run
 
         if args.command in COMMANDS:
-            return run(args, config=_config, configure_logging=_logging, print_result=_print_result)
+            return run(args, config=_config, configure_logging=_logging, print_result=_print_result, views=_views)
         _logging(args.log_level, args.log_file)
         cfg = _config(args)
         runner = {"demo": _demo, "move": _move, "mover": _mover}[args.command]

@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
 from remote_helpers import child, endpoint
 
 ARM_ASYNC = str(Path(sys.executable).with_name("arm-async"))
@@ -76,3 +77,25 @@ def test_without_eclipse_zenoh_the_demo_runs_and_remote_commands_name_the_extra(
              "if sys.modules.get(m)))")
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=60, check=False)
     assert out.stdout.strip() == "[]", out.stderr  # neither is imported by the CLI's parser or the public names
+
+
+def test_serve_records_and_shows_what_remote_clients_do(tmp_path) -> None:
+    """``serve --record`` (and ``--foxglove``) wire the viz extra to a served arm: a goal a remote
+    client sends is in the recording, with the joints it moved."""
+    import signal
+
+    from arm_async.viz.plot import read_recording
+
+    ep, mcap = endpoint(), tmp_path / "served.mcap"
+    with child("-m", "arm_async.cli", "serve", "--no-camera", "--listen", ep, "--record", str(mcap),
+               "--foxglove", "--foxglove-port", "0") as server:
+        lines = [server.stdout.readline() for _ in range(3)]
+        assert any(line.startswith("serving simple_arm") for line in lines), lines
+        assert any("live view: ws://127.0.0.1:" in line for line in lines), lines
+        out = tool("call", "safe_move", "0.6", "0.3", "--connect", ep, "--no-progress")
+        assert out.returncode == 0 and "status: SUCCEEDED" in out.stdout, out.stderr
+        server.send_signal(signal.SIGINT)
+        server.wait(timeout=30)
+    data = read_recording(mcap)
+    assert [g.status for g in data.goals] == ["SUCCEEDED"]
+    assert tuple(data.position[-1]) == pytest.approx((0.6, 0.3), abs=0.01)

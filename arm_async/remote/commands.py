@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable, Sequence
+from contextlib import AbstractAsyncContextManager, nullcontext
 from typing import Any
 
 __all__ = ("COMMANDS", "DEFAULT_ENDPOINT", "add_commands", "run")
@@ -32,8 +33,13 @@ def _client_options(p: argparse.ArgumentParser) -> None:
                    "user and password")
 
 
-def add_commands(sub: Any, scene_options: Callable[[argparse.ArgumentParser], None]) -> None:
-    """Add ``serve`` and the client tools to the CLI's subparsers (``scene_options`` adds --config, --scene)."""
+def add_commands(
+    sub: Any,
+    scene_options: Callable[[argparse.ArgumentParser], None],
+    view_options: Callable[[argparse.ArgumentParser], None] | None = None,
+) -> None:
+    """Add ``serve`` and the client tools to the CLI's subparsers (``scene_options`` adds --config and
+    --scene, ``view_options`` the live view, recording and video options of ``serve``)."""
     serve = sub.add_parser("serve", help="serve an arm over Zenoh for other processes and machines",
                            description="Open the arm of the launch config and serve it over Zenoh until "
                            "interrupted (Ctrl-C or SIGTERM). Realtime by default: remote clients live in wall "
@@ -51,6 +57,8 @@ def add_commands(sub: Any, scene_options: Callable[[argparse.ArgumentParser], No
                        help="run as fast as possible instead of realtime (sim time races ahead of the clients)")
     serve.add_argument("--log-level", default="INFO", metavar="LEVEL", help="console log level (default INFO)")
     serve.add_argument("--log-file", metavar="FILE", help="also write every log record to FILE")
+    if view_options is not None:
+        view_options(serve)
 
     call = sub.add_parser("call", help="call the safe_move action of a served arm (rosservice call)",
                           description="Send one safe_move goal, show its progress from the feedback, print the "
@@ -89,7 +97,8 @@ def add_commands(sub: Any, scene_options: Callable[[argparse.ArgumentParser], No
 
 def run(args: argparse.Namespace, *, config: Callable[[argparse.Namespace], Any],
         configure_logging: Callable[[str, str | None], None],
-        print_result: Callable[[Any, Sequence[str]], None]) -> int:
+        print_result: Callable[[Any, Sequence[str]], None],
+        views: Callable[[argparse.Namespace, Any], AbstractAsyncContextManager[None]] | None = None) -> int:
     """Run the subcommand ``args.command`` (one of ``COMMANDS``); returns the exit code."""
     from .errors import require_zenoh
 
@@ -98,12 +107,15 @@ def run(args: argparse.Namespace, *, config: Callable[[argparse.Namespace], Any]
 
     if args.command == "serve":
         configure_logging(args.log_level, args.log_file)
-        return anyio.run(_serve, args, config(args))
+        return anyio.run(_serve, args, config(args), views)
     runner = {"call": _call, "echo": _echo, "param": _param, "list": _list, "cancel": _cancel}[args.command]
     return anyio.run(runner, args, print_result)
 
 
-async def _serve(args: argparse.Namespace, cfg: Any) -> int:
+async def _serve(
+    args: argparse.Namespace, cfg: Any,
+    views: Callable[[argparse.Namespace, Any], AbstractAsyncContextManager[None]] | None = None,
+) -> int:
     import signal
     import warnings
 
@@ -125,6 +137,7 @@ async def _serve(args: argparse.Namespace, cfg: Any) -> int:
             open_arm(cfg.scene, joints=cfg.joints, realtime=not args.fast, camera=camera or False,
                      params=cfg.params, start=cfg.start) as arm,
             serve(arm, prefix=args.prefix, listen=listen, zenoh_config=args.zenoh_config),
+            views(args, arm) if views is not None else nullcontext(),
         ):
             joints = ", ".join(arm.joint_names)
             cam = "off" if camera is None else f"{camera.width}x{camera.height} @ {camera.rate:g} Hz"

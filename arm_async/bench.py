@@ -133,17 +133,21 @@ async def drain_frames(arm: Arm) -> None:
 async def ours(
     targets: list[tuple[float, ...]], camera: CameraConfig | None, scene_name: str = "simple_arm"
 ) -> tuple[float, float]:
-    """The workload through arm_async: safe_move goals, fast mode (+ a frame subscriber)."""
+    """The workload through arm_async: safe_move goals, fast mode (+ a frame subscriber). Like
+    the bare loop's renderer, the render worker is up before the clock starts (its first frame is
+    in). Returns (sim s, wall s) of the workload."""
     async with open_arm(scene_name, camera=camera or False) as arm:
         async with anyio.create_task_group() as tg:
             if camera is not None:
+                async with arm.frames() as first:
+                    await first.receive()
                 tg.start_soon(drain_frames, arm)
-            start = time.perf_counter()
+            sim0, start = arm.time, time.perf_counter()
             for target in targets:
                 await arm.safe_move(*target)
             wall = time.perf_counter() - start
             tg.cancel_scope.cancel()
-        return arm.time, wall
+        return arm.time - sim0, wall
 
 
 def _ur5e() -> str | None:

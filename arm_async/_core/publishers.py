@@ -106,9 +106,8 @@ class Camera:
 
     def start(self, realtime: bool) -> None:
         """Check the camera can exist (its name, the GL backend; raises ``SceneError`` /
-        ``RenderError``), and start the worker, which makes its GL context on its own. In
-        realtime mode the worker rasterises on one core (llvmpipe's ``LP_NUM_THREADS=1``), leaving
-        the other to the control loop; in fast mode it may use every core (the arm waits for it)."""
+        ``RenderError``), and start the worker, which makes its GL context on its own
+        (``make_renderer``: in realtime mode single-threaded on its own CPU)."""
         if self.config is None or self._worker is not None:
             return
         self._scene.camera(self.config.name)
@@ -116,7 +115,7 @@ class Camera:
 
         if _mujoco.GL_ERROR is not None:
             raise RenderError(_mujoco.GL_ERROR)
-        self._worker = make_renderer(self._scene, self.config, RENDERER, cores=1 if realtime else None)
+        self._worker = make_renderer(self._scene, self.config, RENDERER, realtime=realtime)
         self._worker.start()
 
     @property
@@ -139,7 +138,7 @@ class Camera:
         """Wait (fast mode) until every frame due by ``tick`` is ready, or the worker failed."""
         while self.owed(tick):
             assert self._worker is not None
-            await self._worker.wait()
+            await self._worker.wait(self._due[0][0])
 
     def _collect(self) -> None:
         worker = self._worker

@@ -57,18 +57,23 @@ class FrameRenderer(Protocol):
     def start(self) -> None: ...
     def submit(self, seq: int, state: np.ndarray) -> bool: ...
     def collect(self) -> list[tuple[int, np.ndarray]]: ...
-    async def wait(self) -> None: ...
+    async def wait(self, seq: int) -> None: ...
     def close(self) -> None: ...
 
 
-def make_renderer(scene: Scene, config: CameraConfig, kind: str = "process", cores: int | None = None) -> FrameRenderer:
-    """A worker of ``kind`` ("process" or "thread") for ``scene``'s camera; ``cores`` caps the
-    threads a CPU rasteriser (llvmpipe) may use in a process worker (None: its default)."""
-    if kind == "process":
-        return ProcessRenderer(scene, config, cores)
+def make_renderer(scene: Scene, config: CameraConfig, kind: str = "process", *, realtime: bool) -> FrameRenderer:
+    """A worker of ``kind`` ("process" or "thread") for ``scene``'s camera.
+
+    In realtime mode a process worker draws single-threaded (llvmpipe's ``LP_NUM_THREADS=0``, unless
+    the user set it) and stays on the last CPU, so the control loop has the others to itself. In
+    fast mode the arm waits for its frames anyway: the worker may use every core.
+    """
     if kind == "thread":
         return ThreadRenderer(scene, config)
-    raise ValueError(f"renderer must be 'process' or 'thread', got {kind!r}")
+    if kind != "process":
+        raise ValueError(f"renderer must be 'process' or 'thread', got {kind!r}")
+    cpus = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else [0]
+    return ProcessRenderer(scene, config, cpus[-1] if realtime and len(cpus) > 1 else None, single=realtime)
 
 
 def _failed(why: str) -> RenderError:
@@ -157,7 +162,7 @@ class ThreadRenderer:
         self._busy -= len(out)
         return out
 
-    async def wait(self) -> None:
+    async def wait(self, seq: int) -> None:
         await anyio.wait_readable(self._signal.r)
 
     def close(self) -> None:
@@ -177,10 +182,11 @@ _DONE = struct.Struct("<ciI")  # b"d" done / b"r" ready / b"e" error, seq, slot
 class ProcessRenderer:
     """A render process: a socket pair for jobs and replies, shared memory for the images."""
 
-    def __init__(self, scene: Scene, config: CameraConfig, cores: int | None = None) -> None:
+    def __init__(self, scene: Scene, config: CameraConfig, cpu: int | None = None, single: bool = False) -> None:
         self._scene = scene
         self._config = config
-        self._cores = cores
+        self._cpu = cpu
+        self._single = single
         self._frame_bytes = config.width * config.height * 3
         self._shm: shared_memory.SharedMemory | None = None
         self._sock: socket.socket | None = None
@@ -192,7 +198,22 @@ class ProcessRenderer:
         self.error: RenderError | None = None
 
     def start(self) -> None:
+        try:
+            self._spawn()
+        except BaseException:
+            self.close()  # nothing half-made outlives a failed start (shared memory, a socket)
+            raise
+
+    def _spawn(self) -> None:
         model = self._scene.model
+        # Realtime: one thread on one CPU. llvmpipe draws in the calling thread (no rasteriser
+        # threads) and the process stays on its CPU. Measured here (2 vCPUs): a 30 Hz render load
+        # left on both CPUs raises a bare event loop's timer lateness p99 from 1.3 to 4 ms; pinned
+        # and single-threaded it leaves it at 1.3 ms.
+        env = dict(os.environ)
+        if self._single:
+            env.setdefault("LP_NUM_THREADS", "0")  # the user's choice wins
+        pin = self._cpu
         self._state_size = mujoco.mj_stateSize(model, STATE)
         self._shm = shared_memory.SharedMemory(create=True, size=SLOTS * self._frame_bytes)
         ours, theirs = socket.socketpair()
@@ -204,15 +225,15 @@ class ProcessRenderer:
         settings = json.dumps({
             "model": path, "shm": self._shm.name, "slots": SLOTS, "fd": theirs.fileno(),
             "state_size": self._state_size, "camera": _config_dict(self._config), "scene": self._scene.name,
+            "pin": pin,
         })
-        env = dict(os.environ)
-        if self._cores is not None and "LP_NUM_THREADS" not in env:  # the user's choice wins
-            env["LP_NUM_THREADS"] = str(self._cores)
-        self._proc = subprocess.Popen(
-            [sys.executable, "-m", "arm_async._core.render_worker", settings],
-            pass_fds=(theirs.fileno(),), env=env, stdin=subprocess.DEVNULL,
-        )
-        theirs.close()
+        try:
+            self._proc = subprocess.Popen(
+                [sys.executable, "-m", "arm_async._core.render_worker", settings],
+                pass_fds=(theirs.fileno(),), env=env, stdin=subprocess.DEVNULL,
+            )
+        finally:
+            theirs.close()
 
     def submit(self, seq: int, state: np.ndarray) -> bool:
         if self.error is not None or not self._free or self._sock is None:
@@ -268,7 +289,7 @@ class ProcessRenderer:
                 out.append((seq, image))
         return out
 
-    async def wait(self) -> None:
+    async def wait(self, seq: int) -> None:
         assert self._sock is not None
         await anyio.wait_readable(self._sock)
 

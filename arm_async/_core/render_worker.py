@@ -34,6 +34,8 @@ def _recv_exactly(sock: socket.socket, n: int) -> bytes | None:
 
 def main(argv: list[str]) -> int:
     settings = json.loads(argv[0])
+    if settings.get("pin") is not None:
+        os.sched_setaffinity(0, {settings["pin"]})  # realtime: stay off the control loop's CPU
     sock = socket.socket(fileno=settings["fd"])
     sock.setblocking(True)
     try:

@@ -174,8 +174,8 @@ def overhead(reps: int, rounds: int, camera: bool = True) -> dict[str, Any]:
         f"loop); {reps} alternating repetitions, medians; camera on = 640x480 RGB at 30 Hz on both sides")}
     sides: list[tuple[str, CameraConfig | None, str, list[tuple[float, ...]]]] = [
         ("camera_off", None, "simple_arm", targets)]
-    if camera:
-        sides.append(("camera_on", CameraConfig(), "simple_arm", targets))
+    if camera:  # a quick run renders two goals' worth (rendering is the slow part of the bench)
+        sides.append(("camera_on", CameraConfig(), "simple_arm", targets if rounds > 1 else targets[:2]))
     ur5e = _ur5e()
     if ur5e is not None:
         sides.append(("ur5e_camera_off", None, ur5e, UR5E_WORKLOAD * rounds))
@@ -270,7 +270,7 @@ async def _render_load(seconds: float) -> dict[str, float]:
             "late": s.frames_late, "skipped": s.frames_skipped}
 
 
-def camera_designs(seconds: float, reps: int) -> dict[str, Any]:
+def camera_designs(seconds: float, reps: int, goals: int = len(WORKLOAD)) -> dict[str, Any]:
     from ._core import publishers
 
     out: dict[str, Any] = {"how": (
@@ -285,9 +285,9 @@ def camera_designs(seconds: float, reps: int) -> dict[str, Any]:
             figures = anyio.run(_render_load, seconds)
             bare, asynced = [], []
             for _ in range(reps):
-                sim, wall = bare_loop(WORKLOAD, CameraConfig())
+                sim, wall = bare_loop(WORKLOAD[:goals], CameraConfig())
                 bare.append(sim / wall)
-                sim, wall = anyio.run(ours, WORKLOAD, CameraConfig())
+                sim, wall = anyio.run(ours, WORKLOAD[:goals], CameraConfig())
                 asynced.append(sim / wall)
             figures["fast_ratio"] = statistics.median(asynced) / statistics.median(bare)
             out[kind] = figures
@@ -318,7 +318,7 @@ async def _subscribed(targets: list[tuple[float, ...]], camera: bool, frames: in
         return arm.time, wall
 
 
-def subscribers(reps: int, n: int) -> dict[str, Any]:
+def subscribers(reps: int, n: int, goals: int = len(WORKLOAD)) -> dict[str, Any]:
     out: dict[str, Any] = {"how": (
         f"fast mode, the 6-goal workload with {n} frame subscribers and {n} joint-state subscribers (each a task "
         "reading every item) against one frame subscriber (camera on, 640x480 at 30 Hz) or none (camera off); "
@@ -326,11 +326,13 @@ def subscribers(reps: int, n: int) -> dict[str, Any]:
     for label, camera, frames in (("camera_on", True, n), ("camera_off", False, 0)):
         base = 1 if camera else 0
         none, many = [], []
-        anyio.run(_subscribed, WORKLOAD[:1], camera, base, 0)
+        work = WORKLOAD[:goals]
+        if goals == len(WORKLOAD):
+            anyio.run(_subscribed, WORKLOAD[:1], camera, base, 0)  # warm-up
         for _ in range(reps):
-            sim, wall = anyio.run(_subscribed, WORKLOAD, camera, base, 0)
+            sim, wall = anyio.run(_subscribed, work, camera, base, 0)
             none.append(sim / wall)
-            sim, wall = anyio.run(_subscribed, WORKLOAD, camera, frames, n)
+            sim, wall = anyio.run(_subscribed, work, camera, frames, n)
             many.append(sim / wall)
         a, b = statistics.median(none), statistics.median(many)
         out[label] = {"rtf": a, "rtf_subscribed": b, "ratio": b / a}
@@ -738,9 +740,11 @@ def run(quick: bool = False, camera: bool = True, progress: Callable[[str], None
          lambda: overhead(reps=1 if quick else 5, rounds=1 if quick else 4, camera=camera)),
         ("realtime", "realtime pacing", lambda: anyio.run(_realtime, 2.0 if quick else 20.0, camera)),
         ("camera_designs", "the render worker: process and thread",
-         lambda: camera_designs(2.0 if quick else 10.0, 1 if quick else 3) if camera else skipped),
+         lambda: camera_designs(1.0 if quick else 10.0, 1 if quick else 3, 1 if quick else len(WORKLOAD))
+         if camera else skipped),
         ("subscribers", "many subscribers",
-         lambda: subscribers(1 if quick else 3, 10 if quick else 100) if camera else skipped),
+         lambda: subscribers(1 if quick else 3, 10 if quick else 100, 1 if quick else len(WORKLOAD))
+         if camera else skipped),
         ("arms", "many arms in one event loop", lambda: arms(1 if quick else 3, 1 if quick else 2)),
         ("oracle_and_clock", "the safety oracle and the clock rule", lambda: oracle_and_clock(1 if quick else 5)),
         ("time_optimality", "time-optimality", lambda: anyio.run(_optimality, 5 if quick else 40, 7)),

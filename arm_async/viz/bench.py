@@ -149,11 +149,11 @@ def live_view_cost(quick: bool = False, camera: bool = True) -> dict[str, Any]:
         "camera_off: no view": lambda: anyio.run(_case, seconds, False, None),
         "camera_off: view + client": lambda: _with_client(seconds, False, "raw"),
     }
-    if camera:
+    if camera and not quick:
         plan["camera_on: no view"] = lambda: anyio.run(_case, seconds, True, None)
-        if not quick:
-            plan["camera_on: view, no client"] = lambda: anyio.run(_case, seconds, True, "live")
+        plan["camera_on: view, no client"] = lambda: anyio.run(_case, seconds, True, "live")
         plan["camera_on: view + client, raw"] = lambda: _with_client(seconds, True, "raw")
+    if camera:
         for image in ("raw",) if quick else ("raw", "jpeg"):
             if image == "jpeg":
                 plan["camera_on: view + client, jpeg"] = lambda: _with_client(seconds, True, "jpeg")
@@ -171,7 +171,7 @@ def live_view_cost(quick: bool = False, camera: bool = True) -> dict[str, Any]:
                 runs[name].append(case())
         out["realtime"] = {name: _median(r) for name, r in runs.items()}
         fast: dict[str, Any] = {}
-        for cam in (False, True) if camera else (False,):
+        for cam in (False, True) if camera and not quick else (False,):
             label = "camera_on" if cam else "camera_off"
             fast[f"{label}: no recording"] = statistics.median(anyio.run(_fast, cam, None) for _ in range(reps))
             fast[f"{label}: recording"] = statistics.median(

@@ -49,7 +49,10 @@ class JointLimits:
         s = v.number("speed", speed, 0.0, 1.0, open_low=True)
         if s == 1.0:
             return self
-        scale = lambda xs: tuple(max(x * s, v.MIN_LIMIT) for x in xs)
+
+        def scale(xs: tuple[float, ...]) -> tuple[float, ...]:
+            return tuple(max(x * s, v.MIN_LIMIT) for x in xs)
+
         return JointLimits(scale(self.max_velocity), scale(self.max_acceleration), scale(self.max_jerk))
 
     def admits(self, state: State) -> bool:
@@ -90,7 +93,10 @@ class JointLimits:
         """The componentwise larger of these limits and ``other`` (same joints)."""
         if other.dofs != self.dofs:
             raise InvalidInput(f"limits have {self.dofs} joints, other limits {other.dofs}")
-        pick = lambda a, b: tuple(map(max, a, b))
+
+        def pick(a: tuple[float, ...], b: tuple[float, ...]) -> tuple[float, ...]:
+            return tuple(map(max, a, b))
+
         return JointLimits(
             pick(self.max_velocity, other.max_velocity),
             pick(self.max_acceleration, other.max_acceleration),

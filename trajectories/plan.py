@@ -25,7 +25,7 @@ cloud service).
 from __future__ import annotations
 
 import enum
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
 import ruckig
 
@@ -64,6 +64,18 @@ class Sample(NamedTuple):
     jerk: tuple[float, ...]
 
 
+class _Segment(Protocol):
+    """What a plan uses of a ``ruckig.Trajectory`` (ruckig ships no types)."""
+
+    @property
+    def duration(self) -> float: ...
+
+    @property
+    def profiles(self) -> list[list[ruckig.Profile]]: ...
+
+    def at_time(self, time: float) -> tuple[list[float], list[float], list[float]]: ...
+
+
 class Plan:
     """A jerk-limited motion to ``target``, made of one or two ruckig trajectories back to back.
 
@@ -86,7 +98,7 @@ class Plan:
         for seg in segments:
             starts.append(t)
             t += seg.duration
-        self._segments = tuple(segments)
+        self._segments: tuple[_Segment, ...] = tuple(segments)
         self._starts = tuple(starts)
         self.duration: float = t
         """Total duration [s]."""

@@ -9,6 +9,7 @@ discontinuity in position, velocity or acceleration. Every new plan obeys the sa
 from __future__ import annotations
 
 from . import validate as v
+from .errors import InvalidInput
 from .limits import JointLimits, SafeZone, State
 from .plan import Plan, PlanKind, plan_brake, plan_hold, plan_move, plan_pass
 
@@ -129,7 +130,7 @@ class Stepper:
         For plans made with ``plan_move(stepper.state, ...)`` and inspected before committing.
         """
         if plan.dofs != self._limits.dofs:
-            raise v.InvalidInput(f"plan has {plan.dofs} joints, the stepper {self._limits.dofs}")
+            raise InvalidInput(f"plan has {plan.dofs} joints, the stepper {self._limits.dofs}")
         return self._start(plan)
 
     def step(self) -> tuple[list[float], list[float], list[float]]:

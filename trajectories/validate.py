@@ -72,7 +72,7 @@ def integer(
     name: str, value: object, low: int, high: int, *, unit: str = "", error: type[ValueError] = InvalidInput
 ) -> int:
     """Return ``value`` as an int in ``[low, high]`` (bools and floats are refused)."""
-    if isinstance(value, bool) or not isinstance(value, Integral) or not low <= value <= high:
+    if isinstance(value, bool) or not isinstance(value, Integral) or not low <= int(value) <= high:
         span = f"[{low}, {high}]" + (f" {unit}" if unit else "")
         raise error(f"{name} must be an integer in {span}, got {value!r}")
     return int(value)
@@ -97,7 +97,8 @@ def vector(
         raise error(f"{name} must have {n} values (one per joint), got {len(items)}")
     out = []
     for i, v in enumerate(items):
-        if type(v) is float and (low < v < high) and v == v:  # the common case, checked without a call
+        # the common case, checked without a call: NaN and ±inf fail the strict comparisons
+        if type(v) is float and low < v < high:
             out.append(v)
         else:
             out.append(number(f"{name}[{i}]", v, low, high, unit=unit, open_low=open_low, error=error))

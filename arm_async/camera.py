@@ -141,7 +141,7 @@ class Renderer:
         """A new read-only RGB8 image of the camera's view of ``data``, shape (height, width, 3)."""
         assert self._renderer is not None
         self._renderer.update_scene(data, camera=self._camera)
-        image = self._renderer.render()
+        image: np.ndarray = self._renderer.render()
         image.setflags(write=False)
         return image
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, replace
 from importlib import resources
 from os import PathLike
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from ._toml import read_toml
 from .camera import FIELDS as CAMERA_FIELDS
@@ -83,8 +83,12 @@ class LaunchConfig:
                     raise ConfigError(
                         f"{name}: unknown key {key!r} in [{table}]; valid keys: {', '.join(_KEYS[table])}"
                     )
-        get = lambda table, key, default: data.get(table, {}).get(key, default)
-        where = lambda table, key: f"{name}: [{table}] {key}"
+
+        def get(table: str, key: str, default: object) -> Any:  # a TOML value, as tomllib types it
+            return data.get(table, {}).get(key, default)
+
+        def where(table: str, key: str) -> str:
+            return f"{name}: [{table}] {key}"
 
         arm_scene = get("arm", "scene", "simple_arm")
         if not isinstance(arm_scene, str) or not arm_scene:
@@ -133,12 +137,13 @@ def _bool(value: object, where: str) -> bool:
 def _angles(value: object, where: str) -> tuple[float, ...] | None:
     if value is None:
         return None
-    ok = isinstance(value, list) and value and all(
-        isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value
-    )
-    if not ok:
+    if not (
+        isinstance(value, list)
+        and value
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
+    ):
         raise ConfigError(f"{where} must be a list of finite joint angles [rad] like [1.57, 1.57], got {value!r}")
-    return tuple(float(v) for v in value)  # type: ignore[union-attr]
+    return tuple(float(v) for v in value)
 
 
 def _arm_of(scene: str, joints: tuple[str, ...] | None, where: str) -> Scene:

@@ -25,7 +25,7 @@ class SimTimeFormatter(logging.Formatter):
             return super().format(record)
         finally:
             if t is None:
-                del record.sim_time
+                delattr(record, "sim_time")  # set above; LogRecord declares no such attribute
             else:
                 record.sim_time = t
 

@@ -19,7 +19,7 @@ import math
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from os import PathLike
-from typing import TYPE_CHECKING, Any, NamedTuple, Union
+from typing import TYPE_CHECKING, Any, NamedTuple, TypeAlias
 
 from trajectories import MAX_POSITION, JointLimits, SafeZone
 from trajectories.validate import number
@@ -33,7 +33,7 @@ if TYPE_CHECKING:
 __all__ = ("PARAMS", "ParamSet", "ParamSpec", "Params", "Value", "specs_for")
 
 #: A parameter's value: one number, or (per-joint limits) one number per joint.
-Value = Union[float, tuple[float, ...]]
+Value: TypeAlias = float | tuple[float, ...]
 
 
 class ParamSpec(NamedTuple):
@@ -129,7 +129,10 @@ class ParamSet:
     def limits(self) -> JointLimits:
         """The kinematic limits, per joint."""
         n = self.dofs
-        per = lambda key: _expand(self.values[key], n)
+
+        def per(key: str) -> tuple[float, ...]:
+            return _expand(self.values[key], n)
+
         return JointLimits(per("max_velocity"), per("max_acceleration"), per("max_jerk"))
 
     def __getattr__(self, name: str) -> Any:
@@ -210,7 +213,9 @@ class Params(Mapping[str, Value]):
         return len(self._values)
 
     def __repr__(self) -> str:
-        show = lambda v: f"{v:g}" if isinstance(v, float) else "[" + ", ".join(f"{x:g}" for x in v) + "]"
+        def show(v: Value) -> str:
+            return f"{v:g}" if isinstance(v, float) else "[" + ", ".join(f"{x:g}" for x in v) + "]"
+
         inner = ", ".join(f"{k}={show(v)}" for k, v in self._values.items())
         return f"Params({inner})"
 

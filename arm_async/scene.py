@@ -126,7 +126,7 @@ class Scene:
 
 def find_camera(model: mujoco.MjModel, name: str, scene: str = "<model>") -> int:
     """Id of ``model``'s camera ``name``; ``SceneError`` listing its named cameras when there is none."""
-    cid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, name)
+    cid: int = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, name)
     if cid < 0:
         names = (mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_CAMERA, i) for i in range(model.ncam))
         found = ", ".join(repr(c) for c in names if c) or "no named camera"

@@ -11,6 +11,8 @@ from __future__ import annotations
 import heapq
 import math
 from collections.abc import Callable
+from types import TracebackType
+from typing import Self
 
 import anyio
 
@@ -186,7 +188,7 @@ class SimCancelScope:
         """Cancel the scope now."""
         self._scope.cancel()
 
-    def __enter__(self) -> SimCancelScope:
+    def __enter__(self) -> Self:
         self._scope.__enter__()
         if self._tick <= self._clock.tick:
             self._scope.cancel()
@@ -194,12 +196,14 @@ class SimCancelScope:
             self._armed = self._clock.deadline(self._tick, self._scope.cancel)
         return self
 
-    def __exit__(self, *exc: object) -> bool:
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> bool:
         armed, self._armed = self._armed, None
         fired = armed is None or armed.fired
         if armed is not None:
             armed.disarm()
-        swallowed = bool(self._scope.__exit__(*exc))  # type: ignore[arg-type]
+        swallowed = bool(self._scope.__exit__(exc_type, exc, tb))
         if self._fail and fired and self._scope.cancelled_caught:
             raise TimeoutError(f"the sim-time deadline t={self.deadline:.3f} s passed")
         return swallowed

@@ -280,7 +280,7 @@ class ProcessRenderer:
                 self.error = message and RenderError(message) or _failed("the render process failed")
                 break
             if kind == b"d":
-                assert self._shm is not None
+                assert self._shm is not None and self._shm.buf is not None  # None only once closed
                 start = slot * self._frame_bytes
                 image = np.frombuffer(self._shm.buf, np.uint8, self._frame_bytes, start).copy()
                 image = image.reshape(self._config.height, self._config.width, 3)

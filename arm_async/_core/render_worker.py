@@ -57,6 +57,7 @@ def main(argv: list[str]) -> int:
 
             resource_tracker.unregister(shm._name, "shared_memory")  # type: ignore[attr-defined]
         frame = config.width * config.height * 3
+        assert shm.buf is not None  # None only once closed
         slots = [np.frombuffer(shm.buf, np.uint8, frame, k * frame).reshape(config.height, config.width, 3)
                  for k in range(settings["slots"])]
         state_bytes = settings["state_size"] * 8

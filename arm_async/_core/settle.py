@@ -38,7 +38,8 @@ def runnable() -> bool:
     """Whether some task other than the current one may be ready to run (True when unsure)."""
     trio = sys.modules.get("trio")
     if trio is not None and trio.lowlevel.in_trio_run():
-        return trio.lowlevel.current_statistics().tasks_runnable > 0
+        tasks: int = trio.lowlevel.current_statistics().tasks_runnable
+        return tasks > 0
     ready = getattr(asyncio.get_running_loop(), "_ready", None)
     return True if ready is None else bool(ready)
 

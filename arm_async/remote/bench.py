@@ -33,6 +33,12 @@ def _pct(values: list[float], q: float) -> float | None:
     return float(np.percentile(values, q)) if values else None
 
 
+def _ms(values: list[float], q: float) -> float | None:
+    """Percentile ``q`` of ``values`` [s] in milliseconds; None without any value."""
+    p = _pct(values, q)
+    return None if p is None else p * 1e3
+
+
 async def _subscribers(ep: str, key: str, n: int, seconds: float, decode: Any) -> list[dict[str, Any]]:
     """``n`` sessions subscribed to ``key`` through the client's bridge; per session: count, stamps, latency."""
     from . import _zenoh
@@ -68,7 +74,7 @@ async def _role_states(ep: str, seconds: float) -> dict[str, Any]:
         drops += int(np.sum(np.maximum(steps - 1, 0)))
     latency = [x for r in records for x in r["latency"]]
     return {"subscribers": len(records), "received": [len(r["stamps"]) for r in records], "dropped": drops,
-            "latency_p50_ms": _pct(latency, 50) * 1e3, "latency_p99_ms": _pct(latency, 99) * 1e3}
+            "latency_p50_ms": _ms(latency, 50), "latency_p99_ms": _ms(latency, 99)}
 
 
 async def _role_frames(ep: str, seconds: float) -> dict[str, Any]:
@@ -81,7 +87,7 @@ async def _role_frames(ep: str, seconds: float) -> dict[str, Any]:
         rates.append((len(s) - 1) / (s[-1] - s[0]) if len(s) > 2 else 0.0)
     latency = [x for r in records[:] for x in r["latency"][1:]]
     return {"subscribers": len(records), "received": [len(r["stamps"]) for r in records],
-            "rate_hz": rates, "latency_p50_ms": _pct(latency, 50) * 1e3, "latency_p99_ms": _pct(latency, 99) * 1e3}
+            "rate_hz": rates, "latency_p50_ms": _ms(latency, 50), "latency_p99_ms": _ms(latency, 99)}
 
 
 async def _role_goals(ep: str, seconds: float) -> dict[str, Any]:
@@ -113,9 +119,9 @@ async def _role_goals(ep: str, seconds: float) -> dict[str, Any]:
         await handle.wait()
         sub.undeclare()
         del zenoh
-    return {"goals": len(rtt), "rtt_p50_ms": _pct(rtt, 50) * 1e3, "rtt_p99_ms": _pct(rtt, 99) * 1e3,
-            "feedback": len(feedback), "feedback_p50_ms": _pct(feedback, 50) * 1e3,
-            "feedback_p99_ms": _pct(feedback, 99) * 1e3}
+    return {"goals": len(rtt), "rtt_p50_ms": _ms(rtt, 50), "rtt_p99_ms": _ms(rtt, 99),
+            "feedback": len(feedback), "feedback_p50_ms": _ms(feedback, 50),
+            "feedback_p99_ms": _ms(feedback, 99)}
 
 
 def _spawn(role: str, ep: str, seconds: float) -> subprocess.Popen[str]:

@@ -19,7 +19,8 @@ import os
 import uuid
 from collections.abc import AsyncIterator, Callable, Iterable, Mapping
 from contextlib import asynccontextmanager
-from typing import Any, TypeVar
+from types import TracebackType
+from typing import Any, Self, TypeVar
 
 import anyio
 
@@ -312,7 +313,7 @@ class RemoteCancelScope:
         self._fired = True
         self._scope.cancel()
 
-    def __enter__(self) -> RemoteCancelScope:
+    def __enter__(self) -> Self:
         self._scope.__enter__()
         if self._arm.time >= self.deadline:
             self._fire()
@@ -320,9 +321,11 @@ class RemoteCancelScope:
             self._arm._deadlines.add(self)
         return self
 
-    def __exit__(self, *exc: object) -> bool:
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> bool:
         self._arm._deadlines.discard(self)
-        swallowed = bool(self._scope.__exit__(*exc))
+        swallowed = bool(self._scope.__exit__(exc_type, exc, tb))
         if self._fail and self._fired and self._scope.cancelled_caught:
             raise TimeoutError(f"the sim-time deadline t={self.deadline:.3f} s passed")
         return swallowed

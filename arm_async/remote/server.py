@@ -235,8 +235,10 @@ class Server:
         for kind, key in (("info", k.info), ("send_goal", k.send_goal), ("cancel_goal", k.cancel_goal),
                           ("get_result", k.get_result), ("command", k.command), ("get_parameters", k.get_parameters),
                           ("set_parameters", k.set_parameters), ("sleep", k.sleep)):
-            handler = bridge.query_handler(lambda q, kind=kind, key=key: self._queue(kind, _Query(q, key)))
-            self._decls.append(s.declare_queryable(key, handler, complete=True))
+            def on_query(q: Any, kind: str = kind, key: str = key) -> None:  # q: a zenoh.Query
+                self._queue(kind, _Query(q, key))
+
+            self._decls.append(s.declare_queryable(key, bridge.query_handler(on_query), complete=True))
         self._decls.append(s.liveliness().declare_subscriber(k.client_tokens, bridge.handler(self._on_client),
                                                              history=True))
         async with anyio.create_task_group() as tg:

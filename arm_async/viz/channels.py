@@ -51,6 +51,8 @@ from ._deps import need
 from .geometry import Kinematics, scene_entities
 
 if TYPE_CHECKING:
+    import foxglove
+
     from trajectories import JointLimits, State
 
     from ..arm import Arm
@@ -223,7 +225,11 @@ class Bridge:
         from .._mujoco import mujoco
 
         self.kinematics = Kinematics(model, self.joints, int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home")))
-        json_channel = lambda key: fg.Channel(TOPICS[key], schema=SCHEMAS[key], context=context)
+
+        def json_channel(key: str) -> foxglove.Channel:
+            channel: foxglove.Channel = fg.Channel(TOPICS[key], schema=SCHEMAS[key], context=context)
+            return channel
+
         self.channels: dict[str, Any] = {
             "joint_states": ch.JointStatesChannel(TOPICS["joint_states"], context=context),
             "tf": ch.FrameTransformsChannel(TOPICS["tf"], context=context),

@@ -20,10 +20,22 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import TYPE_CHECKING, TypedDict
 
 import numpy as np
 
 from .._mujoco import mujoco
+
+if TYPE_CHECKING:  # foxglove is the viz extra's, imported where it is used
+    from foxglove.messages import CubePrimitive, CylinderPrimitive, ModelPrimitive, Pose, SceneEntity, SpherePrimitive
+
+    class _Primitives(TypedDict):
+        """A body's primitives, by the ``SceneEntity`` field that carries them."""
+
+        cubes: list[CubePrimitive]
+        spheres: list[SpherePrimitive]
+        cylinders: list[CylinderPrimitive]
+        models: list[ModelPrimitive]
 
 __all__ = ("DEFAULT_RGBA", "Frame", "Kinematics", "body_names", "mesh_stl", "scene_entities")
 
@@ -152,7 +164,7 @@ def _rgba(model: mujoco.MjModel, geom: int) -> tuple[float, float, float, float]
     return rgba  # type: ignore[return-value]
 
 
-def _pose(pos: np.ndarray, quat: np.ndarray, dz: float = 0.0) -> object:
+def _pose(pos: np.ndarray, quat: np.ndarray, dz: float = 0.0) -> Pose:
     """A Foxglove ``Pose`` at ``pos`` and ``quat`` (w, x, y, z), moved ``dz`` along its own z [m]."""
     from foxglove.messages import Pose, Quaternion, Vector3
 
@@ -164,7 +176,7 @@ def _pose(pos: np.ndarray, quat: np.ndarray, dz: float = 0.0) -> object:
                 orientation=Quaternion(w=float(quat[0]), x=float(quat[1]), y=float(quat[2]), z=float(quat[3])))
 
 
-def scene_entities(model: mujoco.MjModel, meshes: bool = True) -> list[object]:
+def scene_entities(model: mujoco.MjModel, meshes: bool = True) -> list[SceneEntity]:
     """The model's visible geometry as Foxglove ``SceneEntity`` messages, one per body that has
     any, each locked to its body's frame (see the module docstring for what maps to what).
 
@@ -187,7 +199,7 @@ def scene_entities(model: mujoco.MjModel, meshes: bool = True) -> list[object]:
     g = mujoco.mjtGeom
     names = body_names(model)
     stl: dict[int, bytes] = {}
-    per_body: dict[int, dict[str, list[object]]] = {}
+    per_body: dict[int, _Primitives] = {}
     for i in range(model.ngeom):
         if int(model.geom_group[i]) not in VISIBLE_GROUPS:
             continue
@@ -199,7 +211,8 @@ def scene_entities(model: mujoco.MjModel, meshes: bool = True) -> list[object]:
         pos, quat = model.geom_pos[i], model.geom_quat[i]
         color = Color(r=r, g=gr, b=b, a=a)
 
-        pose = lambda dz=0.0, pos=pos, quat=quat: _pose(pos, quat, dz)
+        def pose(dz: float = 0.0, pos: np.ndarray = pos, quat: np.ndarray = quat) -> Pose:
+            return _pose(pos, quat, dz)
 
         prims = per_body.setdefault(int(model.geom_bodyid[i]), {"cubes": [], "spheres": [], "cylinders": [], "models": []})
         if kind == g.mjGEOM_BOX:
@@ -229,7 +242,7 @@ def scene_entities(model: mujoco.MjModel, meshes: bool = True) -> list[object]:
                 stl[mesh] = mesh_stl(model, mesh)
             prims["models"].append(ModelPrimitive(pose=pose(), scale=Vector3(x=1.0, y=1.0, z=1.0), color=color,
                                                   override_color=True, media_type="model/stl", data=stl[mesh]))
-    entities = []
+    entities: list[SceneEntity] = []
     for body, prims in sorted(per_body.items()):
         entities.append(SceneEntity(
             frame_id=names[body], id=f"body/{names[body]}", lifetime=Duration(sec=0, nsec=0), frame_locked=True,

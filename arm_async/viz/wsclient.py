@@ -14,7 +14,10 @@ import struct
 import sys
 import time
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # websockets is the viz extra's, imported where it is used
+    import websockets.asyncio.client
 
 __all__ = ("SUBPROTOCOL", "Client", "connect", "op_is", "service_call")
 
@@ -138,11 +141,12 @@ class Client:
         return DecoderFactory().decoder_for("protobuf", schema)  # type: ignore[return-value]
 
 
-def connect(url: str) -> Any:
+def connect(url: str) -> websockets.asyncio.client.connect:
     """``async with connect(url) as ws: client = Client(ws)``."""
     from websockets.asyncio.client import connect as ws_connect
+    from websockets.typing import Subprotocol
 
-    return ws_connect(url, subprotocols=[SUBPROTOCOL], max_size=None, max_queue=64)  # type: ignore[arg-type]
+    return ws_connect(url, subprotocols=[Subprotocol(SUBPROTOCOL)], max_size=None, max_queue=64)
 
 
 async def _connect_retrying(url: str, within: float) -> Any:

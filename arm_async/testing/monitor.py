@@ -27,7 +27,7 @@ if TYPE_CHECKING:
     from trajectories import State
 
     from ..arm import Arm
-    from ..params import ParamSet
+    from ..params import ParamSet, Value
 
 __all__ = ("SafetyMonitor", "SafetyViolation")
 
@@ -55,6 +55,12 @@ def _per_joint(value: object, n: int) -> tuple[float, ...]:
     return tuple(float(x) for x in value)  # type: ignore[attr-defined]
 
 
+def _number(value: Value) -> float:
+    """A parameter that is one number (the zone's bounds, the tolerances: never per joint)."""
+    assert not isinstance(value, tuple), value
+    return float(value)
+
+
 def limits_of(params: ParamSet, n: int, speed: float = 1.0) -> Limits:
     """Velocity, acceleration and jerk limits per joint from a parameter snapshot and a speed
     fraction (each limit times ``speed``, never below ``FLOOR``)."""
@@ -69,8 +75,8 @@ def zone_of(params: ParamSet, n: int) -> tuple[tuple[float, ...], tuple[float, .
     """The safe zone [rad] of a parameter snapshot: ``min/max_joint_N_angle``."""
     values = params.values
     return (
-        tuple(float(values[f"min_joint_{i + 1}_angle"]) for i in range(n)),
-        tuple(float(values[f"max_joint_{i + 1}_angle"]) for i in range(n)),
+        tuple(_number(values[f"min_joint_{i + 1}_angle"]) for i in range(n)),
+        tuple(_number(values[f"max_joint_{i + 1}_angle"]) for i in range(n)),
     )
 
 
@@ -113,7 +119,7 @@ class SafetyMonitor:
         """Every plan the arm started while attached."""
         n = len(joints)
         self._n = n
-        self._limits: Limits = ((math.inf,) * n,) * 3  # type: ignore[assignment]
+        self._limits: Limits = ((math.inf,) * n,) * 3
         self._zone = ((-BOUND,) * n, (BOUND,) * n)
         self._tolerance = math.inf
         self._state: State | None = None
@@ -142,7 +148,7 @@ class SafetyMonitor:
     def on_attach(self, tick: int, reference: State, params: ParamSet) -> None:
         self._state = reference
         self._limits = limits_of(params, self._n)
-        self._tolerance = float(params.values["path_tolerance"])
+        self._tolerance = _number(params.values["path_tolerance"])
         self._history = [(list(reference.position), self._limits)]
 
     def on_event(self, event: PlanStarted | GoalChanged) -> None:
@@ -163,7 +169,7 @@ class SafetyMonitor:
             self._zone = (tuple(map(min, lower, p)), tuple(map(max, upper, p)))
         else:
             self._zone = ((-BOUND,) * self._n, (BOUND,) * self._n)
-        self._tolerance = float(event.params.values["path_tolerance"])
+        self._tolerance = _number(event.params.values["path_tolerance"])
 
     # -- the checks ------------------------------------------------------------------------------
 
@@ -189,7 +195,7 @@ class SafetyMonitor:
         if self.record:
             self.commanded.append((t, *p, *v, *a))
             self.measured.append((t, *position, *velocity, *effort))
-        vmax, amax, jmax = self._limits
+        vmax, amax, _jmax = self._limits
         lo, hi = self._zone
         tol = self._tolerance
         for i in range(self._n):

@@ -18,7 +18,7 @@ import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import anyio
 import numpy as np
@@ -34,6 +34,9 @@ from .params import Params
 from .scene import load_scene
 from .testing import SafetyMonitor
 
+if TYPE_CHECKING:
+    from ._core import Statistics
+
 __all__ = ("FIGURES", "main", "run", "run_cli")
 
 #: Keys of the JSON report, one per figure.
@@ -42,7 +45,7 @@ FIGURES = (
     "cancel_latency", "per_goal", "lesson_vs_ours", "render", "planning", "remote", "viz",
 )
 
-WORKLOAD = [(1.57, 1.57), (0.2, 0.4), (3.0, 1.0), (0.5, 2.5), (2.0, 0.1), (0.0, 0.0)]
+WORKLOAD: list[tuple[float, ...]] = [(1.57, 1.57), (0.2, 0.4), (3.0, 1.0), (0.5, 2.5), (2.0, 0.1), (0.0, 0.0)]
 
 
 def machine() -> str:
@@ -159,7 +162,7 @@ def _ur5e() -> str | None:
 
 
 #: The UR5e's workload: six moves around its home pose [rad].
-UR5E_WORKLOAD = [
+UR5E_WORKLOAD: list[tuple[float, ...]] = [
     (0.0, -1.0, 1.0, -1.5, -1.5, 0.5), (-1.5708, -1.5708, 1.5708, -1.5708, -1.5708, 0.0),
     (1.0, -2.0, 2.0, -1.0, -2.0, -1.0), (0.5, -0.5, 0.5, -0.5, -1.0, 1.0),
     (-1.0, -1.2, 1.8, -2.0, -1.2, 0.3), (-1.5708, -1.5708, 1.5708, -1.5708, -1.5708, 0.0),
@@ -230,8 +233,10 @@ async def _realtime(seconds: float, camera: bool) -> dict[str, Any]:
     side = seconds / 2
     _, off = await _paced(side, False)
     baseline = await _timer_baseline(side, 0.005)
-    ms = lambda st: {"p50_ms": st.lateness_p50 * 1e3, "p99_ms": st.lateness_p99 * 1e3,
-                     "max_ms": st.lateness_max * 1e3}
+
+    def ms(st: Statistics) -> dict[str, float]:
+        return {"p50_ms": st.lateness_p50 * 1e3, "p99_ms": st.lateness_p99 * 1e3, "max_ms": st.lateness_max * 1e3}
+
     return {
         "how": f"realtime mode for {seconds:g} s of sim time, camera "
                f"{'on (640x480, 30 Hz) with look_away' if camera else 'off'}; lateness = how late each batch's "
@@ -471,8 +476,9 @@ async def _cancel(n: int) -> dict[str, Any]:
             speed = np.abs(ref[:, 3:5]).max(axis=1)  # commanded |velocity| per tick
             v = float(speed[0])
             stopped = float(ref[np.flatnonzero(speed <= 1e-9)[0], 0]) - canceled_time
-            lim = arm.params
-            optimum = v / lim["max_acceleration"] + lim["max_acceleration"] / lim["max_jerk"]
+            accel, jerk = arm.params["max_acceleration"], arm.params["max_jerk"]
+            assert isinstance(accel, float) and isinstance(jerk, float)  # simple_arm's: one value for both joints
+            optimum = v / accel + accel / jerk
             brake_ratios.append(stopped / optimum)
             stop_times.append(arm.time - canceled_time)
     return {
@@ -541,7 +547,10 @@ def soft_limited_effort(command: float, position: float, velocity: float, joint:
     limits are then unused); the effort bounds follow from the velocity bounds with
     ``k_velocity``, within the effort limit; the command is clamped into them [N·m].
     """
-    clamp = lambda x, low, high: min(max(x, low), high)
+
+    def clamp(x: float, low: float, high: float) -> float:
+        return min(max(x, low), high)
+
     v_max, e_max = joint.max_velocity, joint.max_effort
     if joint.soft_limits is not None:
         low, high = joint.soft_limits

@@ -26,8 +26,10 @@ from . import _bench_args
 # import neither MuJoCo nor anyio, and a broken OpenGL setup cannot break them.
 if TYPE_CHECKING:
     from .arm import Arm
+    from .camera import CameraConfig
     from .config import LaunchConfig
     from .goals import MoveResult
+    from .params import Value
 
 __all__ = ("main",)
 
@@ -185,7 +187,7 @@ def _realtime(args: argparse.Namespace, cfg: LaunchConfig) -> bool:
     return True if getattr(args, "foxglove", False) else cfg.realtime
 
 
-def _camera(args: argparse.Namespace, cfg: LaunchConfig) -> object:
+def _camera(args: argparse.Namespace, cfg: LaunchConfig) -> bool | CameraConfig:
     """The camera of ``move`` and ``mover``: off, unless --camera or --video asks for it."""
     if not (args.camera or args.video):
         return False
@@ -371,12 +373,12 @@ async def _demo(args: argparse.Namespace, cfg: LaunchConfig) -> int:
     elapsed = time.perf_counter() - wall
     print(f"done: {sim:.2f} s of sim time in {elapsed:.2f} s of wall time ({sim / elapsed:.1f}x real time)")
     if not result.succeeded:
-        target = ", ".join(f"{v:g}" for v in result.requested)
-        _fail(f"safe_move({target}) ended {result.status.name}: {result.message}")
+        requested = ", ".join(f"{v:g}" for v in result.requested)
+        _fail(f"safe_move({requested}) ended {result.status.name}: {result.message}")
         return 1
     if still:
-        target = ", ".join(f"{v:g}" for v in result.target)
-        _fail(f"the camera still sees a uniform image after look_away moved the arm to ({target}): "
+        reached = ", ".join(f"{v:g}" for v in result.target)
+        _fail(f"the camera still sees a uniform image after look_away moved the arm to ({reached}): "
               "the numbers are not in view")
         return 1
     return 0
@@ -408,7 +410,10 @@ def _params(args: argparse.Namespace) -> int:
     joints = ", ".join(f"{i + 1}={name}" for i, name in enumerate(scene.joints))
     print(f"arm_mover parameters as move and demo apply them ({cfg.source}{shipped}):")
     print(f"  scene {cfg.scene}: joints {joints}")
-    show = lambda v: f"{v:.6g}" if isinstance(v, float) else _listed(v, ".6g")
+
+    def show(v: Value) -> str:
+        return f"{v:.6g}" if isinstance(v, float) else _listed(v, ".6g")
+
     width = max(len(spec.doc) for spec in specs.values())
     print(f"  {'name':<22} {'value':>10} {'default':>10}  {'unit':<8} {'meaning':<{width}}  from")
     for name, spec in specs.items():

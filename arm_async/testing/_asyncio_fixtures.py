@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import asyncio
 from collections.abc import AsyncIterator
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import pytest_asyncio
 
@@ -37,7 +37,8 @@ async def _arm_async_asyncio_arm() -> AsyncIterator[Arm]:
     ready: asyncio.Future[Arm] = loop.create_future()
     stop = asyncio.Event()
     holder = asyncio.create_task(_hold_arm(ready, stop))
-    done, _ = await asyncio.wait({holder, ready}, return_when=asyncio.FIRST_COMPLETED)
+    either: set[asyncio.Future[Any]] = {holder, ready}  # a Task[None] and a Future[Arm]
+    done, _ = await asyncio.wait(either, return_when=asyncio.FIRST_COMPLETED)
     if holder in done:
         holder.result()  # raised while opening the arm
     try:

@@ -42,12 +42,14 @@ def arm(request: pytest.FixtureRequest) -> Arm:
     raise ``ArmClosed`` naming it, and is raised again at teardown.
     """
     if "anyio_backend" in request.fixturenames:  # an anyio test: anyio runs the async fixture
-        return request.getfixturevalue(ANYIO_ARM)
+        anyio_arm: Arm = request.getfixturevalue(ANYIO_ARM)
+        return anyio_arm
     if request.node.get_closest_marker("asyncio") is not None:
         if not request.config.pluginmanager.has_plugin("asyncio"):
             pytest.fail("the arm fixture: @pytest.mark.asyncio needs pytest-asyncio, which is not active",
                         pytrace=False)
-        return request.getfixturevalue(ASYNCIO_ARM)
+        asyncio_arm: Arm = request.getfixturevalue(ASYNCIO_ARM)
+        return asyncio_arm
     pytest.fail("the arm fixture needs an async test marked @pytest.mark.anyio (anyio's plugin) or "
                 "@pytest.mark.asyncio (pytest-asyncio)", pytrace=False)
 

@@ -19,6 +19,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from typing import Any
 
 import anyio
@@ -89,7 +90,7 @@ def _with_client(seconds: float, camera: bool, image: str) -> dict[str, Any]:
         [sys.executable, "-m", "arm_async.viz.wsclient", f"ws://127.0.0.1:{port}", "--seconds", str(seconds + 2),
          "--wait", "30"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        assert client.stdout is not None
+        assert client.stdout is not None and client.stderr is not None
         ready = client.stdout.readline()  # its imports done before the arm starts: only its work overlaps
         if '"ready"' not in ready:
             raise RuntimeError(f"the bench's WebSocket client did not start: {ready!r} {client.stderr.read()!r}")
@@ -101,7 +102,7 @@ def _with_client(seconds: float, camera: bool, image: str) -> dict[str, Any]:
             client.kill()
             client.wait()
     lines = [json.loads(line) for line in stdout.splitlines() if line.startswith("{")]
-    done = next((x for x in lines if x.get("event") == "done"), {"messages": {}, "bytes": {}})
+    done: dict[str, Any] = next((x for x in lines if x.get("event") == "done"), {"messages": {}, "bytes": {}})
     images = {t: n for t, n in done["messages"].items() if "image_raw" in t}
     out["client_messages"] = sum(done["messages"].values())
     out["client_images"] = sum(images.values())
@@ -144,8 +145,11 @@ def live_view_cost(quick: bool = False, camera: bool = True) -> dict[str, Any]:
         "channel; camera cases render 640x480 at 30 Hz for a frame reader in every case, so only the view's work "
         "differs; fast: real-time factor of 8 safe_moves with and without recording")}
     tmp = tempfile.mkdtemp(prefix="arm_async_bench_")
-    mcap = lambda image: os.path.join(tmp, f"bench_{image}.mcap")
-    plan: dict[str, Any] = {
+
+    def mcap(image: str) -> str:
+        return os.path.join(tmp, f"bench_{image}.mcap")
+
+    plan: dict[str, Callable[[], dict[str, Any]]] = {
         "camera_off: no view": lambda: anyio.run(_case, seconds, False, None),
         "camera_off: view + client": lambda: _with_client(seconds, False, "raw"),
     }
@@ -157,9 +161,12 @@ def live_view_cost(quick: bool = False, camera: bool = True) -> dict[str, Any]:
         for image in ("raw",) if quick else ("raw", "jpeg"):
             if image == "jpeg":
                 plan["camera_on: view + client, jpeg"] = lambda: _with_client(seconds, True, "jpeg")
-            plan[f"camera_on: record, {image}"] = lambda image=image: {
-                **anyio.run(_case, seconds, True, "record", image, 0, mcap(image)),
-                "file_mb": os.path.getsize(mcap(image)) / 1e6}
+
+            def record(image: str = image) -> dict[str, Any]:
+                return {**anyio.run(_case, seconds, True, "record", image, 0, mcap(image)),
+                        "file_mb": os.path.getsize(mcap(image)) / 1e6}
+
+            plan[f"camera_on: record, {image}"] = record
         if not quick:
             mp4 = os.path.join(tmp, "bench.mp4")
             plan["camera_on: video"] = lambda: {**anyio.run(_case, seconds, True, "video", "raw", 0, mp4),

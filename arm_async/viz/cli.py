@@ -47,7 +47,12 @@ async def views(args: argparse.Namespace, arm: Arm) -> AsyncIterator[None]:
 
             seen: dict[str, Any] = {}
             if args.record:
-                stack.callback(lambda: "live" in seen and _recorded(Path(args.record), seen["live"].bridge.stats.messages))
+
+                def live_recorded() -> None:
+                    if "live" in seen:
+                        _recorded(Path(args.record), seen["live"].bridge.stats.messages)
+
+                stack.callback(live_recorded)
             live = await stack.enter_async_context(
                 foxglove(arm, host=args.foxglove_host, port=args.foxglove_port, image=args.image, record=args.record))
             seen["live"] = live
@@ -59,14 +64,24 @@ async def views(args: argparse.Namespace, arm: Arm) -> AsyncIterator[None]:
             from .recorder import record
 
             seen = {}
-            stack.callback(lambda: "rec" in seen and _recorded(seen["rec"].path, seen["rec"].messages))
+
+            def recorded() -> None:
+                if "rec" in seen:
+                    _recorded(seen["rec"].path, seen["rec"].messages)
+
+            stack.callback(recorded)
             seen["rec"] = await stack.enter_async_context(record(arm, args.record, image=args.image or "raw"))
             print(f"  recording to {seen['rec'].path}", flush=True)
         if args.video:
             from .video_writer import video
 
             clip: dict[str, Any] = {}
-            stack.callback(lambda: "video" in clip and _videoed(clip["video"]))
+
+            def videoed() -> None:
+                if "video" in clip:
+                    _videoed(clip["video"])
+
+            stack.callback(videoed)
             clip["video"] = vid = await stack.enter_async_context(video(arm, args.video))
             print(f"  writing the camera to {vid.path} at {vid.fps:g} fps", flush=True)
         yield

@@ -148,7 +148,10 @@ def read_recording(path: str | os.PathLike[str], progress: Progress | None = Non
     if not times:
         raise ValueError(f"{os.fspath(path)!r} has no joint states: it is not a recording of an arm")
     n = len(names or [])
-    arr = lambda rows, width: np.array(rows, dtype=float).reshape(-1, width)
+
+    def arr(rows: list[list[float]], width: int) -> np.ndarray:
+        return np.array(rows, dtype=float).reshape(-1, width)
+
     return RecordingData(
         joints=list(names or []), units=list(meta.get("units") or ["rad"] * n), states=np.array(times),
         position=arr(pos, n), velocity=arr(vel, n), effort=arr(eff, n), reference=np.array(ref_t),
@@ -157,7 +160,7 @@ def read_recording(path: str | os.PathLike[str], progress: Progress | None = Non
     )
 
 
-_DECODERS: dict[int, Any] = {}
+_DECODERS: dict[int, Callable[[bytes], Any]] = {}
 
 
 def _decode(channel: Any, schema: Any, data: bytes) -> Any:
@@ -165,7 +168,11 @@ def _decode(channel: Any, schema: Any, data: bytes) -> Any:
     if decoder is None:
         from mcap_protobuf.decoder import DecoderFactory
 
-        decoder = _DECODERS[id(schema)] = DecoderFactory().decoder_for(channel.message_encoding, schema)
+        decoder = DecoderFactory().decoder_for(channel.message_encoding, schema)
+        if decoder is None:
+            raise ValueError(f"channel {channel.topic!r} is not protobuf ({channel.message_encoding!r}): it is not "
+                             "a recording of an arm")
+        _DECODERS[id(schema)] = decoder
     return decoder(data)
 
 

@@ -368,9 +368,9 @@ def arms(reps: int, rounds: int) -> dict[str, Any]:
     anyio.run(_arms, 1, WORKLOAD[:1])
     runs: dict[int, list[float]] = {1: [], 2: [], 8: []}
     for _ in range(reps):
-        for k in runs:
+        for k, rtfs in runs.items():
             sim, wall = anyio.run(_arms, k, targets)
-            runs[k].append(sim / wall)
+            rtfs.append(sim / wall)
     single = statistics.median(runs[1])
     out["one_rtf"] = single
     for k in (2, 8):

@@ -263,8 +263,7 @@ class ProcessRenderer:
         try:
             while chunk := self._sock.recv(65536):
                 self._buffer += chunk
-            else:
-                self._die("the render process died")
+            self._die("the render process died")  # recv returned b"": the worker closed its end
         except BlockingIOError:
             pass
         except OSError as exc:

@@ -39,7 +39,7 @@ Emit = Callable[[PlanStarted | GoalChanged], None]
 class GoalRequest:
     """A validated, clamped goal on its way to the stepping task (not yet accepted)."""
 
-    __slots__ = ("decided", "error", "handle", "id", "params", "requested", "speed", "target", "clamped", "withdrawn")
+    __slots__ = ("clamped", "decided", "error", "handle", "id", "params", "requested", "speed", "target", "withdrawn")
 
     def __init__(
         self,
@@ -244,10 +244,11 @@ class Supervisor:
                     f"{active.goal_time:g} s after the planned end (at {tuple(q)})"
                 )
                 return True
-        elif active.phase is Phase.BRAKING and late >= 0:
-            if max([abs(v) for v in qd]) <= active.stopped or late * clock.dt > active.goal_time:
-                self._end(GoalStatus.CANCELED, f"canceled; braked to a stop at {tuple(q)}")
-                return True
+        elif active.phase is Phase.BRAKING and late >= 0 and (
+            max([abs(v) for v in qd]) <= active.stopped or late * clock.dt > active.goal_time
+        ):
+            self._end(GoalStatus.CANCELED, f"canceled; braked to a stop at {tuple(q)}")
+            return True
         return False
 
     def abort(self, message: str) -> None:

@@ -203,9 +203,8 @@ async def test_cancelling_the_awaiting_task_cancels_the_goal_and_propagates() ->
         assert arm.joint_state.position[0] < 2.0  # braked, did not carry on to the target
 
         start = arm.time
-        with pytest.raises(TimeoutError):
-            with arm.fail_after(1.0):  # a sim-time timeout around a slow move
-                await arm.safe_move(0.0, 0.0, speed=0.01)
+        with pytest.raises(TimeoutError), arm.fail_after(1.0):  # a sim-time timeout around a slow move
+            await arm.safe_move(0.0, 0.0, speed=0.01)
         assert arm.time == pytest.approx(start + 1.0)  # exactly at the deadline
         await arm.sleep(2.0)
         assert arm.joint_state.velocity == pytest.approx((0.0, 0.0), abs=0.01)

@@ -87,12 +87,16 @@ async def test_joints_picks_some_in_the_order_given() -> None:
 BAD_MODELS = {
     "motors only": (
         '<actuator><motor name="m1" joint="a"/><motor name="m2" joint="b"/></actuator>',
-        r"has no position servo on any joint \(found: 'm1' \(motor on joint 'a'\); 'm2' \(motor on joint 'b'\)\)"
-        r".*needs, per arm joint, a position servo",
+        (
+            r"has no position servo on any joint \(found: 'm1' \(motor on joint 'a'\); 'm2' \(motor on joint 'b'\)\)"
+            r".*needs, per arm joint, a position servo"
+        ),
     ),
     "a tendon": (
-        '<tendon><fixed name="t"><joint joint="a" coef="1"/></fixed></tendon>'
-        '<actuator><position name="p" tendon="t" kp="10"/></actuator>',
+        (
+            '<tendon><fixed name="t"><joint joint="a" coef="1"/></fixed></tendon>'
+            '<actuator><position name="p" tendon="t" kp="10"/></actuator>'
+        ),
         r"no position servo on any joint \(found: 'p' \(a tendon transmission\)\)",
     ),
     "intvelocity": (

@@ -10,8 +10,8 @@ import anyio
 import numpy as np
 import pytest
 
-import arm_async._core.publishers as publishers
 from arm_async import CameraConfig, RenderError, open_arm
+from arm_async._core import publishers
 from arm_async._mujoco import mujoco
 from arm_async.camera import Renderer
 from arm_async.scene import load_scene
@@ -72,9 +72,11 @@ async def test_each_frame_shows_the_state_at_its_stamp_and_arrives_one_period_la
 
 
 async def test_a_custom_latency_is_the_delivery_time_after_the_stamp() -> None:
-    async with open_arm(camera=CameraConfig(width=32, height=24, rate=10.0, latency=0.25)) as arm:
-        async with arm.frames(queue_size=10) as sub:
-            got = [(await sub.receive(), arm.time) for _ in range(3)]
+    async with (
+        open_arm(camera=CameraConfig(width=32, height=24, rate=10.0, latency=0.25)) as arm,
+        arm.frames(queue_size=10) as sub,
+    ):
+        got = [(await sub.receive(), arm.time) for _ in range(3)]
     for frame, delivered in got:
         assert delivered == pytest.approx(frame.stamp + 0.25)
     assert [f.seq for f, _ in got] == [got[0][0].seq + k for k in range(3)]

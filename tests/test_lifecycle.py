@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from itertools import pairwise
 
 import anyio
 import pytest
@@ -43,7 +44,7 @@ class Statuses:
 
     def assert_valid(self) -> None:
         for goal, statuses in self.seen.items():
-            for a, b in zip(statuses, statuses[1:]):
+            for a, b in pairwise(statuses):
                 assert (a, b) in ROS2, f"goal #{goal}: {a.name} -> {b.name} is not a ROS 2 transition"
 
 
@@ -143,9 +144,8 @@ async def test_move_on_after_cancels_at_the_sim_deadline_and_the_arm_brakes(real
 
 async def test_fail_after_raises_timeout_error_and_move_on_at_past_deadline_cancels_at_once() -> None:
     async with sim_arm() as arm:
-        with pytest.raises(TimeoutError, match="sim-time deadline"):
-            with arm.fail_after(0.2):
-                await arm.sleep(5.0)
+        with pytest.raises(TimeoutError, match="sim-time deadline"), arm.fail_after(0.2):
+            await arm.sleep(5.0)
         assert arm.time == pytest.approx(0.2)
         with arm.fail_after(1.0):  # not reached: nothing raised
             await arm.sleep(0.5)

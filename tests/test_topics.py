@@ -5,6 +5,7 @@ from __future__ import annotations
 import gc
 
 import anyio
+import anyio.lowlevel
 import pytest
 
 from arm_async.topics import Topic
@@ -74,7 +75,7 @@ async def test_several_receivers_share_a_subscription_and_all_end_at_close() -> 
     async def receiver(name: str) -> None:
         async for item in sub:
             got[name].append(item)
-            await anyio.sleep(0)
+            await anyio.lowlevel.checkpoint()
 
     with anyio.fail_after(5):  # a receiver that never ends would hang here: fail instead
         async with anyio.create_task_group() as tg:
@@ -83,7 +84,7 @@ async def test_several_receivers_share_a_subscription_and_all_end_at_close() -> 
             await anyio.wait_all_tasks_blocked()
             for i in range(30):
                 topic.publish(i)
-                await anyio.sleep(0)
+                await anyio.lowlevel.checkpoint()
             await anyio.wait_all_tasks_blocked()
             topic.close()
     items = sorted(x for xs in got.values() for x in xs)

@@ -151,3 +151,38 @@ def test_two_arms_in_one_loop_do_not_couple() -> None:
 
     assert anyio.run(eight_arms) == [0] * 8  # the arms settle together, never waiting on each other
     assert not math.isnan(anyio.run(alone)[0])
+
+
+async def _wall_clock_pokes() -> tuple[int, int, int]:
+    """A task woken by the wall clock reads sim time, yields a few times, reads it again; the
+    camera (tiny, rendering at 500 Hz) makes the stepping task wait for frames meanwhile. The
+    frames go to a queue nobody reads, so publishing them wakes no task."""
+    samples = moved = 0
+    async with open_arm(camera=CameraConfig(width=16, height=16, rate=500.0)) as arm:
+
+        async def poke() -> None:
+            nonlocal samples, moved
+            while True:
+                await anyio.sleep(0.0002)  # wall clock: the physics runs on meanwhile
+                t0 = arm.time
+                for _ in range(3):
+                    await anyio.lowlevel.checkpoint()
+                samples += 1
+                moved += arm.time != t0
+
+        async with arm.frames(), anyio.create_task_group() as tg:
+            tg.start_soon(poke)
+            await arm.safe_move(1.2, 1.0)
+            tg.cancel_scope.cancel()
+        return samples, moved, arm.statistics().frames_rendered
+
+
+@pytest.mark.parametrize("backend", ["asyncio", "trio"])
+def test_a_task_woken_by_the_wall_clock_runs_to_its_next_wait_before_the_physics_moves(backend: str) -> None:
+    """The clock rule holds for a task that did not wake by sim time: once it runs, sim time
+    stands still until it waits again, even when it woke while the stepping task waited for a
+    frame (on trio it then shares a batch with the stepping task, which ``runnable`` cannot see)."""
+    samples, moved, frames = anyio.run(_wall_clock_pokes, backend=backend)
+    assert frames > 200, frames  # ... and the stepping task waited for frames meanwhile
+    assert samples > 200, samples  # the poker ran while the arm moved ...
+    assert moved == 0, f"sim time moved under a running task in {moved} of {samples} pokes"

@@ -245,7 +245,11 @@ async def _cancelled_move(arm, q: tuple[float, ...], after: float, sim_scope: bo
             pass  # any outcome will do: the invariants are what matter
 
     if sim_scope:
-        with arm.move_on_after(after):
+        try:
+            scope = arm.move_on_after(after)
+        except ArmClosed:
+            return  # an earlier close came first: nothing to cancel
+        with scope:
             await move()
         return
     with anyio.CancelScope() as scope:

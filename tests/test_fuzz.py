@@ -70,9 +70,10 @@ class ArmMachine(RuleBasedStateMachine):
     scene = "simple_arm"
     home = (0.0, 0.0)
     bases = (0.0, 0.0, 997.5, -997.5)  # near ±1000 rad for some examples
-    camera_choices = (False, True)
+    # One example in four renders (each starts a render process, about 0.4 s: most of an example)
+    camera_choices = (False, False, False, True)
 
-    @initialize(base=st.sampled_from([0, 1, 2, 3]), camera=st.sampled_from([0, 1]))
+    @initialize(base=st.sampled_from([0, 1, 2, 3]), camera=st.sampled_from([0, 1, 2, 3]))
     def start(self, base: int, camera: int) -> None:
         self.base = self.bases[base % len(self.bases)]
         self.camera = self.camera_choices[camera % len(self.camera_choices)]

@@ -6,7 +6,7 @@ the positions and mocap poses: a few hundred bytes) and goes on stepping; the wo
 its own ``MjModel``/``MjData`` copy and GL context, sets that state, draws it and hands the image
 back. Two workers exist, measured side by side by ``arm-async bench`` (figure "camera"):
 
-* ``ProcessRenderer`` (the default): a child process (``python -m arm_async._core.render_worker``)
+* ``ProcessRenderer`` (the default): a child process (``python -m arm_async._render_worker``)
   fed over a socket pair, images in shared memory. It shares nothing with the control loop, not
   even the GIL.
 * ``ThreadRenderer``: a thread of this process. Cheaper to start, but its Python parts compete for
@@ -224,12 +224,13 @@ class ProcessRenderer:
         mujoco.mj_saveModel(model, path, None)  # the compiled model, meshes and all
         settings = json.dumps({
             "model": path, "shm": self._shm.name, "slots": SLOTS, "fd": theirs.fileno(),
-            "state_size": self._state_size, "camera": _config_dict(self._config), "scene": self._scene.name,
+            "state": STATE, "state_size": self._state_size, "camera": _config_dict(self._config),
+            "scene": self._scene.name,
             "pin": pin,
         })
         try:
             self._proc = subprocess.Popen(
-                [sys.executable, "-m", "arm_async._core.render_worker", settings],
+                [sys.executable, "-m", "arm_async._render_worker", settings],
                 pass_fds=(theirs.fileno(),), env=env, stdin=subprocess.DEVNULL,
             )
         finally:

@@ -1,11 +1,12 @@
-"""The render process (``python -m arm_async._core.render_worker SETTINGS``), started by
+"""The render process (``python -m arm_async._render_worker SETTINGS``), started by
 ``ProcessRenderer``: one camera of one arm, drawn off the control loop's core and GIL.
 
 SETTINGS is JSON: the compiled model's path (``.mjb``, deleted once loaded), the shared memory's
-name and slot count, the socket's file descriptor, the state size and the camera settings. Each job
-on the socket is ``seq: int32, slot: uint32`` plus the state (``mj_getState`` of ``STATE``); each
-reply is ``b"d", seq, slot`` once the image is in its slot. On any failure it sends ``b"e"`` and a
-message, and exits; when the socket closes (the arm closed, or died) it exits too.
+name and slot count, the socket's file descriptor, the state's ``mjtState`` bits and size, and the
+camera settings. Each job on the socket is ``seq: int32, slot: uint32`` plus the state
+(``mj_getState`` of those bits); each reply is ``b"d", seq, slot`` once the image is in its slot.
+On any failure it sends ``b"e"`` and a message, and exits; when the socket closes (the arm closed,
+or died) it exits too.
 """
 
 from __future__ import annotations
@@ -41,7 +42,6 @@ def main(argv: list[str]) -> int:
     try:
         import numpy as np
 
-        from arm_async._core.render import STATE
         from arm_async._mujoco import mujoco
         from arm_async.camera import CameraConfig, Renderer
 
@@ -67,7 +67,7 @@ def main(argv: list[str]) -> int:
             raw = _recv_exactly(sock, state_bytes)
             if raw is None:
                 break
-            mujoco.mj_setState(rmodel, data, np.frombuffer(raw, np.float64), STATE)
+            mujoco.mj_setState(rmodel, data, np.frombuffer(raw, np.float64), settings["state"])
             mujoco.mj_forward(rmodel, data)
             renderer.render_into(data, slots[slot])
             sock.sendall(_DONE.pack(b"d", seq, slot))
@@ -82,4 +82,9 @@ def main(argv: list[str]) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    code = main(sys.argv[1:])
+    sys.stdout.flush()
+    sys.stderr.flush()
+    # Exit without tearing down the GL context and the interpreter (about 0.1 s): the process has
+    # nothing left to save, the shared memory is the arm's, and the OS frees everything else.
+    os._exit(code)

@@ -114,6 +114,8 @@ async def open_arm(
         raise BaseExceptionGroup(
             "the open_arm block and the arm's stepping task both failed", [body_error, failure]
         ) from None
+    finally:
+        core.camera.close()  # idempotent; for a block cancelled before its stepping task began
     if body_error is not None:
         raise body_error
 

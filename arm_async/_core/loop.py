@@ -248,6 +248,7 @@ class Core:
     async def shutdown(self) -> None:
         """Cancel every goal, brake to a stop, stop stepping (idempotent)."""
         self._closing = True
+        self.camera.stop()  # the frames end with the block: never wait for a renderer to close
         self._go.set()
         if self._running:
             await self._stopped.wait()
@@ -334,8 +335,10 @@ class Core:
                     await self._settle()
             if self.fault is not None:
                 return
-            if self._closing and not self.supervisor.busy and self.envelope.stepper.done:
-                return
+            if self._closing:
+                self.camera.close()  # idempotent: the frames stream ends when the block does
+                if not self.supervisor.busy and self.envelope.stepper.done:
+                    return
             if realtime:
                 lateness = clock() - (wall0 + (self.clock.tick - tick0) * dt)
                 if lateness > MAX_CATCH_UP:
@@ -345,10 +348,13 @@ class Core:
                 self._lateness_max = max(self._lateness_max, lateness)
             self._advance(self._batch_size())
             self._batches += 1
+            if not realtime and self.camera.blocked(self.clock.tick):
+                await self.camera.wait_slot(self.clock.tick)  # the worker has its hands full
+                self._settled = False  # others may have run meanwhile
             self.camera.snapshot(self.clock.tick, dt, self.data)
             if not realtime and self.camera.owed(self.clock.tick):
                 await self.camera.wait_owed(self.clock.tick)  # a frame due now is still rendering
-                self._settled = False  # others may have run meanwhile
+                self._settled = False
             self._after_batch()
 
     def _batch_size(self) -> int:
@@ -360,7 +366,7 @@ class Core:
         if self.camera.wanted:
             end = min(end, self.camera.next_tick)
         due = self.camera.due_tick()
-        if due is not None:
+        if due is not None and due > tick:  # (realtime: an overdue frame goes out when it is ready)
             end = min(end, due)
         return max(end - tick, 1)
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections import deque
 
+import anyio
 import numpy as np
 
 from .._mujoco import mujoco
@@ -19,7 +20,7 @@ from ..scene import Scene
 from ..topics import Topic
 from .render import STATE, FrameRenderer, make_renderer
 
-__all__ = ("JOINT_STATE_RATE", "RENDERER", "Camera", "JointStates")
+__all__ = ("JOINT_STATE_RATE", "RENDERER", "RENDER_TIMEOUT", "Camera", "JointStates")
 
 #: Joint states per sim second [Hz].
 JOINT_STATE_RATE = 50.0
@@ -66,6 +67,9 @@ class JointStates:
 
 #: Which render worker the camera uses ("process" or "thread"; see ``arm_async._core.render``).
 RENDERER = "process"
+#: Longest wall time [s] fast mode waits for the worker (a frame, or a free slot) before it gives
+#: the camera up as hung: the frames stream ends with a ``RenderError`` and the arm runs on.
+RENDER_TIMEOUT = 10.0
 
 
 class Camera:
@@ -75,12 +79,14 @@ class Camera:
     hands it to the worker, then steps on. A frame is published at its stamp plus the camera's
     latency: in fast mode exactly then (the stepping task waits for it only if it is not ready,
     so runs stay deterministic); in realtime mode as soon as it is ready (counted ``late`` when
-    after its due time). When the worker is still busy with ``SLOTS`` frames a period is skipped.
-    A worker that fails or dies ends the topic with its ``RenderError``; the arm runs on.
+    after its due time). When the worker still has ``SLOTS`` frames in hand, fast mode waits for
+    one of them (every period is rendered, whatever the latency); realtime mode skips the period.
+    A worker that fails, dies or stops answering (``RENDER_TIMEOUT``) ends the topic with a
+    ``RenderError``; the arm runs on.
     """
 
-    __slots__ = ("_due", "_k", "_model", "_ready", "_scene", "_state", "_worker", "config", "error",
-                 "late", "latency", "next_tick", "rendered", "skipped", "topic")
+    __slots__ = ("_due", "_k", "_model", "_ready", "_scene", "_scope", "_state", "_stopping", "_worker", "config",
+                 "error", "late", "latency", "next_tick", "rendered", "skipped", "topic")
 
     def __init__(self, scene: Scene, config: CameraConfig | None) -> None:
         self._scene = scene
@@ -103,6 +109,8 @@ class Camera:
         self.skipped = 0
         """Camera periods not rendered because the worker was busy (realtime)."""
         self.error: RenderError | None = None
+        self._scope: anyio.CancelScope | None = None  # while the stepping task waits for the worker
+        self._stopping = False
 
     def start(self, realtime: bool) -> None:
         """Check the camera can exist (its name, the GL backend; raises ``SceneError`` /
@@ -129,7 +137,7 @@ class Camera:
 
     def owed(self, tick: int) -> bool:
         """Whether a frame due by ``tick`` is not ready yet (fast mode must wait for it)."""
-        if not self._due or self._due[0][2] > tick or self.error is not None:
+        if not self._due or self._due[0][2] > tick or self.error is not None or self._stopping:
             return False
         self._collect()
         return bool(self._due) and self._due[0][2] <= tick and self._due[0][0] not in self._ready
@@ -137,8 +145,38 @@ class Camera:
     async def wait_owed(self, tick: int) -> None:
         """Wait (fast mode) until every frame due by ``tick`` is ready, or the worker failed."""
         while self.owed(tick):
-            assert self._worker is not None
-            await self._worker.wait(self._due[0][0])
+            await self._wait()
+
+    def blocked(self, tick: int) -> bool:
+        """Whether a frame is due to be snapshot at ``tick`` but the worker has no free slot."""
+        if (self._worker is None or self.error is not None or self._stopping or tick != self.next_tick
+                or not self.topic.subscribed):
+            return False
+        if self._worker.full:
+            self._collect()
+        return self.error is None and self._worker is not None and self._worker.full
+
+    async def wait_slot(self, tick: int) -> None:
+        """Wait (fast mode) until the worker can take the frame of ``tick``, or it failed."""
+        while self.blocked(tick):
+            await self._wait()
+
+    async def _wait(self) -> None:
+        worker = self._worker
+        assert worker is not None
+        with anyio.move_on_after(RENDER_TIMEOUT) as scope:
+            self._scope = scope
+            try:
+                await worker.wait(self._due[0][0] if self._due else -1)
+            finally:
+                self._scope = None
+        if scope.cancelled_caught and not self._stopping:
+            self._fail(RenderError(
+                f"the camera renderer stopped answering: no frame for {RENDER_TIMEOUT:g} s of wall time, "
+                "so it was stopped. The arm runs on without images; open it with camera=False "
+                "(CLI: --no-camera) if this machine cannot render"))
+            self._worker = None
+            worker.close(kill=True)
 
     def _collect(self) -> None:
         worker = self._worker
@@ -187,6 +225,12 @@ class Camera:
                 self.late += 1
             self.rendered += 1
             self.topic.publish(Frame(stamp=stamp * dt, seq=seq, image=ready.pop(seq)))
+
+    def stop(self) -> None:
+        """The arm is closing: wait for the worker no more (synchronous; from any task)."""
+        self._stopping = True
+        if self._scope is not None:
+            self._scope.cancel()
 
     def close(self) -> None:
         """Stop the worker and end the topic (idempotent)."""

@@ -19,6 +19,7 @@ worker has failed or died.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import json
 import os
@@ -55,10 +56,16 @@ class FrameRenderer(Protocol):
     error: RenderError | None
 
     def start(self) -> None: ...
+    @property
+    def full(self) -> bool:
+        """Whether ``SLOTS`` frames are in hand (``submit`` would refuse one)."""
+        ...
     def submit(self, seq: int, state: np.ndarray) -> bool: ...
     def collect(self) -> list[tuple[int, np.ndarray]]: ...
     async def wait(self, seq: int) -> None: ...
-    def close(self) -> None: ...
+    def close(self, kill: bool = False) -> None:
+        """Stop the worker; ``kill``: at once, without letting it finish (it stopped answering)."""
+        ...
 
 
 def make_renderer(scene: Scene, config: CameraConfig, kind: str = "process", *, realtime: bool) -> FrameRenderer:
@@ -147,6 +154,10 @@ class ThreadRenderer:
             if renderer is not None:
                 renderer.close()
 
+    @property
+    def full(self) -> bool:
+        return self._busy >= SLOTS
+
     def submit(self, seq: int, state: np.ndarray) -> bool:
         if self.error is not None or self._busy >= SLOTS:
             return False
@@ -165,12 +176,13 @@ class ThreadRenderer:
     async def wait(self, seq: int) -> None:
         await anyio.wait_readable(self._signal.r)
 
-    def close(self) -> None:
+    def close(self, kill: bool = False) -> None:
         thread, self._thread = self._thread, None
         if thread is not None:
             self._jobs.put(None)
-            thread.join()
-        self._signal.close()
+            thread.join(timeout=0 if kill else None)  # a hung thread cannot be killed: left to end
+        if thread is None or not thread.is_alive():
+            self._signal.close()
 
 
 # -- the process -----------------------------------------------------------------------------------
@@ -195,7 +207,12 @@ class ProcessRenderer:
         self._slot_of: dict[int, int] = {}
         self._buffer = b""
         self._state_size = 0
+        self._model_path: str | None = None
         self.error: RenderError | None = None
+
+    @property
+    def full(self) -> bool:
+        return not self._free
 
     def start(self) -> None:
         try:
@@ -220,7 +237,7 @@ class ProcessRenderer:
         ours.setblocking(False)
         self._sock = ours
         with tempfile.NamedTemporaryFile(suffix=".mjb", delete=False) as f:
-            path = f.name
+            path = self._model_path = f.name  # the worker deletes it once loaded; close() if not
         mujoco.mj_saveModel(model, path, None)  # the compiled model, meshes and all
         settings = json.dumps({
             "model": path, "shm": self._shm.name, "slots": SLOTS, "fd": theirs.fileno(),
@@ -241,38 +258,42 @@ class ProcessRenderer:
             return False
         slot = self._free.pop()
         self._slot_of[seq] = slot
+        job = _JOB.pack(seq, slot) + state.tobytes()
         try:
-            self._sock.send(_JOB.pack(seq, slot) + state.tobytes())
+            sent = self._sock.send(job)
         except (BlockingIOError, OSError) as exc:
             self._die(f"the render process stopped taking frames ({exc})")
+            return False
+        if sent != len(job):  # at most SLOTS small jobs are in flight: the socket buffer holds them
+            self._die(f"the render process stopped taking frames (sent {sent} of {len(job)} bytes)")
             return False
         return True
 
     def _die(self, why: str) -> None:
         if self.error is None:
-            code = None
-            if self._proc is not None:
-                try:
-                    code = self._proc.wait(timeout=0.5)  # once, on failure: reap it for the message
-                except subprocess.TimeoutExpired:
-                    pass
+            code = None if self._proc is None else self._proc.poll()  # never blocks the event loop
             self.error = _failed(why if code is None else f"{why} (exit code {code})")
 
     def collect(self) -> list[tuple[int, np.ndarray]]:
         if self._sock is None:
             return []
+        ended = False  # the worker closed its end: everything it sent is in the buffer
         try:
             while chunk := self._sock.recv(65536):
                 self._buffer += chunk
-            self._die("the render process died")  # recv returned b"": the worker closed its end
+            ended = True
+            self._die("the render process died")
         except BlockingIOError:
             pass
         except OSError as exc:
+            ended = True
             self._die(f"the render process died ({exc.strerror})")
         out = []
         size = _DONE.size
         while len(self._buffer) >= size:
             kind, seq, slot = _DONE.unpack_from(self._buffer)
+            if kind == b"e" and not ended:
+                break  # its message is whole once the worker has exited (it closes its end then)
             self._buffer = self._buffer[size:]
             if kind == b"e":
                 message = self._buffer.decode(errors="replace")
@@ -293,17 +314,23 @@ class ProcessRenderer:
         assert self._sock is not None
         await anyio.wait_readable(self._sock)
 
-    def close(self) -> None:
+    def close(self, kill: bool = False) -> None:
         sock, self._sock = self._sock, None
         if sock is not None:
-            sock.close()  # the worker reads EOF and exits
+            sock.close()  # the worker reads EOF and exits (at once: it skips the GL teardown)
         proc, self._proc = self._proc, None
         if proc is not None:
+            if kill:
+                proc.kill()
             try:
-                proc.wait(timeout=5)
-            except subprocess.TimeoutExpired:
+                proc.wait(timeout=1)
+            except subprocess.TimeoutExpired:  # it does not answer: it is stopped or hung
                 proc.kill()
                 proc.wait()
+        path, self._model_path = self._model_path, None
+        if path is not None:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(path)  # the worker died before loading it
         shm, self._shm = self._shm, None
         if shm is not None:
             shm.close()

@@ -179,3 +179,30 @@ async def test_when_the_served_arm_closes_its_clients_lose_the_server() -> None:
             await drain(states)  # then the server withdraws
         with pytest.raises(ConnectionLost):
             remote.command(0.0, 0.0)
+
+
+async def test_a_render_process_that_dies_ends_only_the_frames_of_every_client() -> None:
+    from arm_async import RenderError
+
+    async with served(camera=True) as (arm, server), connect(server.endpoints[0]) as remote:
+        async with remote.frames() as frames:
+            with anyio.fail_after(10):
+                await frames.receive()
+            os.kill(arm._core.camera._worker._proc.pid, signal.SIGKILL)  # the renderer dies
+            with anyio.fail_after(10), pytest.raises(RenderError, match="camera of simple_arm failed: the camera renderer stopped"):
+                async for _ in frames:
+                    pass
+        with pytest.raises(RenderError):
+            async with remote.frames() as again:  # the stream stays broken, and says why
+                await again.receive()
+        # The server, its arm and every other stream go on.
+        result = await remote.safe_move(1.0, 1.0)
+        assert result.succeeded
+        assert arm.joint_state.position == pytest.approx((1.0, 1.0), abs=0.01)
+        async with remote.joint_states() as states:
+            with anyio.fail_after(2):
+                assert (await states.receive()).position == pytest.approx((1.0, 1.0), abs=0.01)
+        # A client that connects after the failure hears it too, within a repeat of the error.
+        async with connect(server.endpoints[0]) as late, late.frames() as late_frames:
+            with anyio.fail_after(5), pytest.raises(RenderError, match="camera of simple_arm failed: the camera renderer stopped"):
+                await late_frames.receive()

@@ -60,6 +60,35 @@ async def test_the_video_holds_every_frame_of_the_block(tmp_path) -> None:
 
 
 @pytest.mark.anyio
+async def test_a_render_process_that_dies_ends_only_the_images_of_a_recording_and_a_video(tmp_path) -> None:
+    import os
+    import signal
+
+    from arm_async import RenderError
+
+    mcap, mp4 = tmp_path / "run.mcap", tmp_path / "run.mp4"
+    async with open_arm(camera=True, params=PARAMS) as arm:
+        async with record(arm, mcap) as rec:
+            with pytest.raises(RenderError, match="ends after .* frames: the camera renderer stopped") as failed:
+                async with video(arm, mp4) as vid:
+                    await arm.sleep(0.3)
+                    os.kill(arm._core.camera._worker._proc.pid, signal.SIGKILL)  # the renderer dies
+                    result = await arm.safe_move(1.0, 1.2)  # the body is not interrupted
+                    t_end = arm.time
+        assert result.succeeded and isinstance(vid.error, RenderError)
+        assert isinstance(rec.bridge.camera_error, RenderError)
+        assert "run.mp4" in str(failed.value)
+    # The video is a complete file holding the frames before the failure.
+    _, _, count = video_frames(mp4)
+    assert count == vid.frames >= 5
+    # The recording goes on without images: joint states to the end of the block.
+    recorded = read_recording(mcap)
+    assert recorded.states[-1] == pytest.approx(t_end, abs=0.021)
+    assert recorded.position[-1] == pytest.approx((1.0, 1.2), abs=0.01)
+    assert 5 <= rec.messages["/rgb_camera/image_raw"] < 0.3 * CAMERA_RATE + 3
+
+
+@pytest.mark.anyio
 async def test_a_recording_holds_the_limits_in_force_and_each_goals_phases(tmp_path) -> None:
     path = tmp_path / "run.mcap"
     async with open_arm(camera=False, params=PARAMS) as arm:

@@ -254,3 +254,26 @@ async def test_the_camera_renders_for_the_view_only_while_a_client_watches_it() 
             rendered = arm.statistics().frames_rendered
             await arm.sleep(0.3)
             assert rendered > 0 and arm.statistics().frames_rendered == rendered
+
+
+@pytest.mark.anyio
+async def test_a_render_process_that_dies_ends_only_the_images_of_the_view() -> None:
+    import os
+    import signal
+
+    from arm_async import RenderError
+
+    async with open_arm(camera=True, realtime=True) as arm, foxglove(arm, port=0, image="raw") as live, \
+            connect(live.url) as ws:
+        client = await open_client(ws)
+        await client.subscribe("/rgb_camera/image_raw", "/joint_states")
+        await client.expect(lambda m: m.get("topic") == "/rgb_camera/image_raw", 10)
+        os.kill(arm._core.camera._worker._proc.pid, signal.SIGKILL)  # the renderer dies
+        await wait_until(lambda: live.bridge.camera_error is not None)
+        assert isinstance(live.bridge.camera_error, RenderError)
+        reply = payload(await client.call("/arm_mover/safe_move", {"joint_1": 0.5, "joint_2": 0.5}, 1))
+        assert reply["status"] == "SUCCEEDED"  # the view serves on, and the arm moves
+        client.backlog.clear()
+        msg = await client.expect(lambda m: m.get("topic") == "/joint_states", 10)
+        state = client.decoder("/joint_states")(msg["payload"])
+        assert [j.position for j in state.joints] == pytest.approx([0.5, 0.5], abs=0.01)

@@ -65,6 +65,7 @@ _ERRORS: Mapping[str, type[Exception]] = {
     "GoalRejected": GoalRejected, "InvalidCommand": InvalidCommand, "ParameterError": ParameterError,
     "ArmClosed": ArmClosed, "SimulationError": SimulationError, "ProtocolError": ProtocolError,
     "UnknownGoal": UnknownGoal, "Busy": Busy, "ArmError": ArmError, "ValueError": ValueError,
+    "RenderError": RenderError,
 }
 _OUTCOME_ERRORS: Mapping[GoalStatus, type[MoveError]] = {
     GoalStatus.ABORTED: MoveAborted, GoalStatus.CANCELED: MoveCanceled, GoalStatus.PREEMPTED: MovePreempted,
@@ -535,6 +536,15 @@ class RemoteArm:
     def _on_frame(self, sample: Any) -> None:
         if not self._frames.subscribed:  # nobody watches any more: let the server stop rendering
             self._drop_frames()
+            return
+        payload = sample.payload.to_bytes()
+        if payload[:1] == b"{":  # not a frame: the served camera failed (the arm goes on)
+            name, message = wire.decode_error(payload)
+            if name == "RenderError":
+                self._frames.close(RenderError(f"the camera of {self.prefix} failed: {message}"))
+                self._drop_frames()
+            else:
+                self.bad_messages += 1
             return
         frame = self._decode(wire.decode_frame, sample)
         if frame is not None and self._lost is None:

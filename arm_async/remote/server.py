@@ -30,7 +30,7 @@ import anyio
 import anyio.abc
 
 from .._inputs import seconds
-from ..errors import ArmError, GoalRejected
+from ..errors import ArmError, GoalRejected, RenderError
 from ..goals import GoalHandle
 from . import _zenoh, wire
 from .errors import Busy, ProtocolError, ServeError, require_zenoh
@@ -45,6 +45,8 @@ QUEUE = 256
 MAX_OPEN = 4096
 #: Results of ended goals a server keeps for late ``get_result`` queries.
 RESULTS_KEPT = 1024
+#: How often [wall s] a server whose camera failed repeats the error to its frame subscribers.
+FRAME_ERROR_REPEAT = 1.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -492,15 +494,24 @@ class Server:
     async def _frames(self) -> None:
         pub, session = self._pubs["image"], self._session
         buffer: bytearray | None = None
-        while True:
-            await self._image_wanted.wait()
-            async with self.arm.frames(queue_size=1) as frames:  # the camera renders while this is open
-                async for frame in frames:
-                    if not pub.matching_status:
-                        break
-                    buffer = wire.encode_frame(frame, buffer)
-                    pub.put(buffer, timestamp=session.new_timestamp())
-                    self._counts["frames"] += 1
-                else:
-                    return  # the camera's topic ended: the arm has closed
+        try:
+            while True:
+                await self._image_wanted.wait()
+                async with self.arm.frames(queue_size=1) as frames:  # the camera renders while this is open
+                    async for frame in frames:
+                        if not pub.matching_status:
+                            break
+                        buffer = wire.encode_frame(frame, buffer)
+                        pub.put(buffer, timestamp=session.new_timestamp())
+                        self._counts["frames"] += 1
+                    else:
+                        return  # the camera's topic ended: the arm has closed
+        except RenderError as exc:
+            # Only the frames end: the arm, its goals and every other stream of the server go on.
+            log.error("the camera of %s failed; serving on without frames: %s", self.keys.prefix, exc)
+            error = wire.encode_error("RenderError", str(exc))
+            while True:  # tell every frame subscriber, including those that come later
+                await self._image_wanted.wait()
+                pub.put(error, timestamp=session.new_timestamp())
+                await anyio.sleep(FRAME_ERROR_REPEAT)
 

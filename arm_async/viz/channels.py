@@ -45,6 +45,7 @@ from typing import TYPE_CHECKING, Any
 import anyio
 import numpy as np
 
+from ..errors import RenderError
 from ..events import Cause, GoalChanged, PlanStarted
 from ..goals import GoalStatus
 from ._deps import need
@@ -259,6 +260,8 @@ class Bridge:
         self._targets: dict[int, list[float]] = {}
         self._params: Any = None
         self.last_stamp = 0.0
+        self.camera_error: RenderError | None = None
+        """Why the images ended early (the camera's renderer failed), or None."""
         self.on_state: Callable[[float], None] = lambda stamp: None
         """Called after each joint state is logged, with its stamp [s] (the live view broadcasts time)."""
 
@@ -307,8 +310,18 @@ class Bridge:
             self._on_state(state)
 
     async def _run_frames(self, frames: Subscription[Frame]) -> None:
-        async for frame in frames:
-            self._on_frame(frame)
+        try:
+            async for frame in frames:
+                self._on_frame(frame)
+        except RenderError as exc:  # only the images end: the view and the arm go on
+            self._camera_failed(exc)
+            if self._frames is frames:
+                self._frames = None
+
+    def _camera_failed(self, exc: RenderError) -> None:
+        if self.camera_error is None:
+            log.error("the camera failed; the view goes on without images: %s", exc)
+        self.camera_error = exc
 
     async def _run_others(self) -> None:
         """Keep the joints that are not the arm's (free objects) current at ``OTHERS_RATE``."""
@@ -328,8 +341,12 @@ class Bridge:
         if image is None or self._tg is None:
             return
         wanted = image.has_sinks()
-        if wanted and self._frames is None:
-            self._frames = self.arm.frames(queue_size=4)
+        if wanted and self._frames is None and self.camera_error is None:
+            try:
+                self._frames = self.arm.frames(queue_size=4)
+            except RenderError as exc:
+                self._camera_failed(exc)
+                return
             self._tg.start_soon(self._run_frames, self._frames)
         elif not wanted and self._frames is not None:
             frames, self._frames = self._frames, None

@@ -43,6 +43,8 @@ class Video:
         frames: Frames written so far, repeats included.
         repeated: Frames written again to fill a camera period without a frame of its own.
         dropped: Frames the writer could not keep up with (each filled by a repeat).
+        error: The camera failure that ended the video early (the block's exit then raises it,
+            once the file holds every frame before it), or None.
     """
 
     path: Path
@@ -50,6 +52,7 @@ class Video:
     frames: int = 0
     repeated: int = 0
     dropped: int = 0
+    error: RenderError | None = None
 
 
 class _Writer:
@@ -114,7 +117,8 @@ async def video(arm: Arm, path: str | os.PathLike[str], *, quality: float = 7.0)
         quality: imageio-ffmpeg's quality, 0 (smallest) to 10 (best).
 
     Raises:
-        RenderError: the arm has no camera.
+        RenderError: the arm has no camera; or, at the block's exit, its renderer failed while the
+            block ran (the body is not interrupted, and the file is complete up to the failure).
         MissingExtra: imageio-ffmpeg is not installed.
     """
     camera = arm.camera
@@ -132,8 +136,11 @@ async def video(arm: Arm, path: str | os.PathLike[str], *, quality: float = 7.0)
         async with anyio.create_task_group() as tg:
 
             async def run() -> None:
-                async for frame in frames:
-                    writer.submit(frame)
+                try:
+                    async for frame in frames:
+                        writer.submit(frame)
+                except RenderError as exc:  # only the video ends; the block runs on
+                    info.error = exc
 
             tg.start_soon(run)
             try:
@@ -145,3 +152,5 @@ async def video(arm: Arm, path: str | os.PathLike[str], *, quality: float = 7.0)
             writer.submit(frame, wait=True)
         frames.close()
         writer.close()
+    if info.error is not None:
+        raise RenderError(f"the video {str(target)!r} ends after {info.frames} frames: {info.error}") from info.error

@@ -444,6 +444,30 @@ MUTANTS = [
     ),
     # -- the camera off the control path (issue 11) ----------------------------------------------
     Mutant(
+        "fast-skips-when-slots-full",
+        "fast mode skips a camera period when the worker's slots are full, as realtime does",
+        "arm_async/_core/loop.py",
+        "            if not realtime and self.camera.blocked(self.clock.tick):",
+        "            if False:",
+        ("tests/test_camera.py::test_fast_mode_renders_every_period_whatever_the_latency",),
+    ),
+    Mutant(
+        "render-wait-unbounded",
+        "the stepping task waits for a hung render worker without a time limit",
+        "arm_async/_core/publishers.py",
+        "        with anyio.move_on_after(RENDER_TIMEOUT) as scope:",
+        "        with anyio.CancelScope() as scope:",
+        ("tests/test_camera.py::test_a_render_process_that_stops_answering_breaks_only_the_frames_stream",),
+    ),
+    Mutant(
+        "closing-waits-for-frames",
+        "closing the arm still waits for a hung render worker's frame",
+        "arm_async/_core/loop.py",
+        "        self.camera.stop()  # the frames end with the block",
+        "        pass  # the frames end with the block",
+        ("tests/test_camera.py::test_a_render_process_that_stops_answering_does_not_keep_open_arm_from_closing",),
+    ),
+    Mutant(
         "remote-render-error-tears-down",
         "a render failure escapes the server's frames task and withdraws the whole server",
         "arm_async/remote/server.py",

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import signal
+import subprocess
 
 import anyio
 import numpy as np
@@ -116,3 +117,85 @@ async def test_closing_the_arm_ends_the_frames_stream_and_the_render_process() -
     assert proc.poll() is not None  # no render process outlives open_arm
     with anyio.fail_after(5):
         assert [f async for f in sub] == []  # ended, not broken
+
+
+async def test_fast_mode_renders_every_period_whatever_the_latency() -> None:
+    """A latency of 15 camera periods holds more frames in flight than the worker has slots: fast
+    mode then waits for a slot instead of skipping, so the stream is the same run after run."""
+    config = CameraConfig(width=80, height=60, latency=0.5)
+    runs = []
+    for _ in range(2):
+        async with sim_arm(camera=config) as arm, arm.frames(queue_size=1000) as sub:
+            await arm.start_move(1.0, 1.0)
+            await arm.sleep(2.0)
+            got = []
+            while (frame := sub.receive_nowait()) is not None:
+                got.append((frame.seq, frame.stamp, frame.image.tobytes()))
+            assert arm.statistics().frames_skipped == 0
+        runs.append(got)
+    # Every period k (stamp = round(k / (rate dt)) dt) from the first on, delivered 0.5 s later:
+    # those stamped up to 2.0 - 0.5 s have arrived by t = 2.0 s.
+    seqs = [seq for seq, _, _ in runs[0]]
+    assert seqs == list(range(1, len(seqs) + 1))
+    assert len(seqs) == sum(1 for k in range(1, 100) if round(k / (30.0 * 0.001)) * 0.001 <= 1.5 + 1e-9)
+    assert runs[0] == runs[1]  # bit-identical images too
+
+
+async def test_a_render_process_that_stops_answering_breaks_only_the_frames_stream(monkeypatch) -> None:
+    monkeypatch.setattr(publishers, "RENDER_TIMEOUT", 1.0)
+    async with sim_arm(camera=SMALL) as arm:
+        async with arm.frames() as sub:
+            await sub.receive()
+            proc = arm._core.camera._worker._proc
+            os.kill(proc.pid, signal.SIGSTOP)  # a GL driver that hangs, as far as the arm can tell
+            try:
+                with anyio.fail_after(10):  # wall clock: sim time must not stop for good
+                    with pytest.raises(RenderError, match="stopped answering"):
+                        async for _ in sub:
+                            pass
+                    assert (await arm.safe_move(1.0, 1.0)).succeeded  # the arm runs on
+            finally:
+                if proc.poll() is None:
+                    os.kill(proc.pid, signal.SIGCONT)
+        assert proc.wait(5) is not None  # killed, not left stopped
+
+
+async def test_a_render_process_that_stops_answering_does_not_keep_open_arm_from_closing(monkeypatch) -> None:
+    import time
+
+    monkeypatch.setattr(publishers, "RENDER_TIMEOUT", 60.0)  # the block must end long before
+    t0 = time.monotonic()
+    async with sim_arm(camera=SMALL) as arm, arm.frames() as sub:
+        await sub.receive()
+        proc = arm._core.camera._worker._proc
+        os.kill(proc.pid, signal.SIGSTOP)
+        with anyio.move_on_after(1.0):  # a body timed out by the wall clock while sim time waits
+            await arm.sleep(1.0)
+    try:
+        assert time.monotonic() - t0 < 30  # left without waiting for the renderer (60 s)
+        assert proc.wait(5) is not None
+    finally:
+        if proc.poll() is None:
+            os.kill(proc.pid, signal.SIGKILL)
+
+
+async def test_open_arm_cancelled_at_its_entry_leaves_no_render_process_behind(monkeypatch) -> None:
+    from arm_async._core import render
+
+    # The workers are held here, so no garbage collection ends them for us.
+    started: list[tuple[render.ProcessRenderer, subprocess.Popen[bytes], str]] = []
+    real = render.ProcessRenderer.start
+
+    def spy(self) -> None:
+        real(self)
+        started.append((self, self._proc, self._shm.name))
+
+    monkeypatch.setattr(render.ProcessRenderer, "start", spy)
+    for _ in range(3):
+        with anyio.move_on_after(0):
+            async with open_arm(camera=SMALL):
+                pytest.fail("the body must not run in a cancelled scope")
+    assert len(started) == 3
+    for _, proc, shm in started:
+        assert proc.poll() is not None  # ended (and reaped) on the way out
+        assert not os.path.exists(f"/dev/shm/{shm}")

@@ -254,7 +254,7 @@ class Arm:
 
     @property
     def params(self) -> Params:
-        """The arm_mover parameters; read at each goal's acceptance."""
+        """The arm_mover parameters; each goal reads them when ``start_move`` is called."""
         return self._core.params
 
     # -- commands and goals --------------------------------------------------------------------

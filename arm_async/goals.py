@@ -137,7 +137,7 @@ class GoalHandle:
         target: Target after clamping [rad].
         clamped: Per joint, whether the request was clamped.
         speed: Fraction of the kinematic limits the goal uses.
-        params: The parameter snapshot the goal obeys (read once, at acceptance).
+        params: The parameter snapshot the goal obeys (read once, when ``start_move`` was called).
         accepted_at: Sim time of acceptance [s].
         planned_duration: Duration of the plan the goal started with [s].
     """

@@ -2,8 +2,8 @@
 
 ``Arm.params`` is a live, validated mapping. Every change is checked as a whole before it
 applies, so an invalid value raises ``ParameterError`` (a ``ValueError``) and changes nothing;
-``update`` sets several at once atomically. Goals read the parameters once, at acceptance: a
-change applies to the next goal, never to a running one.
+``update`` sets several at once atomically. Goals read the parameters once, when ``start_move``
+is called: a change applies to the next goal, never to a running one.
 
 The parameters follow the arm (``specs_for``): ``min_joint_N_angle`` / ``max_joint_N_angle`` for
 each joint N = 1, 2, ... (defaults: the joint's MJCF ``range`` when it is limited, else the
@@ -19,6 +19,7 @@ import math
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from os import PathLike
+from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, NamedTuple, TypeAlias
 
 from trajectories import MAX_POSITION, JointLimits, SafeZone
@@ -107,9 +108,16 @@ def _joints(specs: Mapping[str, ParamSpec]) -> int:
 
 @dataclass(frozen=True, slots=True)
 class ParamSet:
-    """A consistent snapshot of every parameter, as a goal sees it from acceptance to its end."""
+    """A consistent snapshot of every parameter, as a goal sees it from its ``start_move`` to its end."""
 
     values: Mapping[str, Value]
+    """Every parameter's value, read-only (per-joint values are tuples)."""
+
+    def __post_init__(self) -> None:
+        # A snapshot is shared by every goal that saw it, the monitor and the bridges: nobody may
+        # write through it (that would skip the validation ``Params.update`` does).
+        frozen = {k: tuple(v) if isinstance(v, list) else v for k, v in self.values.items()}
+        object.__setattr__(self, "values", MappingProxyType(frozen))
 
     @property
     def dofs(self) -> int:
@@ -237,7 +245,7 @@ class Params(Mapping[str, Value]):
     def snapshot(self) -> ParamSet:
         """An immutable copy of the current values (the same object until the next change)."""
         if self._snapshot is None:
-            self._snapshot = ParamSet(dict(self._values))
+            self._snapshot = ParamSet(self._values)
         return self._snapshot
 
     def load(self, path: str | PathLike[str]) -> None:

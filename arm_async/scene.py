@@ -264,6 +264,14 @@ def _index(name: str, model: mujoco.MjModel, chosen: Sequence[str] | None) -> Sc
     joints = tuple(_name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in jids)
     pos_ids = [positions[j] for j in jids]
     vel_ids = [velocities[j] for j in jids if j in velocities]
+    if 0 < len(vel_ids) < len(jids):
+        having = ", ".join(repr(joints[k]) for k, j in enumerate(jids) if j in velocities)
+        lacking = ", ".join(repr(joints[k]) for k, j in enumerate(jids) if j not in velocities)
+        raise SceneError(
+            f"scene {name!r}: joints {having} have a velocity servo but {lacking} none; give every arm "
+            "joint a velocity servo (it takes the reference velocity as feed-forward) or none (the "
+            "position servo's setpoint carries it), or pick the joints with joints=..."
+        )
     kp = np.array([model.actuator_gainprm[i, 0] for i in pos_ids])
     kv = np.array([-model.actuator_biasprm[i, 2] for i in pos_ids])
     ranges = tuple(

@@ -173,6 +173,8 @@ class Subscription(Generic[T]):
             if waiter.has_item:  # handed an item, then cancelled before taking it: pass it on
                 if self._waiters:
                     self._hand(waiter.item)  # type: ignore[arg-type]
+                elif len(self._queue) == self._queue.maxlen:
+                    self.dropped += 1  # newer items filled the queue meanwhile: this is the oldest
                 else:
                     self._queue.appendleft(waiter.item)  # type: ignore[arg-type]
             elif not waiter.event.is_set():

@@ -442,6 +442,30 @@ MUTANTS = [
         "            goals = []",
         ("tests/test_remote_cli.py::test_serve_then_call_echo_param_list_cancel",),
     ),
+    Mutant(
+        "paramset-writable",
+        "a parameter snapshot hands out its dict: writing through it skips validation",
+        "arm_async/params.py",
+        '        object.__setattr__(self, "values", MappingProxyType(frozen))',
+        '        object.__setattr__(self, "values", frozen)',
+        ("tests/test_action.py::test_a_goals_parameter_snapshot_cannot_be_written_through",),
+    ),
+    Mutant(
+        "partial-velocity-servos-accepted",
+        "a scene with velocity servos on some arm joints only loads (those servos then drag the arm)",
+        "arm_async/scene.py",
+        "    if 0 < len(vel_ids) < len(jids):",
+        "    if False:",
+        ("tests/test_any_arm.py::test_velocity_servos_on_some_joints_only_are_refused_by_name",),
+    ),
+    Mutant(
+        "handed-back-evicts-newest",
+        "an item handed back by a cancelled receiver goes to the front of a full queue, evicting the newest",
+        "arm_async/topics.py",
+        "                elif len(self._queue) == self._queue.maxlen:",
+        "                elif False:",
+        ("tests/test_topics.py::test_an_item_handed_back_by_a_cancelled_receiver_is_the_oldest_and_a_full_queue_drops_it",),
+    ),
     # -- the camera off the control path (issue 11) ----------------------------------------------
     Mutant(
         "fast-skips-when-slots-full",

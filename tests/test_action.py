@@ -335,6 +335,19 @@ def test_params_validation_is_atomic_and_names_the_range() -> None:
     assert dict(p) == dict(Params())
 
 
+async def test_a_goals_parameter_snapshot_cannot_be_written_through() -> None:
+    async with sim_arm() as arm:
+        handle = await arm.start_move(0.5, 0.5)
+        with pytest.raises(TypeError):
+            handle.params.values["max_joint_1_angle"] = 500.0  # type: ignore[index]
+        with pytest.raises(TypeError):
+            arm.params.snapshot().values["max_joint_1_angle"] = 500.0  # type: ignore[index]
+        assert (await handle.wait()).succeeded
+        # The zone of the next goal is still the one the parameters say (the lesson's 2 pi).
+        nxt = await arm.safe_move(400.0, 0.0)
+        assert nxt.target == (pytest.approx(2 * math.pi), 0.0)
+
+
 def test_params_load_from_toml(tmp_path) -> None:
     from arm_async import Params
 

@@ -128,6 +128,19 @@ def test_a_model_that_cannot_be_driven_says_what_was_found_and_what_is_needed(tm
         load_scene(path)
 
 
+def test_velocity_servos_on_some_joints_only_are_refused_by_name(tmp_path) -> None:
+    shutil.copytree(Path(scenes.__file__).parent / "simple_arm", tmp_path, dirs_exist_ok=True)
+    arm_xml = tmp_path / "simple_arm.xml"
+    lines = arm_xml.read_text().splitlines(True)
+    servo = [line for line in lines if "<velocity name=" in line and "joint_2" in line]
+    assert len(servo) == 1
+    text = "".join(line for line in lines if line not in servo)
+    arm_xml.write_text(text.replace('ctrl="0 0 0 0"', 'ctrl="0 0 0"'))
+    with pytest.raises(SceneError, match=r"joints 'joint_1' have a velocity servo but 'joint_2' none; give every"):
+        load_scene(str(tmp_path / "scene.xml"))
+    assert load_scene(str(tmp_path / "scene.xml"), joints=("joint_1",)).velocity_actuators is not None
+
+
 def test_a_named_joint_must_exist_be_hinge_or_slide_and_have_a_servo(tmp_path) -> None:
     path = tmp_path / "ball.xml"
     path.write_text(model('<actuator><position name="p" joint="b" kp="10"/></actuator>', 'type="ball"'))
@@ -362,20 +375,24 @@ async def test_the_hot_loop_drives_the_servos_as_the_observed_loop_does(scene, t
         scene = str(tmp_path / "scene.xml")
         assert load_scene(scene).servo_block is None and load_scene(scene).velocity_actuators is not None
     kwargs = {"camera": False} if scene is None else {"scene": scene, "camera": False}
-    finals = []
+    finals, recorders, ticks = [], [], []
     for observe in (True, False):
         async with open_arm(**kwargs) as arm:
             recorder = _Recorder()
+            recorders.append(recorder)
             if observe:
                 arm.add_observer(recorder)
             result = await arm.safe_move(*target)  # inside the safe zone: nothing clamped
             await arm.sleep(0.5)
             finals.append((result.time_elapsed, arm.joint_state.position))
+            ticks.append(round(arm.time / arm.dt))
             assert result.succeeded
             assert arm.joint_state.position == pytest.approx(target, abs=2e-3)
     (t_observed, q_observed), (t_hot, q_hot) = finals
+    # The first run was observed on every tick (the general loop), the second on none (the hot loop).
+    assert len(recorders[0].positions) == ticks[0] and ticks[0] > 500
+    assert len(recorders[1].positions) == 0
     assert t_hot == t_observed
     # (holding still, the hot loop keeps the last setpoint, bias included, where the observed one
     # rewrites it each tick: a few microradians apart against gravity)
     assert q_hot == pytest.approx(q_observed, abs=1e-4)
-    assert len(recorder.positions) == 0 and len(finals) == 2

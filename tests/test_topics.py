@@ -133,3 +133,22 @@ async def test_a_cancelled_receiver_leaves_the_queue_of_waiters() -> None:
         topic.publish(7)  # ... so the item goes to the next one, not into the void
     assert got == [("second", 7)]
     assert not sub._waiters
+
+
+async def test_an_item_handed_back_by_a_cancelled_receiver_is_the_oldest_and_a_full_queue_drops_it() -> None:
+    topic: Topic[int] = Topic("t")
+    sub = topic.subscribe(2)
+    scope = anyio.CancelScope()
+    async with anyio.create_task_group() as tg:
+        async def receiver() -> None:
+            with scope:
+                await sub.receive()
+
+        tg.start_soon(receiver)
+        await anyio.wait_all_tasks_blocked()
+        scope.cancel()  # the receiver is cancelled, but runs only later: meanwhile
+        topic.publish(1)  # it is handed an item (it still waits, as far as the topic knows)
+        topic.publish(2)  # and two newer items fill the queue
+        topic.publish(3)
+    assert [sub.receive_nowait(), sub.receive_nowait()] == [2, 3]  # drop-oldest: 1 is the one lost
+    assert sub.dropped == 1

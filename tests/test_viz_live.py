@@ -151,6 +151,9 @@ BAD_MOVES = [
     json.dumps({"target": [1.0, 1.0], "speed": -1}).encode(),
     json.dumps({"target": [1.0, 1.0], "clamp": "yes"}).encode(),
     json.dumps({"target": [1.0, 1.0], "wait": 0}).encode(),
+    json.dumps({"target": [1.0, 1.0], "wait": "no"}).encode(),
+    json.dumps({"joint_1": 1.57, "jiont_2": 1.57}).encode(),  # a misspelt joint: not half a move
+    json.dumps({"speed": 0.5}).encode(),  # no joint at all
     json.dumps({}).encode(),
 ]
 BAD_PARAMETERS = [

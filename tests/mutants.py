@@ -43,7 +43,8 @@ MUTANTS = [
         "arm_async/viz/channels.py",
         "            while (state := states.receive_nowait()) is not None:\n                self._on_state(state)\n",
         "",
-        ("tests/test_viz_record.py",),
+        ("tests/test_viz_record.py::test_a_recording_keeps_the_states_published_while_its_block_ends",
+         "tests/test_viz_record.py"),
     ),
     Mutant(
         "viz-frame-log-time",
@@ -131,7 +132,8 @@ MUTANTS = [
         "arm_async/viz/video_writer.py",
         "            writer.submit(frame, wait=True)",
         "            pass",
-        ("tests/test_viz_record.py", "tests/test_viz_files.py"),
+        ("tests/test_viz_record.py::test_a_video_keeps_the_frames_published_while_its_block_ends",
+         "tests/test_viz_record.py", "tests/test_viz_files.py"),
     ),
     Mutant(
         "viz-imported-by-the-cli",

@@ -207,3 +207,77 @@ async def test_leaving_right_after_a_publish_keeps_it(tmp_path) -> None:
             next(reader)
             expected = periods(CAMERA_RATE, arm.dt, delivered_after(t0, arm), frame.stamp)
             assert sum(1 for _ in reader) == vid.frames == expected, i
+
+
+def slow_to_stop(monkeypatch, cls, name: str, seconds: float = 0.15) -> None:
+    """Make ``cls.name`` (an async iterator step) take ``seconds`` of wall time to stop when it is
+    cancelled, as a sink busy writing would: on a realtime arm the physics runs on meanwhile, so
+    items are published after the block began to end."""
+    real = getattr(cls, name)
+
+    async def slow(self, *args):
+        try:
+            return await real(self, *args)
+        except anyio.get_cancelled_exc_class():
+            with anyio.CancelScope(shield=True):
+                await anyio.sleep(seconds)
+            raise
+
+    monkeypatch.setattr(cls, name, slow)
+
+
+@pytest.mark.anyio
+async def test_a_recording_keeps_the_states_published_while_its_block_ends(tmp_path, monkeypatch) -> None:
+    from arm_async.viz.channels import Bridge
+
+    slow_to_stop(monkeypatch, Bridge, "_run_states")
+    async with open_arm(camera=False, realtime=True) as arm, arm.joint_states(queue_size=1000) as mine:
+        await arm.start_move(1.0, 1.0)
+        t0 = arm.time
+        async with record(arm, tmp_path / "run.mcap"):
+            await arm.sleep(0.2)
+            body_end = arm.time
+        published = []
+        while (s := mine.receive_nowait()) is not None:  # what the arm published until now
+            published.append(s.stamp)
+    _, _, messages = read(tmp_path / "run.mcap", ["/joint_states"])
+    stamps = [t for _, t, _ in messages]
+    expected = [round(s * 1e9) for s in published if s > t0 + 1e-12]
+    assert stamps == expected  # every one, to the last published before the recorder stopped
+    assert expected[-1] > round((body_end + 0.1) * 1e9)  # several were published during the exit
+
+
+@pytest.mark.anyio
+async def test_a_video_keeps_the_frames_published_while_its_block_ends(tmp_path, monkeypatch) -> None:
+    from arm_async.topics import Subscription
+    from arm_async.viz import video
+
+    async with open_arm(camera=True, realtime=True) as arm, arm.frames(queue_size=100) as mine:
+        await mine.receive()
+        slow_to_stop(monkeypatch, Subscription, "__anext__", 0.2)  # only the video's task iterates
+        async with video(arm, tmp_path / "run.mp4") as vid:
+            while mine.receive_nowait() is not None:
+                pass
+            await arm.sleep(0.3)
+            body_end = arm.time
+        seqs = []
+        while (f := mine.receive_nowait()) is not None:  # published while the video ran
+            seqs.append(f.seq)
+    monkeypatch.undo()
+    reader = frames_in_video(tmp_path / "run.mp4")
+    assert seqs and reader == vid.frames == seqs[-1] - seqs[0] + 1  # each period, repeats included
+    assert arrived_after_the_body(seqs, body_end, arm)  # several arrived during the exit
+
+
+def frames_in_video(path) -> int:
+    import imageio_ffmpeg
+
+    reader = imageio_ffmpeg.read_frames(str(path))
+    next(reader)
+    return sum(1 for _ in reader)
+
+
+def arrived_after_the_body(seqs: list[int], body_end: float, arm) -> bool:
+    """Whether frames of at least 3 periods after the body's end were delivered before the exit."""
+    last_stamp = round(seqs[-1] / (CAMERA_RATE * arm.dt)) * arm.dt
+    return last_stamp + arm.camera.delay >= body_end + 3 / CAMERA_RATE

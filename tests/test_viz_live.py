@@ -280,3 +280,28 @@ async def test_a_render_process_that_dies_ends_only_the_images_of_the_view() -> 
         msg = await client.expect(lambda m: m.get("topic") == "/joint_states", 10)
         state = client.decoder("/joint_states")(msg["payload"])
         assert [j.position for j in state.joints] == pytest.approx([0.5, 0.5], abs=0.01)
+
+
+@pytest.mark.anyio
+async def test_a_fast_arm_broadcasts_its_clock_at_most_time_rate_a_second() -> None:
+    import time
+
+    from arm_async.viz.live import TIME_RATE
+
+    async with open_arm(camera=False) as arm, foxglove(arm, port=0) as live, connect(live.url) as ws:
+        client = await open_client(ws)
+        client.backlog.clear()
+        # While the test waits on the network, the fast arm runs on: thousands of joint states a
+        # second of wall time. Listen for one second.
+        stamps, t0 = [], time.monotonic()
+        while time.monotonic() - t0 < 1.0:
+            try:
+                m = await client.recv(0.1)
+            except TimeoutError:
+                continue
+            if m.get("op") == "time":
+                stamps.append(m["timestamp"])
+        wall = time.monotonic() - t0
+        assert 5 <= len(stamps) <= TIME_RATE * wall + 2, (len(stamps), wall)
+        assert stamps == sorted(stamps)
+        assert (stamps[-1] - stamps[0]) / 1e9 > 1.0  # sim time ran ahead of the wall clock meanwhile

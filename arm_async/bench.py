@@ -749,7 +749,7 @@ def run(quick: bool = False, camera: bool = True, progress: Callable[[str], None
          lambda: overhead(reps=1 if quick else 5, rounds=1 if quick else 4, camera=camera)),
         ("realtime", "realtime pacing", lambda: anyio.run(_realtime, 1.0 if quick else 20.0, camera)),
         ("camera_designs", "the render worker: process and thread",
-         lambda: camera_designs(0.5 if quick else 10.0, 1 if quick else 3, 1 if quick else len(WORKLOAD))
+         lambda: camera_designs(1.0 if quick else 10.0, 1 if quick else 3, 1 if quick else len(WORKLOAD))
          if camera else skipped),
         ("subscribers", "many subscribers",
          lambda: subscribers(1 if quick else 3, 10 if quick else 100, 1 if quick else len(WORKLOAD))

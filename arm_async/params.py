@@ -19,8 +19,7 @@ import math
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from os import PathLike
-from types import MappingProxyType
-from typing import TYPE_CHECKING, Any, NamedTuple, TypeAlias
+from typing import TYPE_CHECKING, Any, NamedTuple, NoReturn, TypeAlias
 
 from trajectories import MAX_POSITION, JointLimits, SafeZone
 from trajectories.validate import number
@@ -106,6 +105,26 @@ def _joints(specs: Mapping[str, ParamSpec]) -> int:
     return sum(1 for name in specs if name.startswith("min_joint_"))
 
 
+class _Frozen(dict[str, "Value"]):
+    """A dict that refuses changes (it still pickles, copies and compares as a dict)."""
+
+    __slots__ = ()
+
+    def _refuse(self, *args: object, **kwargs: object) -> NoReturn:
+        raise TypeError("a parameter snapshot is read-only: set arm.params[name] (validated) instead")
+
+    __setitem__ = __delitem__ = clear = pop = popitem = setdefault = update = __ior__ = _refuse
+
+    def __reduce__(self) -> tuple[type[dict[str, Value]], tuple[dict[str, Value]]]:
+        return dict, (dict(self),)
+
+    def __copy__(self) -> _Frozen:
+        return self
+
+    def __deepcopy__(self, memo: dict[int, object]) -> _Frozen:
+        return self
+
+
 @dataclass(frozen=True, slots=True)
 class ParamSet:
     """A consistent snapshot of every parameter, as a goal sees it from its ``start_move`` to its end."""
@@ -116,8 +135,11 @@ class ParamSet:
     def __post_init__(self) -> None:
         # A snapshot is shared by every goal that saw it, the monitor and the bridges: nobody may
         # write through it (that would skip the validation ``Params.update`` does).
-        frozen = {k: tuple(v) if isinstance(v, list) else v for k, v in self.values.items()}
-        object.__setattr__(self, "values", MappingProxyType(frozen))
+        object.__setattr__(self, "values", _Frozen({k: tuple(v) if isinstance(v, list) else v
+                                                    for k, v in self.values.items()}))
+
+    def __reduce__(self) -> tuple[type[ParamSet], tuple[dict[str, Value]]]:
+        return ParamSet, (dict(self.values),)
 
     @property
     def dofs(self) -> int:

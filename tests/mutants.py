@@ -448,8 +448,8 @@ MUTANTS = [
         "paramset-writable",
         "a parameter snapshot hands out its dict: writing through it skips validation",
         "arm_async/params.py",
-        '        object.__setattr__(self, "values", MappingProxyType(frozen))',
-        '        object.__setattr__(self, "values", frozen)',
+        '        object.__setattr__(self, "values", _Frozen({k:',
+        '        object.__setattr__(self, "values", dict({k:',
         ("tests/test_action.py::test_a_goals_parameter_snapshot_cannot_be_written_through",),
     ),
     Mutant(
@@ -469,6 +469,14 @@ MUTANTS = [
         ("tests/test_topics.py::test_an_item_handed_back_by_a_cancelled_receiver_is_the_oldest_and_a_full_queue_drops_it",),
     ),
     # -- the camera off the control path (issue 11) ----------------------------------------------
+    Mutant(
+        "realtime-hang-unnoticed",
+        "realtime mode never notices a render worker that stopped answering (its frames just stop)",
+        "arm_async/_core/publishers.py",
+        "        if realtime and due and self._overdue(due[0][0]):",
+        "        if False:",
+        ("tests/test_camera.py::test_a_render_process_that_stops_answering_breaks_only_the_frames_stream",),
+    ),
     Mutant(
         "fast-skips-when-slots-full",
         "fast mode skips a camera period when the worker's slots are full, as realtime does",

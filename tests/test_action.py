@@ -343,6 +343,13 @@ async def test_a_goals_parameter_snapshot_cannot_be_written_through() -> None:
         with pytest.raises(TypeError):
             arm.params.snapshot().values["max_joint_1_angle"] = 500.0  # type: ignore[index]
         assert (await handle.wait()).succeeded
+        import copy
+        import pickle
+
+        for kept in (pickle.loads(pickle.dumps(handle.params)), copy.deepcopy(handle.params)):
+            assert kept == handle.params  # an observer may keep or log a snapshot ...
+            with pytest.raises(TypeError):
+                kept.values["max_joint_1_angle"] = 500.0  # type: ignore[index]  # ... still read-only
         # The zone of the next goal is still the one the parameters say (the lesson's 2 pi).
         nxt = await arm.safe_move(400.0, 0.0)
         assert nxt.target == (pytest.approx(2 * math.pi), 0.0)

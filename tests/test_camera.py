@@ -141,11 +141,12 @@ async def test_fast_mode_renders_every_period_whatever_the_latency() -> None:
     assert runs[0] == runs[1]  # bit-identical images too
 
 
-async def test_a_render_process_that_stops_answering_breaks_only_the_frames_stream(monkeypatch) -> None:
-    monkeypatch.setattr(publishers, "RENDER_TIMEOUT", 1.0)
-    async with sim_arm(camera=SMALL) as arm:
+@pytest.mark.parametrize("realtime", [False, True], ids=["fast", "realtime"])
+async def test_a_render_process_that_stops_answering_breaks_only_the_frames_stream(monkeypatch, realtime) -> None:
+    async with sim_arm(camera=SMALL, realtime=realtime) as arm:
         async with arm.frames() as sub:
-            await sub.receive()
+            await sub.receive()  # the worker has started (its start-up is not a hang)
+            monkeypatch.setattr(publishers, "RENDER_TIMEOUT", 1.0)
             proc = arm._core.camera._worker._proc
             os.kill(proc.pid, signal.SIGSTOP)  # a GL driver that hangs, as far as the arm can tell
             try:

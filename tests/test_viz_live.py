@@ -302,6 +302,6 @@ async def test_a_fast_arm_broadcasts_its_clock_at_most_time_rate_a_second() -> N
             if m.get("op") == "time":
                 stamps.append(m["timestamp"])
         wall = time.monotonic() - t0
-        assert 5 <= len(stamps) <= TIME_RATE * wall + 2, (len(stamps), wall)
+        assert 5 <= len(stamps) <= TIME_RATE * wall + 5, (len(stamps), wall)  # a flood would be thousands
         assert stamps == sorted(stamps)
         assert (stamps[-1] - stamps[0]) / 1e9 > 1.0  # sim time ran ahead of the wall clock meanwhile

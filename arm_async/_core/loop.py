@@ -336,7 +336,7 @@ class Core:
             if self.fault is not None:
                 return
             if self._closing:
-                self.camera.close()  # idempotent: the frames stream ends when the block does
+                self.camera.end()  # the frames stream ends when the block does (reaped in _close)
                 if not self.supervisor.busy and self.envelope.stepper.done:
                     return
             if realtime:

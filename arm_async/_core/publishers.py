@@ -7,6 +7,7 @@ and off the control path (``arm_async._core.render``).
 
 from __future__ import annotations
 
+import time
 from collections import deque
 
 import anyio
@@ -85,7 +86,7 @@ class Camera:
     ``RenderError``; the arm runs on.
     """
 
-    __slots__ = ("_due", "_k", "_model", "_ready", "_scene", "_scope", "_state", "_stopping", "_worker", "config",
+    __slots__ = ("_due", "_k", "_model", "_ready", "_scene", "_scope", "_sent", "_state", "_stopping", "_worker", "config",
                  "error", "late", "latency", "next_tick", "rendered", "skipped", "topic")
 
     def __init__(self, scene: Scene, config: CameraConfig | None) -> None:
@@ -99,6 +100,7 @@ class Camera:
         """The tick of the next camera period."""
         self._due: deque[tuple[int, int, int]] = deque()  # (seq, stamp tick, due tick), in order
         self._ready: dict[int, np.ndarray] = {}
+        self._sent: dict[int, float] = {}  # seq -> when it went to the worker [monotonic s]
         self._state = np.empty(mujoco.mj_stateSize(scene.model, STATE))
         self.latency = 0 if config is None else round(config.delay / scene.timestep)
         """Ticks from a frame's stamp to its delivery."""
@@ -137,7 +139,8 @@ class Camera:
 
     def owed(self, tick: int) -> bool:
         """Whether a frame due by ``tick`` is not ready yet (fast mode must wait for it)."""
-        if not self._due or self._due[0][2] > tick or self.error is not None or self._stopping:
+        if (not self._due or self._due[0][2] > tick or self.error is not None or self._stopping
+                or self._worker is None):
             return False
         self._collect()
         return bool(self._due) and self._due[0][2] <= tick and self._due[0][0] not in self._ready
@@ -171,11 +174,21 @@ class Camera:
             finally:
                 self._scope = None
         if scope.cancelled_caught and not self._stopping:
-            self._fail(RenderError(
-                f"the camera renderer stopped answering: no frame for {RENDER_TIMEOUT:g} s of wall time, "
-                "so it was stopped. The arm runs on without images; open it with camera=False "
-                "(CLI: --no-camera) if this machine cannot render"))
-            self._worker = None
+            self._hung()
+
+    def _overdue(self, seq: int) -> bool:
+        """Whether frame ``seq`` went to the worker more than ``RENDER_TIMEOUT`` ago and is not back."""
+        sent = self._sent.get(seq)
+        return seq not in self._ready and sent is not None and time.monotonic() - sent > RENDER_TIMEOUT
+
+    def _hung(self) -> None:
+        """The worker has not answered for ``RENDER_TIMEOUT``: end the frames, kill the worker."""
+        worker, self._worker = self._worker, None
+        self._fail(RenderError(
+            f"the camera renderer stopped answering: no frame for {RENDER_TIMEOUT:g} s of wall time, "
+            "so it was stopped. The arm runs on without images; open it with camera=False "
+            "(CLI: --no-camera) if this machine cannot render"))
+        if worker is not None:
             worker.close(kill=True)
 
     def _collect(self) -> None:
@@ -189,9 +202,13 @@ class Camera:
 
     def _fail(self, error: RenderError) -> None:
         self.error = error
+        self._forget()
+        self.topic.close(error)
+
+    def _forget(self) -> None:
         self._due.clear()
         self._ready.clear()
-        self.topic.close(error)
+        self._sent.clear()
 
     def snapshot(self, tick: int, dt: float, data: mujoco.MjData) -> None:
         """At a camera period's tick with a subscriber, hand the worker the state of this tick
@@ -203,6 +220,7 @@ class Camera:
             mujoco.mj_getState(self._model, data, self._state, STATE)
             if self._worker.submit(self._k, self._state.copy()):
                 self._due.append((self._k, tick, tick + self.latency))
+                self._sent[self._k] = time.monotonic()
             else:
                 self.skipped += 1
         rate = self.config.rate
@@ -221,10 +239,13 @@ class Camera:
             if seq not in ready or (not realtime and due_tick > tick):
                 break
             due.popleft()
+            self._sent.pop(seq, None)
             if tick > due_tick:
                 self.late += 1
             self.rendered += 1
             self.topic.publish(Frame(stamp=stamp * dt, seq=seq, image=ready.pop(seq)))
+        if realtime and due and self._overdue(due[0][0]):
+            self._hung()  # realtime never waits for the worker: notice here that it stopped answering
 
     def stop(self) -> None:
         """The arm is closing: wait for the worker no more (synchronous; from any task)."""
@@ -232,10 +253,17 @@ class Camera:
         if self._scope is not None:
             self._scope.cancel()
 
+    def end(self) -> None:
+        """The arm is closing: end the topic and render no more (the worker is reaped by ``close``)."""
+        self.stop()
+        self._forget()
+        if not self.topic.closed:
+            self.topic.close()
+
     def close(self) -> None:
         """Stop the worker and end the topic (idempotent)."""
+        self.end()
         worker, self._worker = self._worker, None
         if worker is not None:
             worker.close()
-        if not self.topic.closed:
-            self.topic.close()
+

@@ -22,6 +22,7 @@ from __future__ import annotations
 import contextlib
 import copy
 import json
+import logging
 import os
 import queue
 import socket
@@ -44,10 +45,16 @@ from ..scene import Scene
 
 __all__ = ("STATE", "FrameRenderer", "ProcessRenderer", "ThreadRenderer", "make_renderer")
 
+log = logging.getLogger("arm_async")
+
 #: What a frame's snapshot holds: everything that moves what the camera sees.
 STATE = int(mujoco.mjtState.mjSTATE_QPOS | mujoco.mjtState.mjSTATE_MOCAP_POS | mujoco.mjtState.mjSTATE_MOCAP_QUAT)
 #: Frames a worker may have in hand at once (rendering or done but not yet collected).
 SLOTS = 4
+#: How long [s] ``close`` waits for a render thread to finish its frame before leaving it.
+THREAD_JOIN = 5.0
+#: How long [s] a render process whose socket closed is given to exit, for its exit code.
+DEATH_WAIT = 0.2
 
 
 class FrameRenderer(Protocol):
@@ -180,7 +187,9 @@ class ThreadRenderer:
         thread, self._thread = self._thread, None
         if thread is not None:
             self._jobs.put(None)
-            thread.join(timeout=0 if kill else None)  # a hung thread cannot be killed: left to end
+            thread.join(timeout=0 if kill else THREAD_JOIN)  # a hung thread cannot be killed
+            if thread.is_alive() and not kill:
+                log.warning("the render thread did not finish its frame in %g s; left to end", THREAD_JOIN)
         if thread is None or not thread.is_alive():
             self._signal.close()
 
@@ -271,7 +280,10 @@ class ProcessRenderer:
 
     def _die(self, why: str) -> None:
         if self.error is None:
-            code = None if self._proc is None else self._proc.poll()  # never blocks the event loop
+            code = None
+            if self._proc is not None:  # its socket has just closed: give it a moment to be reaped
+                with contextlib.suppress(subprocess.TimeoutExpired):
+                    code = self._proc.wait(timeout=DEATH_WAIT)
             self.error = _failed(why if code is None else f"{why} (exit code {code})")
 
     def collect(self) -> list[tuple[int, np.ndarray]]:
@@ -326,7 +338,10 @@ class ProcessRenderer:
                 proc.wait(timeout=1)
             except subprocess.TimeoutExpired:  # it does not answer: it is stopped or hung
                 proc.kill()
-                proc.wait()
+                try:
+                    proc.wait(timeout=1)
+                except subprocess.TimeoutExpired:  # stuck in the kernel (a GPU driver): leave it
+                    log.warning("the render process %d did not exit after SIGKILL; left behind", proc.pid)
         path, self._model_path = self._model_path, None
         if path is not None:
             with contextlib.suppress(FileNotFoundError):

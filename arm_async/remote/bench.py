@@ -8,7 +8,7 @@
 * joint states at 50 Hz to 10 remote subscribers (10 sessions in one process): delivered, dropped;
 * 640x480 frames at 30 Hz to 2 remote subscribers: rate delivered, latency p99;
 * the served arm's realtime lateness: with no client, with the 10 joint-state subscribers and the goal
-  client, and with the 2 frame subscribers as well (the camera then renders in the stepping task).
+  client, and with the 2 frame subscribers as well (the camera then renders, in its worker process).
 
 Each client role runs as ``python -m arm_async.remote.bench --role ROLE --connect EP --seconds S`` and
 prints its figures as JSON.
@@ -183,7 +183,7 @@ def remote_figures(quick: bool = False, camera: bool = True) -> dict[str, Any]:
         "RGB8 at 30 Hz); latencies from the server's Zenoh timestamp at publication to the handling on the client's "
         "event loop; lateness of the served arm's stepping task (how late each batch starts) with no client, "
         "with the joint-state subscribers and the goal client, and with the frame subscribers as well (the camera "
-        "then renders in the stepping task)")
+        "then renders, in its worker process)")
     return figures
 
 

@@ -538,7 +538,7 @@ class RemoteArm:
             self._drop_frames()
             return
         payload = sample.payload.to_bytes()
-        if payload[:1] == b"{":  # not a frame: the served camera failed (the arm goes on)
+        if str(sample.encoding) == "application/json":  # not a frame: the served camera failed
             name, message = wire.decode_error(payload)
             if name == "RenderError":
                 self._frames.close(RenderError(f"the camera of {self.prefix} failed: {message}"))
@@ -659,7 +659,7 @@ class RemoteArm:
         if self.info.camera is None:
             raise RenderError(f"the camera of {self.prefix} is off: serve an arm opened with camera=True to get frames")
         sub = self._frames.subscribe(queue_size)
-        if self._frame_sub is None:
+        if self._frame_sub is None and not self._frames.closed:  # once the camera failed, no more
             assert self._bridge is not None
             self._frame_sub = self._session.declare_subscriber(self._keys.image, self._bridge.handler(self._on_frame))
             self._decls.append(self._frame_sub)

@@ -512,6 +512,6 @@ class Server:
             error = wire.encode_error("RenderError", str(exc))
             while True:  # tell every frame subscriber, including those that come later
                 await self._image_wanted.wait()
-                pub.put(error, timestamp=session.new_timestamp())
+                pub.put(error, encoding="application/json", timestamp=session.new_timestamp())
                 await anyio.sleep(FRAME_ERROR_REPEAT)
 

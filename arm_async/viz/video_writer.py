@@ -130,8 +130,12 @@ async def video(arm: Arm, path: str | os.PathLike[str], *, quality: float = 7.0)
     if target.is_dir() or not target.parent.exists():
         raise FileNotFoundError(f"cannot write the video {str(target)!r}: name a file in an existing folder")
     info = Video(target, camera.rate)
-    writer = _Writer(target, (camera.width, camera.height), camera.rate, quality, info)
-    frames = arm.frames(queue_size=8)
+    frames = arm.frames(queue_size=8)  # first: a camera that already failed raises here, before ffmpeg starts
+    try:
+        writer = _Writer(target, (camera.width, camera.height), camera.rate, quality, info)
+    except BaseException:
+        frames.close()
+        raise
     try:
         async with anyio.create_task_group() as tg:
 

@@ -468,6 +468,15 @@ MUTANTS = [
         "                elif False:",
         ("tests/test_topics.py::test_an_item_handed_back_by_a_cancelled_receiver_is_the_oldest_and_a_full_queue_drops_it",),
     ),
+    Mutant(
+        "arrival-snapped",
+        "a plan that ruckig ends a hair off its target snaps to the target in one tick (a jerk spike)",
+        "trajectories/plan.py",
+        "            arrival = [g if abs(p - g) <= ARRIVAL_ROUNDING * max(1.0, abs(g)) else p for p, g in zip(reached, target)]",
+        "            arrival = list(target)",
+        ("tests/test_trajectories_plan.py::test_a_plan_ruckig_ends_short_of_its_target_holds_where_it_arrives_without_a_jerk",
+         "tests/test_safety.py::test_a_command_stream_that_ends_a_hair_off_its_target_keeps_the_jerk_limit"),
+    ),
     # -- the camera off the control path (issue 11) ----------------------------------------------
     Mutant(
         "realtime-hang-unnoticed",

@@ -142,3 +142,20 @@ async def test_two_commands_in_one_tick_count_as_one_sample_of_the_stream() -> N
         assert passes[-1].kind.name == "PASS"  # still one stream: it passes through
         # at the stream's velocity (0.05 rad in 0.1 s), aiming one period ahead.
         assert passes[-1].target == pytest.approx((0.1, 0.0))
+
+
+async def test_a_command_stream_that_ends_a_hair_off_its_target_keeps_the_jerk_limit() -> None:
+    """The soak fuzzer's script (2000 examples, trio; asyncio alike): the stream of samples 0.3 s
+    apart ends in a pass-through that ruckig finishes 0.86 nrad short; the monitor (attached by
+    ``sim_arm``) checks every tick's jerk by finite differences of the commanded positions."""
+    script = ([(0.0, 1, 0.0)] * 5 + [(1.4196483870567858, 5, 0.1)] + [(0.0, 1, 0.0)] * 4
+              + [(0.9580467649499496, 5, 0.1)] + [(0.0, 1, 0.0)] * 4 + [(1e-05, 6, 0.3), (0.0, 4, 0.3)])
+    async with sim_arm(camera=False, start=(0.0, 0.0)) as arm:
+        for q2, samples, period in script:
+            p1 = arm.joint_state.position[0]
+            for k in range(samples):
+                arm.command(p1 * (1 - (k + 1) / samples), q2)
+                if period:
+                    await arm.sleep(period)
+        await arm.sleep(0.5)
+        assert arm.joint_state.position == pytest.approx((0.0, 0.0), abs=1e-3)

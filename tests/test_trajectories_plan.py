@@ -320,3 +320,22 @@ def test_admits_is_the_documented_rule(lim: JointLimits, v: float, a: float) -> 
     bound = vmax * (1 - 1e-6) if a * v >= 0 else vmax  # pushing away from zero, or braking
     expected = abs(v) <= vmax and abs(a) <= amax and (a == 0 or runout <= bound)
     assert lim.admits(State((0.0,), (v,), (a,))) is expected
+
+
+def test_a_plan_ruckig_ends_short_of_its_target_holds_where_it_arrives_without_a_jerk() -> None:
+    """Found by the soak fuzzer: a pass-through of a few micro-radians that ruckig ends 0.86 nrad
+    off its target. Holding at the target itself would close that in one tick: a jerk of
+    0.86 rad/s³ on top of the profile's 10, by the commanded positions' third differences."""
+    start = State(position=(0.00020898943036349118, -2.499977512407381e-06),
+                  velocity=(0.00071628671783355, -0.0013303384102620608),
+                  acceleration=(0.0, 0.16105931062367684))
+    limits = JointLimits((1.0, 1.0), (2.0, 2.0), (10.0, 10.0))
+    plan = plan_pass(start, (3.640591124675957e-05, 0.0), (-0.00012135303748919857, 0.0), limits, brake_limits=limits)
+    dt = 0.001
+    ticks = int(plan.duration / dt) + 8
+    xs = np.array([plan.sample(k * dt)[0] for k in range(ticks)])
+    third = np.abs(np.diff(xs, n=3, axis=0)) / dt**3
+    rounding = 16 * 2.2e-16 / dt**3
+    assert third.max() <= 10.0 * (1 + 1e-9) + rounding  # the mean jerk over any 3 ticks
+    assert abs(xs[-1, 1] - 0.0) < 1e-8  # within ruckig's precision of the target, and still
+    assert np.all(xs[-5:, 1] == xs[-1, 1])

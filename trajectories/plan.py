@@ -39,6 +39,9 @@ __all__ = ("MAX_DURATION", "ZONE_TOLERANCE", "Plan", "PlanKind", "Sample", "plan
 MAX_DURATION = 3600.0
 #: Rounding allowance of the zone check [rad]: plans that end exactly on a bound land within it.
 ZONE_TOLERANCE = 1e-10
+#: A plan that arrives within this many relative units of its target [1] holds at the target
+#: itself (a jump of a few ulps); one that arrives further off holds where it arrives.
+ARRIVAL_ROUNDING = 4 * 2.2e-16
 
 
 class PlanKind(enum.Enum):
@@ -80,7 +83,8 @@ class Plan:
     """A jerk-limited motion to ``target``, made of one or two ruckig trajectories back to back.
 
     Sample it with ``at(t)`` (``t`` in seconds from the plan's start); past ``duration`` it stays
-    at rest at ``target``. Plans are immutable.
+    at rest at ``target`` (where ruckig's profile arrives: within ruckig's precision of it, about
+    1e-8 rad at worst, never a jump). Plans are immutable.
     """
 
     __slots__ = ("_end", "_segments", "_starts", "duration", "end_velocity", "kind", "leaves_zone", "target")
@@ -111,7 +115,16 @@ class Plan:
         zero = (0.0,) * len(target)
         self.end_velocity: tuple[float, ...] = end_velocity or zero
         """Velocity at the end [rad/s]: zero except for ``PASS`` plans, which go on at it."""
-        self._end = (list(target), list(self.end_velocity), list(zero))
+        # Past its end the plan holds at ``target`` where ruckig's last profile arrives there to
+        # rounding; where it arrives only within ruckig's own precision (up to ~1e-8 rad: seen on
+        # tiny moves), it holds where it arrives: snapping the rest in one tick would be a jerk of
+        # up to 1e-8 / dt³ (10 rad/s³ at 1 kHz) on top of the profile's own. The zone check
+        # (``position_extrema``) covers that end point too.
+        arrival = list(target)
+        if segments:
+            reached = segments[-1].at_time(segments[-1].duration)[0]
+            arrival = [g if abs(p - g) <= ARRIVAL_ROUNDING * max(1.0, abs(g)) else p for p, g in zip(reached, target)]
+        self._end = (arrival, list(self.end_velocity), list(zero))
 
     def __repr__(self) -> str:
         return f"Plan(kind={self.kind.name}, target={self.target}, duration={self.duration:.6f})"
@@ -126,7 +139,7 @@ class Plan:
         if t >= self.duration:
             if self.kind is PlanKind.PASS:
                 dt = t - self.duration
-                return [p + v * dt for p, v in zip(self.target, self.end_velocity)], self._end[1], self._end[2]
+                return [p + v * dt for p, v in zip(self._end[0], self.end_velocity)], self._end[1], self._end[2]
             return self._end
         t = max(0.0, t)
         segs = self._segments

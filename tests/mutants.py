@@ -579,8 +579,8 @@ MUTANTS = [
         "renderer-failure-kills-the-arm",
         "a failed render worker raises into the stepping task",
         "arm_async/_core/publishers.py",
-        "        self.error = error\n        self._due.clear()",
-        "        raise error\n        self._due.clear()",
+        "        self.error = error\n        self._forget()",
+        "        raise error\n        self._forget()",
         ("tests/test_camera.py",),
     ),
     Mutant(

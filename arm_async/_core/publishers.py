@@ -68,8 +68,9 @@ class JointStates:
 
 #: Which render worker the camera uses ("process" or "thread"; see ``arm_async._core.render``).
 RENDERER = "process"
-#: Longest wall time [s] fast mode waits for the worker (a frame, or a free slot) before it gives
-#: the camera up as hung: the frames stream ends with a ``RenderError`` and the arm runs on.
+#: Longest wall time [s] a frame may stay with the worker (fast mode: the stepping task's wait for
+#: a frame or a free slot; realtime: a frame in flight) before the camera is given up as hung: the
+#: worker is killed, the frames stream ends with a ``RenderError`` and the arm runs on.
 RENDER_TIMEOUT = 10.0
 
 

@@ -477,6 +477,14 @@ MUTANTS = [
         ("tests/test_trajectories_plan.py::test_a_plan_ruckig_ends_short_of_its_target_holds_where_it_arrives_without_a_jerk",
          "tests/test_safety.py::test_a_command_stream_that_ends_a_hair_off_its_target_keeps_the_jerk_limit"),
     ),
+    Mutant(
+        "monitor-rounding-too-tight",
+        "the monitor allows the finite differences only 16 ulps of rounding (the soak's false alarm)",
+        "arm_async/testing/monitor.py",
+        "ROUNDING_ULPS = 64",
+        "ROUNDING_ULPS = 16",
+        ("tests/test_fuzz.py::test_soak_example_ur5e_trio_jerk_rounding",),
+    ),
     # -- the camera off the control path (issue 11) ----------------------------------------------
     Mutant(
         "realtime-hang-unnoticed",

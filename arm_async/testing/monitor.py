@@ -35,6 +35,11 @@ __all__ = ("SafetyMonitor", "SafetyViolation")
 SLACK = 1e-9
 #: Absolute slack on positions [rad].
 POSITION_SLACK = 1e-9
+#: Rounding room of the finite differences [ulps of the positions' magnitude]: each commanded
+#: position carries a few ulps of ruckig's polynomial evaluation (and a plan's last few-ulp step
+#: onto its target), and a third difference sums eight of them (1 + 3 + 3 + 1). Found by the soak
+#: fuzzer: 24 ulps on the UR5e (2 ms ticks, so 1 ulp of 1.5 rad reads as 4e-8 rad/s³ of jerk).
+ROUNDING_ULPS = 64
 #: The ±1000 rad bound every motion obeys (the README's Safety rules).
 BOUND = 1000.0
 #: Smallest kinematic limit a goal's speed scaling may give (the README's Safety rules).
@@ -223,7 +228,7 @@ class SafetyMonitor:
         for i in range(self._n):
             name = self.joints[i]
             xs = [h[0][i] for h in history]
-            eps = 16 * 2.2e-16 * max(1.0, max(abs(x) for x in xs))
+            eps = ROUNDING_ULPS * 2.2e-16 * max(1.0, max(abs(x) for x in xs))
             if k >= 2:
                 self._bound(t, name, "mean velocity", (xs[-1] - xs[-2]) / dt, vmax[i], eps / dt)
             if k >= 3:

@@ -15,10 +15,10 @@ import math
 import os
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Awaitable, Callable, Sequence
 from contextlib import AbstractAsyncContextManager, nullcontext
 from pathlib import Path
-from typing import TYPE_CHECKING, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from . import _bench_args
 
@@ -460,7 +460,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         runner = {"demo": _demo, "move": _move, "mover": _mover}[args.command]
         import anyio
 
-        return anyio.run(runner, args, cfg)
+        return anyio.run(_interruptible, runner, args, cfg)
     except (UsageError, ArmError, ValueError, OSError) as exc:
         print(f"arm-async {args.command}: error: {exc}", file=sys.stderr)
         return 2
@@ -474,6 +474,38 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"arm-async {args.command}: interrupted; the arm braked to a stop and closed", file=sys.stderr)
         return 130
+
+
+async def _interruptible(runner: Callable[[argparse.Namespace, Any], Awaitable[int]], args: argparse.Namespace,
+                         cfg: Any) -> int:
+    """Run ``runner`` until it ends or Ctrl-C (SIGINT), which then raises ``KeyboardInterrupt``.
+
+    The signal cancels the runner's cancel scope, which stays cancelled until the runner has left
+    it (level-triggered): no scope inside can swallow it, as one can swallow the event loop's
+    own, edge-triggered, task cancel. Leaving ``open_arm`` that way brakes the arm.
+    """
+    import signal
+
+    import anyio
+
+    interrupted = False
+    result = 0
+    async with anyio.create_task_group() as tg:
+
+        async def watch() -> None:
+            nonlocal interrupted
+            with anyio.open_signal_receiver(signal.SIGINT) as signals:
+                async for _ in signals:
+                    interrupted = True
+                    tg.cancel_scope.cancel()
+                    return
+
+        tg.start_soon(watch)
+        result = await runner(args, cfg)
+        tg.cancel_scope.cancel()
+    if interrupted:
+        raise KeyboardInterrupt
+    return result
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -490,6 +490,7 @@ async def _interruptible(runner: Callable[[argparse.Namespace, Any], Awaitable[i
 
     interrupted = False
     result = 0
+    error: Exception | None = None
     async with anyio.create_task_group() as tg:
 
         async def watch() -> None:
@@ -501,10 +502,15 @@ async def _interruptible(runner: Callable[[argparse.Namespace, Any], Awaitable[i
                     return
 
         tg.start_soon(watch)
-        result = await runner(args, cfg)
+        try:
+            result = await runner(args, cfg)
+        except Exception as exc:  # noqa: BLE001 - raised below as itself, not in a task group's group
+            error = exc
         tg.cancel_scope.cancel()
     if interrupted:
         raise KeyboardInterrupt
+    if error is not None:
+        raise error
     return result
 
 

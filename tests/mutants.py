@@ -485,6 +485,15 @@ MUTANTS = [
         "ROUNDING_ULPS = 16",
         ("tests/test_fuzz.py::test_soak_example_ur5e_trio_jerk_rounding",),
     ),
+    Mutant(
+        "fail-after-never-times-out",
+        "a sim-time fail_after scope (local or remote) swallows its deadline instead of raising TimeoutError",
+        "arm_async/_scopes.py",
+        "        if self._fail and fired and self._scope.cancelled_caught:",
+        "        if False:",
+        ("tests/test_lifecycle.py::test_fail_after_raises_timeout_error_and_move_on_at_past_deadline_cancels_at_once",
+         "tests/test_remote_api.py"),
+    ),
     # -- the camera off the control path (issue 11) ----------------------------------------------
     Mutant(
         "realtime-hang-unnoticed",

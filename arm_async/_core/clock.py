@@ -11,10 +11,10 @@ from __future__ import annotations
 import heapq
 import math
 from collections.abc import Callable
-from types import TracebackType
-from typing import Self
 
 import anyio
+
+from .._scopes import DeadlineScope
 
 __all__ = ("Deadline", "SimCancelScope", "SimClock")
 
@@ -148,7 +148,7 @@ class SimClock:
                 entry.event.set()
 
 
-class SimCancelScope:
+class SimCancelScope(DeadlineScope):
     """A cancel scope whose deadline is sim time: ``Arm.move_on_after`` and friends.
 
     Use it like anyio's ``move_on_after``/``fail_after``: ``with arm.move_on_after(2.0):``. When
@@ -157,53 +157,31 @@ class SimCancelScope:
     of the deadline raises ``TimeoutError``.
     """
 
-    __slots__ = ("_armed", "_clock", "_fail", "_scope", "_tick")
+    __slots__ = ("_armed", "_clock", "_tick")
 
     def __init__(self, clock: SimClock, tick: int, *, fail: bool) -> None:
+        super().__init__(fail=fail)
         self._clock = clock
         self._tick = tick
-        self._fail = fail
-        self._scope = anyio.CancelScope()
         self._armed: Deadline | None = None
-
-    def __repr__(self) -> str:
-        return f"<SimCancelScope deadline={self.deadline:.3f}s cancel_called={self.cancel_called}>"
 
     @property
     def deadline(self) -> float:
         """The deadline [sim s]."""
         return self._tick * self._clock.dt
 
-    @property
-    def cancel_called(self) -> bool:
-        """Whether the scope was cancelled (by its deadline or by ``cancel()``)."""
-        return self._scope.cancel_called
+    def _deadline(self) -> float:
+        return self.deadline
 
-    @property
-    def cancelled_caught(self) -> bool:
-        """Whether the scope swallowed the cancellation it caused."""
-        return self._scope.cancelled_caught
-
-    def cancel(self) -> None:
-        """Cancel the scope now."""
-        self._scope.cancel()
-
-    def __enter__(self) -> Self:
-        self._scope.__enter__()
+    def _arm(self) -> None:
         if self._tick <= self._clock.tick:
             self._scope.cancel()
         else:
             self._armed = self._clock.deadline(self._tick, self._scope.cancel)
-        return self
 
-    def __exit__(
-        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
-    ) -> bool:
+    def _disarm(self) -> bool:
         armed, self._armed = self._armed, None
-        fired = armed is None or armed.fired
-        if armed is not None:
-            armed.disarm()
-        swallowed = bool(self._scope.__exit__(exc_type, exc, tb))
-        if self._fail and fired and self._scope.cancelled_caught:
-            raise TimeoutError(f"the sim-time deadline t={self.deadline:.3f} s passed")
-        return swallowed
+        if armed is None:
+            return True  # entered at or past its deadline
+        armed.disarm()
+        return armed.fired

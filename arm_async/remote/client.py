@@ -19,13 +19,13 @@ import os
 import uuid
 from collections.abc import AsyncIterator, Callable, Iterable, Mapping
 from contextlib import asynccontextmanager
-from types import TracebackType
-from typing import Any, Self, TypeVar
+from typing import Any, TypeVar
 
 import anyio
 
 from .._inputs import goal_options, targets
 from .._inputs import seconds as _seconds
+from .._scopes import DeadlineScope
 from ..errors import (
     ArmClosed,
     ArmError,
@@ -280,56 +280,34 @@ class RemoteParams(Params):
         self._snapshot = None
 
 
-class RemoteCancelScope:
+class RemoteCancelScope(DeadlineScope):
     """A cancel scope cancelled when the served arm's sim time reaches ``deadline`` [s], as this
     client hears it: on the first joint state stamped at or after it (they come every 20 ms of sim
     time). ``RemoteArm.move_on_after`` and friends; used like anyio's ``move_on_after``."""
 
     def __init__(self, arm: RemoteArm, deadline: float, *, fail: bool) -> None:
-        self._arm = arm
+        super().__init__(fail=fail)
+        self._arm_of = arm
         self.deadline = deadline
         """The deadline [sim s]."""
-        self._fail = fail
         self._fired = False
-        self._scope = anyio.CancelScope()
 
-    def __repr__(self) -> str:
-        return f"<RemoteCancelScope deadline={self.deadline:.3f}s cancel_called={self.cancel_called}>"
-
-    @property
-    def cancel_called(self) -> bool:
-        """Whether the scope was cancelled (by its deadline or by ``cancel()``)."""
-        return self._scope.cancel_called
-
-    @property
-    def cancelled_caught(self) -> bool:
-        """Whether the scope swallowed the cancellation it caused."""
-        return self._scope.cancelled_caught
-
-    def cancel(self) -> None:
-        """Cancel the scope now."""
-        self._scope.cancel()
+    def _deadline(self) -> float:
+        return self.deadline
 
     def _fire(self) -> None:
         self._fired = True
         self._scope.cancel()
 
-    def __enter__(self) -> Self:
-        self._scope.__enter__()
-        if self._arm.time >= self.deadline:
+    def _arm(self) -> None:
+        if self._arm_of.time >= self.deadline:
             self._fire()
         else:
-            self._arm._deadlines.add(self)
-        return self
+            self._arm_of._deadlines.add(self)
 
-    def __exit__(
-        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
-    ) -> bool:
-        self._arm._deadlines.discard(self)
-        swallowed = bool(self._scope.__exit__(exc_type, exc, tb))
-        if self._fail and self._fired and self._scope.cancelled_caught:
-            raise TimeoutError(f"the sim-time deadline t={self.deadline:.3f} s passed")
-        return swallowed
+    def _disarm(self) -> bool:
+        self._arm_of._deadlines.discard(self)
+        return self._fired
 
 
 class RemoteArm:

@@ -4,7 +4,8 @@
 SETTINGS is JSON: the compiled model's path (``.mjb``, deleted once loaded), the shared memory's
 name and slot count, the socket's file descriptor, the state's ``mjtState`` bits and size, and the
 camera settings. Each job on the socket is ``seq: int32, slot: uint32`` plus the state
-(``mj_getState`` of those bits); each reply is ``b"d", seq, slot`` once the image is in its slot.
+(``mj_getState`` of those bits); each reply is ``b"d", seq, slot`` once the image is in its slot,
+as OpenGL reads it (bottom row first: the arm's copy out of the slot flips it).
 On any failure it sends ``b"e"`` and a message, and exits; when the socket closes (the arm closed,
 or died) it exits too.
 """
@@ -68,8 +69,8 @@ def main(argv: list[str]) -> int:
             if raw is None:
                 break
             mujoco.mj_setState(rmodel, data, np.frombuffer(raw, np.float64), settings["state"])
-            mujoco.mj_forward(rmodel, data)
-            renderer.render_into(data, slots[slot])
+            mujoco.mj_fwdKinematics(rmodel, data)  # what a picture needs: no dynamics, no contacts
+            renderer.render_raw_into(data, slots[slot])  # bottom row first: the arm flips as it copies
             sock.sendall(_DONE.pack(b"d", seq, slot))
     except BaseException as exc:  # noqa: BLE001 - reported to the arm, then exit
         message = str(exc) if type(exc).__name__ == "RenderError" else f"the camera renderer stopped: {type(exc).__name__}: {exc}"

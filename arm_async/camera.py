@@ -1,14 +1,16 @@
-"""The arm's camera: its settings and the offscreen renderer the stepping task owns.
+"""The arm's camera: its settings and the offscreen renderer its render worker owns.
 
-The renderer is created, used and closed by the stepping task only (an EGL context works only on
-the thread that created it). Rendering uses no reflections, haze or multisampling, and no shadows
+A renderer is created, used and closed on one thread only (an EGL context works only on the
+thread that created it): the render worker's (``arm_async._core.render``). Rendering uses no reflections, haze or multisampling, and no shadows
 unless ``CameraConfig.shadows``: the cheap settings on a CPU (llvmpipe) renderer.
 """
 
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -98,6 +100,8 @@ _OFF = ("mjRND_SHADOW", "mjRND_REFLECTION", "mjRND_HAZE", "mjRND_FOG")
 #: the embedded scene, to keep the default fast). MuJoCo reads it when the GL context is made, so
 #: setting it on the compiled model before the renderer starts is enough.
 SHADOW_SIZE = 2048
+#: Most geoms a frame draws (MuJoCo's own default for an offscreen renderer).
+MAX_GEOM = 10_000
 
 
 class Renderer:
@@ -105,11 +109,15 @@ class Renderer:
 
     It adjusts ``model`` for the camera (offscreen buffer size, no multisampling, the vertical
     field of view that keeps ``config.fov`` horizontal): give it a model nobody steps with, as the
-    render workers do (``arm_async._core.render``).
+    render workers do (``arm_async._core.render``). It draws with MuJoCo's public rendering calls
+    (``mjv_updateScene``, ``mjr_render``, ``mjr_readPixels``) in a GL context of its own, so a
+    render worker can take the image as OpenGL reads it (rows bottom-up) and leave the flip to the
+    stepping task's copy (``render_raw_into``).
     """
 
     def __init__(self, model: mujoco.MjModel, config: CameraConfig, scene: str = "<model>") -> None:
-        self._renderer: mujoco.Renderer | None = None
+        self._gl: Any = None
+        self._context: mujoco.MjrContext | None = None
         camera = find_camera(model, config.name, scene)  # SceneError naming the scene's cameras
         if _mujoco.GL_ERROR is not None:  # mujoco was imported without OpenGL: see arm_async._mujoco
             raise RenderError(_mujoco.GL_ERROR)
@@ -123,36 +131,68 @@ class Renderer:
         # Keep the horizontal field of view whatever the aspect ratio: fovy follows from it.
         fovy = 2 * math.atan(math.tan(config.fov / 2) * config.height / config.width)
         model.cam_fovy[camera] = math.degrees(fovy)
+        self.shape = (config.height, config.width, 3)
+        """The image's shape (height, width, 3) [px]."""
+        self._rect = mujoco.MjrRect(0, 0, config.width, config.height)
+        self._scene = mujoco.MjvScene(model, maxgeom=MAX_GEOM)
+        self._option = mujoco.MjvOption()
+        self._camera = mujoco.MjvCamera()
+        self._camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
+        self._camera.fixedcamid = camera
+        flags = self._scene.flags
+        for flag in _OFF:
+            flags[getattr(mujoco.mjtRndFlag, flag)] = False
+        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = config.shadows
+        self._raw = np.empty(self.shape, np.uint8)
+        context = getattr(mujoco, "GLContext", None)
         try:
-            self._renderer = mujoco.Renderer(model, config.height, config.width)
+            if context is None:  # a MUJOCO_GL that renders without OpenGL
+                raise RuntimeError(f"MUJOCO_GL={os.environ.get('MUJOCO_GL', '')} gives no OpenGL context")
+            self._gl = context(config.width, config.height)
+            self._gl.make_current()
+            self._context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100.value)
+            mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self._context)
         except Exception as exc:  # EGL/OpenGL failures surface as many exception types
+            self.close()
             raise RenderError(
                 f"the camera renderer could not start ({type(exc).__name__}: {exc}). "
                 "Run with camera=False (CLI: --no-camera) to simulate without images, or set "
                 "MUJOCO_GL to a backend this machine has (egl, osmesa, glfw)."
             ) from exc
-        flags = self._renderer.scene.flags
-        for flag in _OFF:
-            flags[getattr(mujoco.mjtRndFlag, flag)] = False
-        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = config.shadows
-        self._camera = camera
+
+    @property
+    def scene(self) -> mujoco.MjvScene:
+        """What the last frame drew (its geoms, its render flags)."""
+        return self._scene
 
     def render(self, data: mujoco.MjData) -> np.ndarray:
-        """A new read-only RGB8 image of the camera's view of ``data``, shape (height, width, 3)."""
-        assert self._renderer is not None
-        self._renderer.update_scene(data, camera=self._camera)
-        image: np.ndarray = self._renderer.render()
+        """A new read-only RGB8 image of the camera's view of ``data``, shape (height, width, 3),
+        top row first."""
+        self.render_raw_into(data, self._raw)
+        image = np.flipud(self._raw).copy()  # one pass: OpenGL reads the rows bottom-up
         image.setflags(write=False)
         return image
 
-    def render_into(self, data: mujoco.MjData, out: np.ndarray) -> None:
-        """Draw the camera's view of ``data`` into ``out`` (uint8, shape (height, width, 3))."""
-        assert self._renderer is not None
-        self._renderer.update_scene(data, camera=self._camera)
-        self._renderer.render(out=out)
+    def render_raw_into(self, data: mujoco.MjData, out: np.ndarray) -> None:
+        """Draw the camera's view of ``data`` into ``out`` (uint8, C-contiguous, shape (height,
+        width, 3)) as OpenGL reads it: bottom row first (``np.flipud(out)`` is the image)."""
+        if self._context is None:
+            raise RenderError("the camera renderer is closed")
+        if out.shape != self.shape or out.dtype != np.uint8 or not out.flags.c_contiguous:
+            raise ValueError(f"out must be a C-contiguous uint8 array of shape {self.shape}, "
+                             f"got {out.dtype} {out.shape}")
+        self._gl.make_current()
+        mujoco.mjv_updateScene(self.model, data, self._option, None, self._camera,
+                               mujoco.mjtCatBit.mjCAT_ALL.value, self._scene)
+        mujoco.mjr_render(self._rect, self._scene, self._context)
+        mujoco.mjr_readPixels(out, None, self._rect, self._context)
 
     def close(self) -> None:
         """Release the GL context (idempotent)."""
-        renderer, self._renderer = self._renderer, None
-        if renderer is not None:
-            renderer.close()
+        context, self._context = self._context, None
+        gl, self._gl = self._gl, None
+        if context is not None:
+            gl.make_current()
+            context.free()
+        if gl is not None:
+            gl.free()

@@ -71,7 +71,11 @@ async def test_no_rendering_without_a_frame_subscriber() -> None:
         assert arm.statistics().frames_rendered == 0
         async with arm.frames() as sub:
             await sub.receive()
+        # The next frame went to the renderer as this one was delivered (one camera period of
+        # latency): it comes in, and then nothing more is drawn.
+        await arm.sleep(0.1)
         rendered = arm.statistics().frames_rendered
+        assert rendered <= 2
         await arm.sleep(1.0)
         assert arm.statistics().frames_rendered == rendered
 
@@ -80,7 +84,9 @@ async def test_abandoned_subscription_stops_the_camera() -> None:
     async with open_arm() as arm:
         async for _ in arm.frames():
             break
+        await arm.sleep(0.1)  # the frame already with the renderer comes in (one camera period)
         rendered = arm.statistics().frames_rendered
+        assert rendered <= 2
         await arm.sleep(0.5)
         assert arm.statistics().frames_rendered == rendered
 

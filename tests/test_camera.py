@@ -14,7 +14,6 @@ import pytest
 from arm_async import CameraConfig, RenderError, open_arm
 from arm_async._core import publishers
 from arm_async._mujoco import mujoco
-from arm_async.camera import Renderer
 from arm_async.scene import load_scene
 from arm_async.testing import sim_arm
 
@@ -30,16 +29,25 @@ def worker(request, monkeypatch) -> str:
 
 
 def render_independently(positions: np.ndarray, config: CameraConfig) -> list[np.ndarray]:
-    """The camera's view of each joint configuration, drawn here with a renderer of our own."""
+    """The camera's view of each joint configuration, drawn here with MuJoCo's own renderer
+    (``mujoco.Renderer``, none of arm_async's drawing code) and the camera's documented settings:
+    no multisampling, reflections, haze, fog or shadows, and the horizontal field of view ``fov``."""
     scene = load_scene()
-    data = mujoco.MjData(scene.model)
-    renderer = Renderer(scene.model, config)
+    model = scene.model
+    model.vis.quality.offsamples = 0
+    camera = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, config.name)
+    model.cam_fovy[camera] = np.degrees(2 * np.arctan(np.tan(config.fov / 2) * config.height / config.width))
+    data = mujoco.MjData(model)
+    renderer = mujoco.Renderer(model, config.height, config.width)
+    for flag in ("mjRND_SHADOW", "mjRND_REFLECTION", "mjRND_HAZE", "mjRND_FOG"):
+        renderer.scene.flags[getattr(mujoco.mjtRndFlag, flag)] = False
     try:
         images = []
         for q in positions:
             data.qpos[scene.qpos] = q
-            mujoco.mj_forward(scene.model, data)
-            images.append(renderer.render(data).copy())
+            mujoco.mj_forward(model, data)
+            renderer.update_scene(data, camera=camera)
+            images.append(renderer.render().copy())
         return images
     finally:
         renderer.close()

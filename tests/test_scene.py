@@ -99,7 +99,7 @@ def test_the_camera_never_draws_its_own_sphere() -> None:
     renderer = Renderer(s.model, CameraConfig())
     try:
         renderer.render(d)
-        drawn = renderer._renderer.scene
+        drawn = renderer.scene
         objects = {(int(drawn.geoms[i].objtype), int(drawn.geoms[i].objid)) for i in range(drawn.ngeom)}
     finally:
         renderer.close()
@@ -212,14 +212,14 @@ def test_shadows_are_an_option() -> None:
     plain = Renderer(s.model, CameraConfig())
     try:
         without = plain.render(d).astype(int)
-        assert not plain._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW]
+        assert not plain.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW]
     finally:
         plain.close()
     assert s.model.vis.quality.shadowsize == 0  # the scene ships none: fast by default
     shaded = Renderer(s.model, CameraConfig(shadows=True))
     try:
         assert s.model.vis.quality.shadowsize == 2048  # sized after compile, before the GL context
-        assert shaded._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW]
+        assert shaded.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW]
         with_shadows = shaded.render(d).astype(int)
     finally:
         shaded.close()

@@ -31,14 +31,13 @@ from .._mujoco import mujoco
 from ..camera import CameraConfig
 from ..errors import ArmClosed, SimulationError
 from ..events import Cause, GoalChanged, Observer, PlanStarted
-from ..messages import JointState
 from ..params import Params
 from ..scene import Scene
 from .clock import SimClock
 from .envelope import Envelope
 from .follower import Follower
 from .publishers import Camera, JointStates
-from .settle import YIELD_EVERY, conductor, runnable
+from .settle import YIELD_EVERY, conductor, runnable_probe
 from .supervisor import GoalRequest, Supervisor
 
 __all__ = ("FAST_BATCH", "MAX_CATCH_UP", "REALTIME_BATCH", "Core", "Statistics")
@@ -134,6 +133,9 @@ class Core:
         data.qpos[scene.qpos] = q0
         data.qvel[scene.dof] = 0.0
         mujoco.mj_forward(self.model, data)
+        # Views of MjData's arrays, for its whole life (taking one costs as much as reading it).
+        self._qpos, self._qvel, self._effort = data.qpos, data.qvel, data.qfrc_actuator
+        self._servo_block = scene.servo_block
         self._write(q0, (0.0,) * scene.dofs)
         self.envelope = Envelope(params.snapshot().limits, self.clock.dt, q0)
         self._desired: list[float] = list(q0)  # the reference position of the last tick stepped
@@ -155,6 +157,7 @@ class Core:
         self._busy_waits = 0
         self._settled = False  # whether every other task was blocked at the last settle, with no yield since
         self._yielded = 0.0
+        self._runnable: Callable[[], bool] = lambda: True  # settle.runnable_probe() once running
         self._lateness: deque[float] = deque(maxlen=100_000)
         self._lateness_max = 0.0
         self._resyncs = 0
@@ -291,6 +294,7 @@ class Core:
                     await self._loop()
                 else:
                     self._conductor = conductor()
+                    self._runnable = runnable_probe()
                     self._conductor.join()
                     try:
                         await self._loop()
@@ -302,12 +306,14 @@ class Core:
         finally:
             self._close()
 
+    def _still_settled(self) -> bool:
+        """Whether the clock rule holds without yielding: nobody became runnable since the last
+        settle and this task has not yielded since, so every other task (other arms' stepping
+        tasks too, parked in the conductor) is still blocked."""
+        return self._settled and time.perf_counter() - self._yielded < YIELD_EVERY and not self._runnable()
+
     async def _settle(self) -> None:
         """Fast mode's clock rule (``settle``): return once every other task is blocked."""
-        if self._settled and time.perf_counter() - self._yielded < YIELD_EVERY and not runnable():
-            # Nobody became runnable since the last settle and this task has not yielded: every
-            # other task (other arms' stepping tasks too, parked in the conductor) is still blocked.
-            return
         if not await self._conductor.settle():
             self._busy_waits += 1
         self._settled, self._yielded = True, time.perf_counter()
@@ -324,14 +330,14 @@ class Core:
                     await anyio.sleep(wait)
                 else:
                     await anyio.lowlevel.checkpoint()
-            else:
+            elif not self._still_settled():
                 await self._settle()
             for _ in range(MAX_ROUNDS):
                 if not self._apply():
                     break
                 if realtime:
                     await anyio.lowlevel.checkpoint()
-                else:
+                elif not self._still_settled():
                     await self._settle()
             if self.fault is not None:
                 return
@@ -348,13 +354,15 @@ class Core:
                 self._lateness_max = max(self._lateness_max, lateness)
             self._advance(self._batch_size())
             self._batches += 1
-            if not realtime and self.camera.blocked(self.clock.tick):
-                await self.camera.wait_slot(self.clock.tick)  # the worker has its hands full
-                self._settled = False  # others may have run meanwhile
-            self.camera.snapshot(self.clock.tick, dt, self.data)
-            if not realtime and self.camera.owed(self.clock.tick):
-                await self.camera.wait_owed(self.clock.tick)  # a frame due now is still rendering
-                self._settled = False
+            camera = self.camera
+            if camera.working:
+                if not realtime and camera.blocked(self.clock.tick):
+                    await camera.wait_slot(self.clock.tick)  # the worker has its hands full
+                    self._settled = False  # others may have run meanwhile
+                camera.snapshot(self.clock.tick, dt, self.data)
+                if not realtime and camera.owed(self.clock.tick):
+                    await camera.wait_owed(self.clock.tick)  # a frame due now is still rendering
+                    self._settled = False
             self._after_batch()
 
     def _batch_size(self) -> int:
@@ -363,11 +371,13 @@ class Core:
         for due in (self.clock.next_tick, self.supervisor.next_tick, self.follower.next_tick):
             if due is not None:
                 end = min(end, due)
-        if self.camera.wanted:
-            end = min(end, self.camera.next_tick)
-        due = self.camera.due_tick()
-        if due is not None and due > tick:  # (realtime: an overdue frame goes out when it is ready)
-            end = min(end, due)
+        camera = self.camera
+        if camera.working:
+            if camera.wanted:
+                end = min(end, camera.next_tick)
+            due = camera.due_tick()
+            if due is not None and due > tick:  # (realtime: an overdue frame goes out when it is ready)
+                end = min(end, due)
         return max(end - tick, 1)
 
     def _write(self, p: list[float] | tuple[float, ...], v: list[float] | tuple[float, ...]) -> None:
@@ -408,7 +418,7 @@ class Core:
                     observer.on_tick(clock.tick, (p, v, a), q, qd, effort)
             self._desired = p
             return
-        block = scene.servo_block
+        block = self._servo_block
         samples = stepper.advance(n)
         if block is not None:  # the hot loop: as little Python per tick as there can be
             for p, v, _ in samples:
@@ -436,7 +446,9 @@ class Core:
         woke = False
         if self.fault is not None:
             return False
-        calls, self._calls = self._calls, []
+        calls: list[Call] = []
+        if self._calls:
+            calls, self._calls = self._calls, []
         for call in calls:
             if self.fault is not None:  # an earlier call made the physics diverge
                 call.error = self.fault
@@ -471,7 +483,8 @@ class Core:
                 supervisor.preempt("preempted by a joint command")
                 self._note(follower.follow(tick, payload, self.params.snapshot(), envelope))
         woke = supervisor.apply() or woke
-        self._note(follower.check_stopped(tick, self.params.snapshot(), envelope))
+        if follower.active:
+            self._note(follower.check_stopped(tick, self.params.snapshot(), envelope))
         if self._closing:
             supervisor.cancel_all()
             woke = supervisor.apply() or woke
@@ -489,22 +502,23 @@ class Core:
         return PlanStarted(self.clock.tick, Cause.BRAKE, plan.kind, None, None, 1.0, plan.target, why)
 
     def _finite(self) -> bool:
-        d = self.data  # a NaN or an inf anywhere makes the sums non-finite
-        return math.isfinite(d.qpos.sum() + d.qvel.sum())
+        # A NaN or an inf anywhere makes the sums non-finite (MuJoCo resets beyond 1e10, so finite
+        # values never add up to an overflow). Python's sum of a list: cheaper than numpy's here.
+        return math.isfinite(sum(self._qpos.tolist()) + sum(self._qvel.tolist()))
 
     def _after_batch(self) -> None:
-        d, s = self.data, self.scene
+        s = self.scene
         if not self._finite():
             self._diverged()
             return
-        q, qd = d.qpos[s.qpos].tolist(), d.qvel[s.dof].tolist()
+        q, qd = self._qpos[s.qpos].tolist(), self._qvel[s.dof].tolist()
         tick, stamp = self.clock.tick, self.clock.time
         publish = self.joint_states.due(tick)
         if publish:
-            self.joint_states.publish(JointState(stamp, s.joints, tuple(q), tuple(qd),
-                                                 tuple(d.qfrc_actuator[s.dof].tolist())))
+            self.joint_states.publish(stamp, q, qd, self._effort[s.dof].tolist())
         self.supervisor.supervise(q, qd, self._desired, publish)
-        self.camera.publish(tick, self.clock.dt, self.realtime)
+        if self.camera.working:
+            self.camera.publish(tick, self.clock.dt, self.realtime)
         self.clock.wake_due()
 
     def _diverged(self) -> None:
@@ -544,5 +558,5 @@ class Core:
     # -- reading MjData ----------------------------------------------------------------------
 
     def _measured(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        d, s = self.data, self.scene
-        return tuple(d.qpos[s.qpos].tolist()), tuple(d.qvel[s.dof].tolist())
+        s = self.scene
+        return tuple(self._qpos[s.qpos].tolist()), tuple(self._qvel[s.dof].tolist())

@@ -28,29 +28,32 @@ JOINT_STATE_RATE = 50.0
 
 
 class JointStates:
-    """The ``joint_states`` topic and the latest joint state."""
+    """The ``joint_states`` topic and the latest joint state.
 
-    __slots__ = ("_data", "_scene", "every", "latest", "topic")
+    The stepping task hands it the measured lists at each publishing tick (``publish``); the
+    ``JointState`` is made only for subscribers, or when somebody reads ``latest``.
+    """
+
+    __slots__ = ("_latest", "_raw", "_scene", "every", "topic")
 
     def __init__(self, scene: Scene, data: mujoco.MjData) -> None:
         self._scene = scene
-        self._data = data
         self.every = max(1, round(1.0 / (JOINT_STATE_RATE * scene.timestep)))
         """Ticks between two joint states."""
         self.topic: Topic[JointState] = Topic("joint_states")
-        self.latest = self.read(0.0)
-        """The latest joint state published."""
+        self._raw: tuple[float, list[float], list[float], list[float]] | None = None
+        self._latest = JointState(0.0, scene.joints, tuple(data.qpos[scene.qpos].tolist()),
+                                  tuple(data.qvel[scene.dof].tolist()), tuple(data.qfrc_actuator[scene.dof].tolist()))
 
-    def read(self, stamp: float) -> JointState:
-        """The measured joint state now, stamped ``stamp`` [s]."""
-        d, s = self._data, self._scene
-        return JointState(
-            stamp=stamp,
-            name=s.joints,
-            position=tuple(d.qpos[s.qpos].tolist()),
-            velocity=tuple(d.qvel[s.dof].tolist()),
-            effort=tuple(d.qfrc_actuator[s.dof].tolist()),
-        )
+    @property
+    def latest(self) -> JointState:
+        """The latest joint state published."""
+        raw = self._raw
+        if raw is not None:
+            self._raw = None
+            stamp, q, qd, effort = raw
+            self._latest = JointState(stamp, self._scene.joints, tuple(q), tuple(qd), tuple(effort))
+        return self._latest
 
     def due(self, tick: int) -> bool:
         """Whether a joint state is published at ``tick``."""
@@ -60,10 +63,14 @@ class JointStates:
         """The first publishing tick after ``tick``."""
         return (tick // self.every + 1) * self.every
 
-    def publish(self, state: JointState) -> None:
-        """Publish ``state`` (read by the stepping task at its stamp)."""
-        self.latest = state
-        self.topic.publish(state)
+    def publish(self, stamp: float, position: list[float], velocity: list[float], effort: list[float]) -> None:
+        """Publish the joint state measured at ``stamp`` [s] (by the stepping task, at that tick;
+        the lists are the caller's no more)."""
+        self._raw = (stamp, position, velocity, effort)
+        if self.topic.subscribed:
+            self.topic.publish(self.latest)
+        else:
+            self.topic.published += 1
 
 
 #: Which render worker the camera uses ("process" or "thread"; see ``arm_async._core.render``).
@@ -103,8 +110,9 @@ class Camera:
         self._ready: dict[int, np.ndarray] = {}
         self._sent: dict[int, float] = {}  # seq -> when it went to the worker [monotonic s]
         self._state = np.empty(mujoco.mj_stateSize(scene.model, STATE))
-        self.latency = 0 if config is None else round(config.delay / scene.timestep)
-        """Ticks from a frame's stamp to its delivery."""
+        self.latency = None if config is None or config.latency is None else round(config.latency / scene.timestep)
+        """Ticks from a frame's stamp to its delivery; None: at the next camera period's tick (one
+        period, as the ticks round it), where the worker is handed the next frame just before."""
         self.rendered = 0
         """Frames rendered and published."""
         self.late = 0
@@ -128,6 +136,11 @@ class Camera:
             raise RenderError(_mujoco.GL_ERROR)
         self._worker = make_renderer(self._scene, self.config, RENDERER, realtime=realtime)
         self._worker.start()
+
+    @property
+    def working(self) -> bool:
+        """Whether a worker is there to take frames (started; not yet given up as hung)."""
+        return self._worker is not None
 
     @property
     def wanted(self) -> bool:
@@ -217,17 +230,18 @@ class Camera:
         if self._worker is None or self.error is not None or tick < self.next_tick:
             return
         assert self.config is not None
-        if self.topic.subscribed and tick == self.next_tick:
-            mujoco.mj_getState(self._model, data, self._state, STATE)
-            if self._worker.submit(self._k, self._state.copy()):
-                self._due.append((self._k, tick, tick + self.latency))
-                self._sent[self._k] = time.monotonic()
-            else:
-                self.skipped += 1
+        k, period_tick = self._k, self.next_tick
         rate = self.config.rate
         while self.next_tick <= tick:
             self._k += 1
             self.next_tick = round(self._k / (rate * dt))
+        if self.topic.subscribed and tick == period_tick:
+            mujoco.mj_getState(self._model, data, self._state, STATE)
+            if self._worker.submit(k, self._state.copy()):
+                self._due.append((k, tick, self.next_tick if self.latency is None else tick + self.latency))
+                self._sent[k] = time.monotonic()
+            else:
+                self.skipped += 1
 
     def publish(self, tick: int, dt: float, realtime: bool) -> None:
         """Publish the frames due by ``tick`` (fast mode) or ready (realtime mode)."""

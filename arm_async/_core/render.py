@@ -148,7 +148,7 @@ class ThreadRenderer:
             while (job := self._jobs.get()) is not None:
                 seq, state = job
                 mujoco.mj_setState(model, data, state, STATE)
-                mujoco.mj_forward(model, data)
+                mujoco.mj_fwdKinematics(model, data)  # what a picture needs: no dynamics, no contacts
                 self._done.append((seq, renderer.render(data)))
                 os.write(self._signal.w, b".")
         except BaseException as exc:  # noqa: BLE001 - reported to the stepping task, never lost
@@ -315,8 +315,10 @@ class ProcessRenderer:
             if kind == b"d":
                 assert self._shm is not None and self._shm.buf is not None  # None only once closed
                 start = slot * self._frame_bytes
-                image = np.frombuffer(self._shm.buf, np.uint8, self._frame_bytes, start).copy()
-                image = image.reshape(self._config.height, self._config.width, 3)
+                raw = np.frombuffer(self._shm.buf, np.uint8, self._frame_bytes, start)
+                # The copy flips the rows (the worker leaves them as OpenGL reads them): one pass
+                # here, while the worker draws the next frame, instead of one more in the worker.
+                image = np.flipud(raw.reshape(self._config.height, self._config.width, 3)).copy()
                 image.setflags(write=False)
                 self._free.append(self._slot_of.pop(seq))
                 out.append((seq, image))

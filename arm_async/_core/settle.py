@@ -22,11 +22,12 @@ from __future__ import annotations
 import asyncio
 import sys
 import time
+from collections.abc import Callable
 
 import anyio
 from anyio.lowlevel import RunVar
 
-__all__ = ("MAX_WAIT", "YIELD_EVERY", "Conductor", "conductor", "runnable", "settle")
+__all__ = ("MAX_WAIT", "YIELD_EVERY", "Conductor", "conductor", "runnable", "runnable_probe", "settle")
 
 #: Longest wall time [s] one settle waits for busy tasks before the physics goes on regardless.
 MAX_WAIT = 0.05
@@ -36,12 +37,20 @@ YIELD_EVERY = 0.005
 
 def runnable() -> bool:
     """Whether some task other than the current one may be ready to run (True when unsure)."""
+    return runnable_probe()()
+
+
+def runnable_probe() -> Callable[[], bool]:
+    """``runnable`` for the event loop running now, its backend looked up once (a stepping task
+    asks at every tick boundary)."""
     trio = sys.modules.get("trio")
     if trio is not None and trio.lowlevel.in_trio_run():
-        tasks: int = trio.lowlevel.current_statistics().tasks_runnable
-        return tasks > 0
-    ready = getattr(asyncio.get_running_loop(), "_ready", None)
-    return True if ready is None else bool(ready)
+        statistics = trio.lowlevel.current_statistics
+        return lambda: statistics().tasks_runnable > 0
+    ready = getattr(asyncio.get_running_loop(), "_ready", None)  # the loop's own queue, for its life
+    if ready is None:
+        return lambda: True
+    return lambda: bool(ready)
 
 
 async def settle() -> bool:

@@ -214,15 +214,16 @@ class Supervisor:
         if publish:
             if active.lesson_elapsed is None and max([abs(a - b) for a, b in zip(q, handle.target)]) <= LESSON_TOLERANCE:
                 active.lesson_elapsed = clock.time - handle.accepted_at
-            remaining = self._envelope.stepper.remaining
-            if active.phase is Phase.MOVING:
-                duration = handle.planned_duration
-                progress = 1.0 if duration <= 0 else min(max(1.0 - remaining / duration, 0.0), 1.0)
-            else:
-                progress = active.progress
-            handle._feedback.publish(
-                Feedback(clock.time, status, tuple(q), tuple(qd), tuple(desired), error, progress, remaining)
-            )
+            if handle._feedback.subscribed:  # (made only for somebody who listens)
+                remaining = self._envelope.stepper.remaining
+                if active.phase is Phase.MOVING:
+                    duration = handle.planned_duration
+                    progress = 1.0 if duration <= 0 else min(max(1.0 - remaining / duration, 0.0), 1.0)
+                else:
+                    progress = active.progress
+                handle._feedback.publish(
+                    Feedback(clock.time, status, tuple(q), tuple(qd), tuple(desired), error, progress, remaining)
+                )
         late = clock.tick - active.end_tick
         if status is GoalStatus.EXECUTING:
             if late < 0:  # moving: only an obstruction can end it

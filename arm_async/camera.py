@@ -35,7 +35,9 @@ class CameraConfig:
             frame about 2.7x slower on a CPU (llvmpipe) renderer.
         name: The scene's camera to render (the lesson's ``rgb_camera`` by default).
         latency: Sim time from a frame's stamp to its delivery [s], in [0, 10]; None (the default)
-            for one camera period. Rendering happens off the control path meanwhile: in fast mode
+            for one camera period: delivery at the next period's tick (period k's tick is
+            ``round(k / (rate * timestep))``), when the renderer is handed that period's frame, so
+            it always has the next frame to draw. Rendering happens off the control path meanwhile: in fast mode
             the arm waits for a frame only if it is not ready by then (so runs stay deterministic);
             in realtime mode a late frame is delivered late and counted, never by stalling control.
     """

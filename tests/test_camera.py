@@ -71,6 +71,10 @@ async def test_each_frame_shows_the_state_at_its_stamp_and_arrives_one_period_la
         period = 1 / SMALL.rate
         for delivered, frame in frames:
             assert delivered == pytest.approx(frame.stamp + period, abs=arm.dt)  # the default latency
+            # ... exactly at the next camera period's tick (period k's tick is k / (rate dt), rounded),
+            # so the renderer is handed the next frame as this one is due: it never waits for work.
+            assert round(frame.stamp / arm.dt) == round(frame.seq / (SMALL.rate * arm.dt))
+            assert round(delivered / arm.dt) == round((frame.seq + 1) / (SMALL.rate * arm.dt))
         # The state at each stamp's tick, recorded independently, drawn again here: identical.
         picks = frames[::10]
         positions = np.array([measured[round(f.stamp / arm.dt)] for _, f in picks])

@@ -113,7 +113,7 @@ async def test_a_render_process_that_dies_breaks_only_the_frames_stream() -> Non
         async with arm.frames(queue_size=100) as sub:
             await sub.receive()
             handle = await arm.start_move(1.57, 1.57)
-            os.kill(arm._core.camera._worker._proc.pid, signal.SIGKILL)  # the renderer dies mid-move
+            os.kill(arm._core.camera.processes()[0].pid, signal.SIGKILL)  # the renderer dies mid-move
             with pytest.raises(RenderError, match="the render process died"):
                 async for _ in sub:
                     pass
@@ -125,10 +125,78 @@ async def test_closing_the_arm_ends_the_frames_stream_and_the_render_process() -
     async with open_arm(camera=SMALL) as arm:
         sub = arm.frames()
         await sub.receive()
-        proc = arm._core.camera._worker._proc
-    assert proc.poll() is not None  # no render process outlives open_arm
+        procs = arm._core.camera.processes()
+    assert procs and all(p.poll() is not None for p in procs)  # no render process outlives open_arm
     with anyio.fail_after(5):
         assert [f async for f in sub] == []  # ended, not broken
+
+
+async def _pool_ready(arm) -> None:
+    """Stream frames until the second render process has started, then wait (wall time; the arm
+    holds still meanwhile, nobody watching) until it is ready for frames."""
+    async with arm.frames(queue_size=1000) as sub:
+        for _ in range(100):  # POOL_AFTER frames, and then some
+            if len(arm._core.camera.processes()) == 2:
+                break
+            await sub.receive()
+    assert len(arm._core.camera.processes()) == 2, "no second render process joined a streaming camera"
+    with anyio.fail_after(30):
+        while not arm._core.camera._worker._workers[1].ready:
+            await anyio.sleep(0.02)
+
+
+async def test_a_streaming_camera_draws_with_two_processes_and_every_frame_stays_exact(monkeypatch) -> None:
+    """Fast mode: once the camera has streamed ``POOL_AFTER`` frames a second render process joins
+    and the two draw frames side by side. Every frame still shows its stamp's state (drawn again
+    here by MuJoCo's own renderer) and arrives at its fixed tick, whichever process drew it."""
+    from arm_async._core import render
+
+    monkeypatch.setattr(render, "POOL_AFTER", 3)
+    async with sim_arm(camera=SMALL) as arm:
+        assert len(arm._core.camera.processes()) == 1  # the second waits for a camera that streams
+        await _pool_ready(arm)
+        workers = arm._core.camera._worker._workers
+        before = [w.drawn for w in workers]
+        frames = []
+
+        async def watch() -> None:
+            async with arm.frames(queue_size=1000) as sub:
+                async for frame in sub:
+                    frames.append((arm.time, frame))
+
+        async with anyio.create_task_group() as tg:
+            tg.start_soon(watch)
+            await arm.safe_move(1.57, 1.57)
+            tg.cancel_scope.cancel()
+        drawn = [w.drawn - b for w, b in zip(workers, before)]
+        measured = {round(row[0] / arm.dt): row[1:3] for row in arm.monitor.arrays()[1]}
+        procs = arm._core.camera.processes()
+    assert len(procs) == 2 and all(p.poll() is not None for p in procs)  # both end with the arm
+    assert min(drawn) >= 10, drawn  # both drew a share of the move's frames
+    assert len(frames) >= 60
+    for delivered, frame in frames:
+        assert round(delivered / arm.dt) == round((frame.seq + 1) / (SMALL.rate * arm.dt))
+    picks = frames[::3]
+    positions = np.array([measured[round(f.stamp / arm.dt)] for _, f in picks])
+    for (_, frame), image in zip(picks, render_independently(positions, SMALL)):
+        assert np.array_equal(frame.image, image), f"frame at t={frame.stamp:.3f} s"
+
+
+async def test_a_second_render_process_that_dies_breaks_only_the_frames_stream(monkeypatch) -> None:
+    from arm_async._core import render
+
+    monkeypatch.setattr(render, "POOL_AFTER", 3)
+    async with sim_arm(camera=SMALL) as arm:
+        await _pool_ready(arm)
+        async with arm.frames(queue_size=100) as sub:
+            while arm._core.camera._worker._workers[1].drawn < 2:
+                await sub.receive()
+            handle = await arm.start_move(1.57, 1.57)
+            os.kill(arm._core.camera.processes()[1].pid, signal.SIGKILL)
+            with anyio.fail_after(5), pytest.raises(RenderError, match="the render process died"):
+                async for _ in sub:
+                    pass
+        assert (await handle.wait()).succeeded  # the arm, and its goal, went on
 
 
 async def test_fast_mode_renders_every_period_whatever_the_latency() -> None:
@@ -159,7 +227,7 @@ async def test_a_render_process_that_stops_answering_breaks_only_the_frames_stre
         async with arm.frames() as sub:
             await sub.receive()  # the worker has started (its start-up is not a hang)
             monkeypatch.setattr(publishers, "RENDER_TIMEOUT", 1.0)
-            proc = arm._core.camera._worker._proc
+            proc = arm._core.camera.processes()[0]
             os.kill(proc.pid, signal.SIGSTOP)  # a GL driver that hangs, as far as the arm can tell
             try:
                 with anyio.fail_after(10):  # wall clock: sim time must not stop for good
@@ -180,7 +248,7 @@ async def test_a_render_process_that_stops_answering_does_not_keep_open_arm_from
     t0 = time.monotonic()
     async with sim_arm(camera=SMALL) as arm, arm.frames() as sub:
         await sub.receive()
-        proc = arm._core.camera._worker._proc
+        proc = arm._core.camera.processes()[0]
         os.kill(proc.pid, signal.SIGSTOP)
         with anyio.move_on_after(1.0):  # a body timed out by the wall clock while sim time waits
             await arm.sleep(1.0)

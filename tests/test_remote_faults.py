@@ -188,7 +188,7 @@ async def test_a_render_process_that_dies_ends_only_the_frames_of_every_client()
         async with remote.frames() as frames:
             with anyio.fail_after(10):
                 await frames.receive()
-            os.kill(arm._core.camera._worker._proc.pid, signal.SIGKILL)  # the renderer dies
+            os.kill(arm._core.camera.processes()[0].pid, signal.SIGKILL)  # the renderer dies
             with anyio.fail_after(10), pytest.raises(RenderError, match="camera of simple_arm failed: the camera renderer stopped"):
                 async for _ in frames:
                     pass

@@ -72,7 +72,7 @@ async def test_a_render_process_that_dies_ends_only_the_images_of_a_recording_an
             with pytest.raises(RenderError, match="ends after .* frames: the camera renderer stopped") as failed:
                 async with video(arm, mp4) as vid:
                     await arm.sleep(0.3)
-                    os.kill(arm._core.camera._worker._proc.pid, signal.SIGKILL)  # the renderer dies
+                    os.kill(arm._core.camera.processes()[0].pid, signal.SIGKILL)  # the renderer dies
                     result = await arm.safe_move(1.0, 1.2)  # the body is not interrupted
                     t_end = arm.time
         assert result.succeeded and isinstance(vid.error, RenderError)

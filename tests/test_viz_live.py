@@ -271,7 +271,7 @@ async def test_a_render_process_that_dies_ends_only_the_images_of_the_view() -> 
         client = await open_client(ws)
         await client.subscribe("/rgb_camera/image_raw", "/joint_states")
         await client.expect(lambda m: m.get("topic") == "/rgb_camera/image_raw", 10)
-        os.kill(arm._core.camera._worker._proc.pid, signal.SIGKILL)  # the renderer dies
+        os.kill(arm._core.camera.processes()[0].pid, signal.SIGKILL)  # the renderer dies
         await wait_until(lambda: live.bridge.camera_error is not None)
         assert isinstance(live.bridge.camera_error, RenderError)
         reply = payload(await client.call("/arm_mover/safe_move", {"joint_1": 0.5, "joint_2": 0.5}, 1))

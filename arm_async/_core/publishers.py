@@ -7,6 +7,7 @@ and off the control path (``arm_async._core.render``).
 
 from __future__ import annotations
 
+import subprocess
 import time
 from collections import deque
 
@@ -136,6 +137,10 @@ class Camera:
             raise RenderError(_mujoco.GL_ERROR)
         self._worker = make_renderer(self._scene, self.config, RENDERER, realtime=realtime)
         self._worker.start()
+
+    def processes(self) -> list[subprocess.Popen[bytes]]:
+        """The render processes running now (for tests and diagnostics)."""
+        return [] if self._worker is None else self._worker.processes
 
     @property
     def working(self) -> bool:

@@ -32,6 +32,7 @@ import sys
 import tempfile
 import threading
 from collections import deque
+from collections.abc import Callable
 from multiprocessing import shared_memory
 from typing import Protocol
 
@@ -43,7 +44,8 @@ from ..camera import CameraConfig, Renderer
 from ..errors import RenderError
 from ..scene import Scene
 
-__all__ = ("STATE", "FrameRenderer", "ProcessRenderer", "ThreadRenderer", "make_renderer")
+__all__ = ("FAST_WORKERS", "POOL_AFTER", "STATE", "FrameRenderer", "ProcessRenderer", "RendererPool",
+           "ThreadRenderer", "make_renderer")
 
 log = logging.getLogger("arm_async")
 
@@ -55,6 +57,11 @@ SLOTS = 4
 THREAD_JOIN = 5.0
 #: How long [s] a render process whose socket closed is given to exit, for its exit code.
 DEATH_WAIT = 0.2
+#: Render processes of a fast-mode camera that streams (1: one process, as in realtime).
+FAST_WORKERS = 2
+#: Frames the first fast-mode worker draws before the others start: an arm that looks briefly
+#: (most tests) never pays for their start (about 0.3 s of CPU each).
+POOL_AFTER = 30
 
 
 class FrameRenderer(Protocol):
@@ -66,6 +73,10 @@ class FrameRenderer(Protocol):
     @property
     def full(self) -> bool:
         """Whether ``SLOTS`` frames are in hand (``submit`` would refuse one)."""
+        ...
+    @property
+    def processes(self) -> list[subprocess.Popen[bytes]]:
+        """The render processes running (none for a thread)."""
         ...
     def submit(self, seq: int, state: np.ndarray) -> bool: ...
     def collect(self) -> list[tuple[int, np.ndarray]]: ...
@@ -80,14 +91,17 @@ def make_renderer(scene: Scene, config: CameraConfig, kind: str = "process", *, 
 
     In realtime mode a process worker draws single-threaded (llvmpipe's ``LP_NUM_THREADS=0``, unless
     the user set it) and stays on the last CPU, so the control loop has the others to itself. In
-    fast mode the arm waits for its frames anyway: the worker may use every core.
+    fast mode the arm waits for its frames anyway: the workers may use every core, and a camera
+    that streams draws with ``FAST_WORKERS`` processes side by side (``RendererPool``).
     """
     if kind == "thread":
         return ThreadRenderer(scene, config)
     if kind != "process":
         raise ValueError(f"renderer must be 'process' or 'thread', got {kind!r}")
     cpus = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else [0]
-    return ProcessRenderer(scene, config, cpus[-1] if realtime and len(cpus) > 1 else None, single=realtime)
+    if realtime or len(cpus) < 2 or FAST_WORKERS < 2:
+        return ProcessRenderer(scene, config, cpus[-1] if realtime and len(cpus) > 1 else None, single=realtime)
+    return RendererPool(lambda: ProcessRenderer(scene, config), FAST_WORKERS)
 
 
 def _failed(why: str) -> RenderError:
@@ -165,6 +179,10 @@ class ThreadRenderer:
     def full(self) -> bool:
         return self._busy >= SLOTS
 
+    @property
+    def processes(self) -> list[subprocess.Popen[bytes]]:
+        return []
+
     def submit(self, seq: int, state: np.ndarray) -> bool:
         if self.error is not None or self._busy >= SLOTS:
             return False
@@ -217,11 +235,24 @@ class ProcessRenderer:
         self._buffer = b""
         self._state_size = 0
         self._model_path: str | None = None
+        self.ready = False
+        """Whether the worker has made its GL context and waits for frames."""
+        self.drawn = 0
+        """Frames it has handed back."""
         self.error: RenderError | None = None
 
     @property
     def full(self) -> bool:
         return not self._free
+
+    @property
+    def processes(self) -> list[subprocess.Popen[bytes]]:
+        return [] if self._proc is None else [self._proc]
+
+    @property
+    def in_hand(self) -> int:
+        """Frames sent and not yet collected."""
+        return SLOTS - len(self._free)
 
     def start(self) -> None:
         try:
@@ -312,7 +343,9 @@ class ProcessRenderer:
                 self._buffer = b""
                 self.error = message and RenderError(message) or _failed("the render process failed")
                 break
-            if kind == b"d":
+            if kind == b"r":
+                self.ready = True
+            elif kind == b"d":
                 assert self._shm is not None and self._shm.buf is not None  # None only once closed
                 start = slot * self._frame_bytes
                 raw = np.frombuffer(self._shm.buf, np.uint8, self._frame_bytes, start)
@@ -321,6 +354,7 @@ class ProcessRenderer:
                 image = np.flipud(raw.reshape(self._config.height, self._config.width, 3)).copy()
                 image.setflags(write=False)
                 self._free.append(self._slot_of.pop(seq))
+                self.drawn += 1
                 out.append((seq, image))
         return out
 
@@ -355,6 +389,86 @@ class ProcessRenderer:
                 shm.unlink()
             except FileNotFoundError:
                 pass
+
+
+class RendererPool:
+    """Render processes of one fast-mode camera, each drawing whole frames, side by side.
+
+    With the default latency two frames are in flight (the next one goes to the renderer as the
+    last one is due), so two processes keep both CPUs of a small machine drawing where one leaves
+    gaps (llvmpipe's single-threaded part of a frame). The first process starts with the camera;
+    the others once it has drawn ``POOL_AFTER`` frames, and get frames once they are ready. A frame
+    goes to the ready worker with the fewest in hand. Every worker draws the same compiled model
+    with the same settings, so which one draws a frame changes no pixel: fast mode stays
+    deterministic. The first failure of any worker is the pool's (``error``).
+    """
+
+    def __init__(self, make: Callable[[], ProcessRenderer], size: int) -> None:
+        self._make = make
+        self._size = size
+        self._workers: list[ProcessRenderer] = []
+        self._holder: dict[int, ProcessRenderer] = {}  # seq -> the worker drawing it
+        self._drawn = 0
+        self.error: RenderError | None = None
+
+    def start(self) -> None:
+        self._add()
+
+    def _add(self) -> None:
+        worker = self._make()
+        self._workers.append(worker)
+        worker.start()
+
+    @property
+    def processes(self) -> list[subprocess.Popen[bytes]]:
+        return [proc for worker in self._workers for proc in worker.processes]
+
+    def _usable(self) -> list[ProcessRenderer]:
+        ready = [w for w in self._workers if w.ready]
+        return ready or self._workers[:1]  # (before any is ready, frames queue at the first)
+
+    @property
+    def full(self) -> bool:
+        return all(w.full for w in self._usable())
+
+    def submit(self, seq: int, state: np.ndarray) -> bool:
+        if self.error is not None:
+            return False
+        if len(self._workers) < self._size and self._drawn >= POOL_AFTER:
+            try:
+                self._add()
+            except Exception as exc:  # noqa: BLE001 - a worker that cannot start ends the frames
+                self.error = _failed(f"another render process could not start ({type(exc).__name__}: {exc})")
+                return False
+        free = [w for w in self._usable() if not w.full]
+        if not free:
+            return False
+        worker = min(free, key=lambda w: w.in_hand)
+        if not worker.submit(seq, state):
+            self.error = worker.error or _failed("a render process refused a frame")
+            return False
+        self._holder[seq] = worker
+        return True
+
+    def collect(self) -> list[tuple[int, np.ndarray]]:
+        out = []
+        for worker in self._workers:
+            out.extend(worker.collect())
+            if worker.error is not None and self.error is None:
+                self.error = worker.error
+        for seq, _ in out:
+            self._holder.pop(seq, None)
+        self._drawn += len(out)
+        return out
+
+    async def wait(self, seq: int) -> None:
+        worker = self._holder.get(seq) or next(iter(self._holder.values()), None) or self._workers[0]
+        await worker.wait(seq)
+
+    def close(self, kill: bool = False) -> None:
+        workers, self._workers = self._workers, []
+        for worker in workers:  # one that is still starting has nothing to finish: kill it
+            worker.close(kill or not worker.ready)
 
 
 def _config_dict(config: CameraConfig) -> dict[str, object]:

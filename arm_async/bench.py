@@ -752,9 +752,9 @@ def run(quick: bool = False, camera: bool = True, progress: Callable[[str], None
          lambda: camera_designs(1.0 if quick else 10.0, 1 if quick else 3, 1 if quick else len(WORKLOAD))
          if camera else skipped),
         ("subscribers", "many subscribers",
-         lambda: subscribers(1 if quick else 3, 10 if quick else 100, 1 if quick else len(WORKLOAD))
+         lambda: subscribers(1 if quick else 5, 10 if quick else 100, 1 if quick else len(WORKLOAD))
          if camera else skipped),
-        ("arms", "many arms in one event loop", lambda: arms(1 if quick else 3, 1 if quick else 2)),
+        ("arms", "many arms in one event loop", lambda: arms(1 if quick else 9, 1 if quick else 2)),
         ("oracle_and_clock", "the safety oracle and the clock rule", lambda: oracle_and_clock(1 if quick else 5)),
         ("time_optimality", "time-optimality", lambda: anyio.run(_optimality, 5 if quick else 40, 7)),
         ("cancel_latency", "cancel latency", lambda: anyio.run(_cancel, 2 if quick else 10)),

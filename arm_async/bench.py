@@ -174,7 +174,8 @@ def overhead(reps: int, rounds: int, camera: bool = True) -> dict[str, Any]:
     out: dict[str, Any] = {"how": (
         f"fast-mode real-time factor (sim s / wall s) of {len(targets)} safe_move goals through arm_async, "
         "against a bare synchronous loop (ruckig update + ctrl + mj_step, same scene and limits, no event "
-        f"loop); {reps} alternating repetitions, medians; camera on = 640x480 RGB at 30 Hz on both sides")}
+        f"loop); {reps} alternating repetitions ({2 * reps - 1} with the camera off), medians; camera on = "
+        "640x480 RGB at 30 Hz on both sides")}
     sides: list[tuple[str, CameraConfig | None, str, list[tuple[float, ...]]]] = [
         ("camera_off", None, "simple_arm", targets)]
     if camera:  # a quick run renders two goals' worth (rendering is the slow part of the bench)
@@ -187,7 +188,9 @@ def overhead(reps: int, rounds: int, camera: bool = True) -> dict[str, Any]:
         bare_loop(work[:1], cam, scene)  # warm-up, untimed: first-call costs on both sides
         anyio.run(ours, work[:1], cam, scene)
         bare, asynced = [], []
-        for _ in range(reps):
+        # A camera-off repetition lasts a fraction of a second of wall time, so this shared
+        # machine's bursts of noise move its median: it gets twice the repetitions.
+        for _ in range(reps if cam is not None else 2 * reps - 1):
             sim, wall = bare_loop(work, cam, scene)
             bare.append(sim / wall)
             sim, wall = anyio.run(ours, work, cam, scene)
@@ -315,18 +318,22 @@ async def _subscribed(targets: list[tuple[float, ...]], camera: bool, frames: in
                 tg.start_soon(drain, arm.frames())
             for _ in range(states):
                 tg.start_soon(drain, arm.joint_states())
-            start = time.perf_counter()
+            # Untimed: the render workers' start (the first frame, and the second process that a
+            # camera streaming 30 frames starts), so both sides measure the steady state.
+            await arm.safe_move(*targets[-1])
+            sim0, start = arm.time, time.perf_counter()
             for target in targets:
                 await arm.safe_move(*target)
             wall = time.perf_counter() - start
             tg.cancel_scope.cancel()
-        return arm.time, wall
+        return arm.time - sim0, wall
 
 
 def subscribers(reps: int, n: int, goals: int = len(WORKLOAD)) -> dict[str, Any]:
     out: dict[str, Any] = {"how": (
         f"fast mode, the 6-goal workload with {n} frame subscribers and {n} joint-state subscribers (each a task "
-        "reading every item) against one frame subscriber (camera on, 640x480 at 30 Hz) or none (camera off); "
+        "reading every item) against one frame subscriber (camera on, 640x480 at 30 Hz) or none (camera off), "
+        "timed after one untimed goal (the render workers' start); "
         f"{reps} alternating repetitions, medians")}
     for label, camera, frames in (("camera_on", True, n), ("camera_off", False, 0)):
         base = 1 if camera else 0

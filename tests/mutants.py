@@ -665,6 +665,22 @@ MUTANTS = [
         ("tests/test_camera.py::test_a_streaming_camera_draws_with_two_processes_and_every_frame_stays_exact",),
     ),
     Mutant(
+        "topic-cancelled-waiter-kept",
+        "a receiver cancelled while it waits (asyncio) stays in the queue of waiters and swallows the next item",
+        "arm_async/topics.py",
+        "        return future.done() and not future.cancelled()",
+        "        return True",
+        ("tests/test_topics.py::test_a_cancelled_receiver_leaves_the_queue_of_waiters",),
+    ),
+    Mutant(
+        "topic-wake-lost",
+        "a waiting receiver (asyncio) is handed an item but never woken",
+        "arm_async/topics.py",
+        "        if not self._future.done():  # (a cancelled wait cancelled it)\n            self._future.set_result(None)",
+        "        pass",
+        ("tests/test_topics.py::test_a_waiting_receiver_is_woken_by_publish",),
+    ),
+    Mutant(
         "render-without-subscribers",
         "the camera renders every period, subscribed or not",
         "arm_async/_core/publishers.py",

@@ -37,14 +37,15 @@ async def test_close_ends_iteration_after_the_queue_drains() -> None:
 async def test_a_waiting_receiver_is_woken_by_publish() -> None:
     topic: Topic[str] = Topic("t")
     got = []
-    async with anyio.create_task_group() as tg:
-        async def receiver() -> None:
-            async with topic.subscribe(1) as sub:
-                got.append(await sub.receive())
+    with anyio.fail_after(5):  # (a receiver never woken would hang here)
+        async with anyio.create_task_group() as tg:
+            async def receiver() -> None:
+                async with topic.subscribe(1) as sub:
+                    got.append(await sub.receive())
 
-        tg.start_soon(receiver)
-        await anyio.wait_all_tasks_blocked()
-        topic.publish("hello")
+            tg.start_soon(receiver)
+            await anyio.wait_all_tasks_blocked()
+            topic.publish("hello")
     assert got == ["hello"]
 
 
@@ -116,21 +117,22 @@ async def test_a_cancelled_receiver_leaves_the_queue_of_waiters() -> None:
     sub = topic.subscribe(5)
     got = []
     doomed = anyio.CancelScope()
-    async with anyio.create_task_group() as tg:
-        async def first() -> None:
-            with doomed:
-                got.append(("first", await sub.receive()))
+    with anyio.move_on_after(5):  # (an item lost into the void would leave "second" waiting)
+        async with anyio.create_task_group() as tg:
+            async def first() -> None:
+                with doomed:
+                    got.append(("first", await sub.receive()))
 
-        async def second() -> None:
-            got.append(("second", await sub.receive()))
+            async def second() -> None:
+                got.append(("second", await sub.receive()))
 
-        tg.start_soon(first)
-        await anyio.wait_all_tasks_blocked()
-        tg.start_soon(second)
-        await anyio.wait_all_tasks_blocked()
-        doomed.cancel()  # the longest waiter gives up ...
-        await anyio.wait_all_tasks_blocked()
-        topic.publish(7)  # ... so the item goes to the next one, not into the void
+            tg.start_soon(first)
+            await anyio.wait_all_tasks_blocked()
+            tg.start_soon(second)
+            await anyio.wait_all_tasks_blocked()
+            doomed.cancel()  # the longest waiter gives up ...
+            await anyio.wait_all_tasks_blocked()
+            topic.publish(7)  # ... so the item goes to the next one, not into the void
     assert got == [("second", 7)]
     assert not sub._waiters
 

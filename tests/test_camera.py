@@ -53,19 +53,25 @@ def render_independently(positions: np.ndarray, config: CameraConfig) -> list[np
         renderer.close()
 
 
+async def watched_move(arm, target: tuple[float, float]) -> list[tuple[float, object]]:
+    """safe_move to ``target`` while a task reads every frame: (arrival sim time, frame) pairs."""
+    frames: list[tuple[float, object]] = []
+
+    async def watch() -> None:
+        async with arm.frames(queue_size=1000) as sub:
+            async for frame in sub:
+                frames.append((arm.time, frame))
+
+    async with anyio.create_task_group() as tg:
+        tg.start_soon(watch)
+        await arm.safe_move(*target)
+        tg.cancel_scope.cancel()
+    return frames
+
+
 async def test_each_frame_shows_the_state_at_its_stamp_and_arrives_one_period_later(worker) -> None:
     async with sim_arm(camera=SMALL) as arm:
-        frames = []
-
-        async def watch() -> None:
-            async with arm.frames(queue_size=100) as sub:
-                async for frame in sub:
-                    frames.append((arm.time, frame))
-
-        async with anyio.create_task_group() as tg:
-            tg.start_soon(watch)
-            await arm.safe_move(1.57, 1.57)  # the view sweeps from the sky to the boards
-            tg.cancel_scope.cancel()
+        frames = await watched_move(arm, (1.57, 1.57))  # the view sweeps from the sky to the boards
         measured = {round(row[0] / arm.dt): row[1:3] for row in arm.monitor.arrays()[1]}
         assert len(frames) >= 60
         period = 1 / SMALL.rate
@@ -157,17 +163,7 @@ async def test_a_streaming_camera_draws_with_two_processes_and_every_frame_stays
         await _pool_ready(arm)
         workers = arm._core.camera._worker._workers
         before = [w.drawn for w in workers]
-        frames = []
-
-        async def watch() -> None:
-            async with arm.frames(queue_size=1000) as sub:
-                async for frame in sub:
-                    frames.append((arm.time, frame))
-
-        async with anyio.create_task_group() as tg:
-            tg.start_soon(watch)
-            await arm.safe_move(1.57, 1.57)
-            tg.cancel_scope.cancel()
+        frames = await watched_move(arm, (1.57, 1.57))
         drawn = [w.drawn - b for w, b in zip(workers, before)]
         measured = {round(row[0] / arm.dt): row[1:3] for row in arm.monitor.arrays()[1]}
         procs = arm._core.camera.processes()

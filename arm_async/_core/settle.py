@@ -11,10 +11,10 @@ A task that never blocks (it spins on ``await anyio.sleep(0)``) would hold the c
 
 When no task has become runnable since the stepping task last settled, and it has not yielded
 since (nothing was published to a waiting receiver, no sleeper woke), every other task is still
-blocked: the rule holds without yielding at all, so a lone arm skips the yield (``runnable`` tells),
+blocked: the rule holds without yielding at all, so a lone arm skips the yield (``runnable_probe`` tells),
 except once every ``YIELD_EVERY`` seconds of wall time so that the event loop still serves I/O and
 signals. (Only since a settle: on trio, tasks woken together with the stepping task wait in a batch
-that ``runnable`` cannot see.)
+that ``runnable_probe`` cannot see.)
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from collections.abc import Callable
 import anyio
 from anyio.lowlevel import RunVar
 
-__all__ = ("MAX_WAIT", "YIELD_EVERY", "Conductor", "conductor", "runnable", "runnable_probe", "settle")
+__all__ = ("MAX_WAIT", "YIELD_EVERY", "Conductor", "conductor", "runnable_probe", "settle")
 
 #: Longest wall time [s] one settle waits for busy tasks before the physics goes on regardless.
 MAX_WAIT = 0.05
@@ -35,14 +35,10 @@ MAX_WAIT = 0.05
 YIELD_EVERY = 0.005
 
 
-def runnable() -> bool:
-    """Whether some task other than the current one may be ready to run (True when unsure)."""
-    return runnable_probe()()
-
-
 def runnable_probe() -> Callable[[], bool]:
-    """``runnable`` for the event loop running now, its backend looked up once (a stepping task
-    asks at every tick boundary)."""
+    """A function telling whether some task other than the current one may be ready to run (True
+    when unsure), for the event loop running now: its backend is looked up once, since a stepping
+    task asks at every tick boundary."""
     trio = sys.modules.get("trio")
     if trio is not None and trio.lowlevel.in_trio_run():
         statistics = trio.lowlevel.current_statistics

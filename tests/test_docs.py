@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+import math
 import re
 from pathlib import Path
 
@@ -42,8 +43,10 @@ def test_the_safety_page_gives_every_parameter_its_range_as_the_specs_have_it() 
             generic = re.sub(r"_joint_\d+_", "_joint_N_", name)
             assert generic in rows, f"docs/safety.md has no row for {name}"
             assert _range(rows[generic][column]) == (spec.low, spec.high), f"{name}: the page's range is stale"
-            if specs is PARAMS:  # other arms: rad, or m for a slide joint, as the page says
+            if specs is PARAMS:  # other arms: rad, or m for a slide joint, and defaults from the MJCF
                 assert rows[generic][1].split()[0] == spec.unit, f"{name}: the page's unit is stale"
+                default = rows[generic][2].replace("2π", repr(2 * math.pi))
+                assert math.isclose(float(default), spec.default), f"{name}: the page's default is stale"  # type: ignore[arg-type]
             documented.add(generic)
         assert documented == set(rows), f"rows for parameters that do not exist: {set(rows) - documented}"
 

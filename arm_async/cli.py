@@ -74,7 +74,16 @@ def _viz_options(p: argparse.ArgumentParser, *, camera: bool, hold: bool = True)
                    help="serve a Foxglove live view on ws://HOST:PORT (realtime unless --fast; stays up after the "
                    "work until Ctrl-C, see --hold)")
     g.add_argument("--foxglove-host", default="127.0.0.1", metavar="HOST",
-                   help="address of the live view (default 127.0.0.1: this machine only)")
+                   help="address of the live view (default 127.0.0.1: this machine only; any other warns: "
+                   "everyone who reaches it can watch, and with --foxglove-control move the arm)")
+    g.add_argument("--foxglove-control", action="store_true",
+                   help="let the live view's clients move the arm (safe_move, cancel) and set parameters "
+                   "(default: read-only)")
+    g.add_argument("--foxglove-origin", action="append", default=None, metavar="ORIGIN",
+                   help="with --foxglove-control, a web page allowed control, e.g. https://app.foxglove.dev "
+                   "(the default); repeatable. Native clients (no Origin) always are")
+    g.add_argument("--foxglove-tls", nargs=2, default=None, metavar=("CERT.pem", "KEY.pem"),
+                   help="serve the live view over wss:// with this PEM certificate and PKCS#8 key")
     g.add_argument("--foxglove-port", type=int, default=8765, metavar="PORT", help="port of the live view (default 8765)")
     g.add_argument("--record", metavar="FILE.mcap", help="record the live view's channels to an MCAP file (zstd)")
     g.add_argument("--video", metavar="FILE.mp4", help="write the camera to a video file"

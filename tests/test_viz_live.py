@@ -37,17 +37,19 @@ def payload(m: dict) -> dict:
     return json.loads(m["payload"])
 
 
-async def open_client(ws) -> Client:
+async def open_client(ws, control: bool = True) -> Client:
     client = Client(ws)
     info = await client.expect(op_is("serverInfo"))
-    assert {"services", "parameters", "time"} <= set(info["capabilities"])
-    await client.expect(op_is("advertiseServices"))
+    assert {"parameters", "time"} <= set(info["capabilities"])
+    if control:
+        assert "services" in info["capabilities"]
+        await client.expect(op_is("advertiseServices"))
     return client
 
 
 @pytest.mark.anyio
 async def test_subscribe_call_safe_move_and_set_a_parameter() -> None:
-    async with open_arm(camera=True, params=PARAMS) as arm, foxglove(arm, port=0) as live:
+    async with open_arm(camera=True, params=PARAMS) as arm, foxglove(arm, port=0, control=True) as live:
         assert live.url.startswith("ws://127.0.0.1:") and live.port > 0
         async with connect(live.url) as ws:
             client = await open_client(ws)
@@ -107,7 +109,7 @@ async def wait_until(condition, seconds: float = 5.0) -> None:
 async def test_cancel_from_the_app_stops_a_goal_sent_by_code() -> None:
     async with (
         open_arm(camera=False, realtime=True, params=PARAMS) as arm,
-        foxglove(arm, port=0) as live,
+        foxglove(arm, port=0, control=True) as live,
         connect(live.url) as ws,
     ):
         client = await open_client(ws)
@@ -168,7 +170,7 @@ BAD_PARAMETERS = [
 
 @pytest.mark.anyio
 async def test_malformed_messages_are_refused_and_change_nothing() -> None:
-    async with open_arm(camera=False, params=PARAMS) as arm, foxglove(arm, port=0) as live:
+    async with open_arm(camera=False, params=PARAMS) as arm, foxglove(arm, port=0, control=True) as live:
         await arm.sleep(0.1)
         before_params = dict(arm.params)
         before = arm.joint_state.position
@@ -212,7 +214,7 @@ async def test_malformed_messages_are_refused_and_change_nothing() -> None:
 async def test_the_live_view_serves_calls_on_trio(anyio_backend) -> None:
     """On trio the view hands calls to the loop through its TrioToken; the client runs on its own
     thread (websockets needs asyncio), waiting on its socket, not spinning."""
-    async with open_arm(camera=False, params=PARAMS) as arm, foxglove(arm, port=0) as live:
+    async with open_arm(camera=False, params=PARAMS) as arm, foxglove(arm, port=0, control=True) as live:
         out: dict = {}
 
         async def drive() -> None:
@@ -246,7 +248,7 @@ async def test_the_camera_renders_for_the_view_only_while_a_client_watches_it() 
         await arm.sleep(0.3)
         assert arm.statistics().frames_rendered == 0  # nobody watches: no render in the stepping task
         async with connect(live.url) as ws:
-            client = await open_client(ws)
+            client = await open_client(ws, control=False)
             subs = await client.subscribe("/rgb_camera/image_raw")
             raw = await client.expect(lambda m: m.get("topic") == "/rgb_camera/image_raw", 10)
             image = client.decoder("/rgb_camera/image_raw")(raw["payload"])
@@ -266,7 +268,7 @@ async def test_a_render_process_that_dies_ends_only_the_images_of_the_view() -> 
 
     from arm_async import RenderError
 
-    async with open_arm(camera=True, realtime=True) as arm, foxglove(arm, port=0, image="raw") as live, \
+    async with open_arm(camera=True, realtime=True) as arm, foxglove(arm, port=0, control=True, image="raw") as live, \
             connect(live.url) as ws:
         client = await open_client(ws)
         await client.subscribe("/rgb_camera/image_raw", "/joint_states")
@@ -289,7 +291,7 @@ async def test_a_fast_arm_broadcasts_its_clock_at_most_time_rate_a_second() -> N
     from arm_async.viz.live import TIME_RATE
 
     async with open_arm(camera=False) as arm, foxglove(arm, port=0) as live, connect(live.url) as ws:
-        client = await open_client(ws)
+        client = await open_client(ws, control=False)
         client.backlog.clear()
         # While the test waits on the network, the fast arm runs on: thousands of joint states a
         # second of wall time. Listen for one second.

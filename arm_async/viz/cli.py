@@ -54,7 +54,8 @@ async def views(args: argparse.Namespace, arm: Arm) -> AsyncIterator[None]:
 
                 stack.callback(live_recorded)
             live = await stack.enter_async_context(
-                foxglove(arm, host=args.foxglove_host, port=args.foxglove_port, image=args.image, record=args.record))
+                foxglove(arm, host=args.foxglove_host, port=args.foxglove_port, image=args.image, record=args.record,
+                         control=getattr(args, "foxglove_control", False)))
             seen["live"] = live
             print(f"  live view: {live.url} (Foxglove: Open connection > Foxglove WebSocket), "
                   f"{'realtime' if arm.realtime else 'fast mode: sim time races ahead of the wall clock'}", flush=True)

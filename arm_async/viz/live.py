@@ -58,6 +58,9 @@ SERVICES = {"safe_move": "/arm_mover/safe_move", "cancel": "/arm_mover/cancel"}
 _OPTIONS = ("target", "speed", "clamp", "wait")
 #: Status ids of the view's messages to the app.
 STATUS_PARAMETERS = "arm_async/parameters"
+#: Why a read-only view refuses a parameter set (the app shows it).
+READ_ONLY = ("the live view is read-only: serve it with control to set parameters and call safe_move "
+             "(CLI: --foxglove-control; code: viz.foxglove(arm, control=True))")
 
 
 def is_loopback(host: str) -> bool:
@@ -138,6 +141,8 @@ class LiveView:
     port: int
     bridge: Bridge
     server: Any
+    control: bool = False
+    """Whether clients may move the arm (the services) and set parameters."""
 
     @property
     def url(self) -> str:
@@ -153,8 +158,10 @@ class LiveView:
 class _Calls(ServerListener):
     """The services and the parameters, on both sides of the thread boundary."""
 
-    def __init__(self, arm: Arm, portal: _Portal, send: Any) -> None:
+    def __init__(self, arm: Arm, portal: _Portal, send: Any, *, control: bool = False) -> None:
         self.arm = arm
+        self.control = control
+        """Whether clients may call the services and set parameters at all."""
         self.portal = portal
         self._send = send
         self.joints = arm.joint_names
@@ -237,8 +244,8 @@ class _Calls(ServerListener):
 
         values = self.values
         changes: dict[str, Any] = {}
-        problem = None
-        for p in parameters:
+        problem = None if self.control else READ_ONLY
+        for p in parameters if problem is None else ():
             if p.name not in self.specs:
                 problem = f"unknown parameter {p.name!r}; valid names: {', '.join(self.specs)}"
                 break
@@ -381,6 +388,7 @@ async def foxglove(
     compression: str = "zstd",
     jpeg_quality: int = JPEG_QUALITY,
     name: str = "arm_async",
+    control: bool = False,
 ) -> AsyncIterator[LiveView]:
     """Serve ``arm`` to the Foxglove app over WebSocket for the block (see the module docstring).
 
@@ -398,6 +406,10 @@ async def foxglove(
         compression: The recording's chunk compression ("zstd", "lz4", "none").
         jpeg_quality: JPEG quality (1-95) with ``image="jpeg"``.
         name: Server name shown by the app.
+        control: Let clients move the arm: advertise the services ``/arm_mover/safe_move`` and
+            ``/arm_mover/cancel`` and accept parameter sets. Off by default: the view is read-only
+            (every channel and the parameters' values, no service; a parameter set is refused with a
+            status message saying how to turn control on).
 
     Raises:
         OSError: the port is in use (the message says how to pick another).
@@ -416,11 +428,13 @@ async def foxglove(
     context = fg.Context()
     portal = _Portal()
     send, receive = anyio.create_memory_object_stream[tuple[str, dict[str, Any], Any]](MAX_PENDING)
-    calls = _Calls(arm, portal, send)
+    calls = _Calls(arm, portal, send, control=control)
+    capabilities = [Capability.Services] if control else []
     try:
         server = fg.start_server(
-            name=name, host=host, port=port, context=context, server_listener=calls, services=_services(calls),
-            capabilities=[Capability.Services, Capability.Parameters, Capability.Time],
+            name=name, host=host, port=port, context=context, server_listener=calls,
+            services=_services(calls) if control else None,
+            capabilities=[*capabilities, Capability.Parameters, Capability.Time],
             supported_encodings=["json"], message_backlog_size=BACKLOG,
         )
     except RuntimeError as exc:
@@ -429,6 +443,9 @@ async def foxglove(
                           "pick another with port=... (CLI: --foxglove-port), or port=0 for any free one") from None
         raise OSError(f"cannot serve the live view on {host}:{port}: {exc}") from None
     calls.server = server
+    if control:
+        log.info("the live view on %s:%d has control on: its clients may call %s and set parameters",
+                 host, server.port, " and ".join(SERVICES.values()))
     try:
         async with recording(arm, context, record, image=image, compression=compression, overwrite=True,
                              jpeg_quality=jpeg_quality) as rec:
@@ -457,7 +474,7 @@ async def foxglove(
 
                 tg.start_soon(serve_calls)
                 try:
-                    yield LiveView(host, server.port, b, server)
+                    yield LiveView(host, server.port, b, server, control)
                 finally:
                     tg.cancel_scope.cancel()
     finally:

@@ -1,0 +1,99 @@
+"""Who may move the arm through the live view: read-only by default, control on request, web pages
+kept out by their Origin, and what serving beyond loopback takes (a warning; TLS)."""
+
+from __future__ import annotations
+
+import json
+import logging
+
+import pytest
+
+pytest.importorskip("foxglove", reason="the viz extra (foxglove-sdk) is not installed")
+pytest.importorskip("websockets", reason="the viz extra (websockets) is not installed")
+
+import anyio
+
+from arm_async import open_arm
+from arm_async.viz import foxglove
+from arm_async.viz.wsclient import Client, connect, op_is, service_call
+
+PARAMS = {"max_joint_1_angle": 1.57, "max_joint_2_angle": 1.57}
+MOVE = {"joint_1": 0.3, "joint_2": 0.3}  # the reviewer's call
+
+
+@pytest.fixture
+def anyio_backend() -> str:
+    return "asyncio"
+
+
+def table(arm) -> dict:
+    """The parameters as the arm has them, as the protocol carries them (tuples are lists)."""
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in arm.params.items()}
+
+
+async def hello(ws) -> tuple[Client, dict]:
+    """serverInfo, then whatever the server advertises at once (half a second of it)."""
+    client = Client(ws)
+    info = await client.expect(op_is("serverInfo"))
+    with anyio.move_on_after(0.5):
+        while True:
+            client.backlog.append(await client.recv(0.5))
+    return client, info
+
+
+async def parameters(client: Client, request_id: str) -> dict:
+    await client.send({"op": "getParameters", "id": request_id, "parameterNames": []})
+    reply = await client.expect(op_is("parameterValues", id=request_id))
+    return {p["name"]: p["value"] for p in reply["parameters"]}
+
+
+async def try_to_set(client: Client, request_id: str) -> dict:
+    """Ask for max_velocity 0.5 (valid): the reply's value, and the status the server sent with it."""
+    await client.send({"op": "setParameters", "id": request_id,
+                       "parameters": [{"name": "max_velocity", "value": 0.5, "type": "float64"}]})
+    reply = await client.expect(op_is("parameterValues", id=request_id))
+    return {p["name"]: p["value"] for p in reply["parameters"]}
+
+
+@pytest.mark.anyio
+async def test_by_default_the_view_is_read_only_it_advertises_no_service_and_refuses_parameter_sets() -> None:
+    async with open_arm(camera=False, params=PARAMS) as arm, foxglove(arm, port=0) as live:
+        assert live.control is False
+        before = arm.joint_state.position
+        async with connect(live.url) as ws:
+            client, info = await hello(ws)
+            assert "services" not in info["capabilities"] and client.services == {}  # nothing to call
+            assert await parameters(client, "g1") == table(arm)  # watching is free: the values are there
+            assert await try_to_set(client, "s1") == {"max_velocity": 1.0}  # the old value
+            status = await client.expect(lambda m: m.get("op") == "status" and m.get("id") == "arm_async/parameters")
+            assert "read-only" in status["message"] and "--foxglove-control" in status["message"]
+            assert "control=True" in status["message"]
+            for sid in range(1, 4):  # a call to any service id, advertised or not, is refused
+                await ws.send(service_call(sid, 50 + sid, json.dumps(MOVE).encode()))
+                reply = await client.expect(lambda m: m.get("callId") == 50 + sid)  # noqa: B023
+                assert reply["op"] == "serviceCallFailure"
+            await arm.sleep(0.3)
+        assert arm.params["max_velocity"] == 1.0
+        assert arm.joint_state.position == pytest.approx(before, abs=1e-9) and arm.active_goal is None
+
+
+@pytest.mark.anyio
+async def test_with_control_on_the_view_advertises_both_services_and_sets_parameters(caplog) -> None:
+    caplog.set_level(logging.INFO, logger="arm_async.viz")
+    async with open_arm(camera=False, params=PARAMS) as arm, foxglove(arm, port=0, control=True) as live:
+        assert live.control is True
+        assert any("control on" in r.getMessage() for r in caplog.records)
+        async with connect(live.url) as ws:  # a native client: no Origin header
+            client, info = await hello(ws)
+            assert {"services", "parameters", "time"} <= set(info["capabilities"])
+            assert sorted(client.services) == ["/arm_mover/cancel", "/arm_mover/safe_move"]
+            assert {s["type"] for s in client.services.values()} == {"arm_async.SafeMove", "arm_async.Cancel"}
+            assert await parameters(client, "g1") == table(arm)
+            assert await try_to_set(client, "s1") == {"max_velocity": 0.5}
+            with anyio.fail_after(5):
+                while arm.params["max_velocity"] != 0.5:
+                    await anyio.sleep(0.01)
+            assert await parameters(client, "g2") == table(arm)
+            reply = await client.call("/arm_mover/safe_move", MOVE, 1)
+            assert reply["op"] == "serviceCallResponse"
+        assert arm.joint_state.position == pytest.approx((0.3, 0.3), abs=0.01)  # it moved

@@ -307,3 +307,78 @@ async def test_a_fast_arm_broadcasts_its_clock_at_most_time_rate_a_second() -> N
         assert 5 <= len(stamps) <= TIME_RATE * wall + 5, (len(stamps), wall)  # a flood would be thousands
         assert stamps == sorted(stamps)
         assert (stamps[-1] - stamps[0]) / 1e9 > 1.0  # sim time ran ahead of the wall clock meanwhile
+
+
+@pytest.mark.anyio
+async def test_a_cancel_never_waits_behind_queued_safe_moves() -> None:
+    """Issue 21, defect 3: 150 safe_move calls (from 6 connections: a client's control queue is
+    BACKLOG long), then a cancel, all reach the view while its event loop is held; the cancel is
+    answered (not refused busy) and cancels the goal that was active when it arrived, before any of
+    the queued safe_moves starts (else that goal ends PREEMPTED)."""
+    import time
+    from contextlib import AsyncExitStack
+
+    async with (
+        open_arm(camera=False, realtime=True, params=PARAMS) as arm,
+        foxglove(arm, port=0, control=True) as live,
+        AsyncExitStack() as stack,
+    ):
+        sockets = [await stack.enter_async_context(connect(live.url)) for _ in range(6)]
+        clients = [await open_client(ws) for ws in sockets]
+        handle = await arm.start_move(1.57, 1.57)
+        await arm.sleep(0.2)
+        move, cancel = clients[0].services["/arm_mover/safe_move"]["id"], clients[0].services["/arm_mover/cancel"]["id"]
+        for k in range(150):
+            await sockets[k % 6].send(struct.pack("<BIII", 2, move, k, 4) + b"json"
+                                      + b'{"target": [0.0, 0.0], "wait": false}')
+        await sockets[0].send(struct.pack("<BIII", 2, cancel, 999, 4) + b"json" + b"{}")
+        time.sleep(0.5)  # noqa: ASYNC251 -- hold the loop: every call is handed over before it runs again
+        reply = await clients[0].expect(lambda m: m.get("callId") == 999, 10)
+        assert payload(reply) == {"canceled": True, "goal_id": handle.id, "status": "CANCELING",
+                                  "message": "cancel requested"}
+        assert (await handle.wait()).status.name == "CANCELED"
+
+
+@pytest.mark.anyio
+async def test_a_waiting_safe_move_holds_an_sdk_thread_a_bounded_time(monkeypatch) -> None:
+    """Issue 21, defect 6: a wait=true safe_move longer than WAIT_BOUND is answered at the bound
+    with the goal still running (its end comes on the status channel); the goal goes on."""
+    from arm_async.viz import live as live_module
+
+    monkeypatch.setattr(live_module, "WAIT_BOUND", 0.5)
+    async with (
+        open_arm(camera=False, realtime=True, params={**PARAMS, "max_velocity": 0.2}) as arm,
+        foxglove(arm, port=0, control=True) as live,
+        connect(live.url) as ws,
+    ):
+        client = await open_client(ws)
+        reply = payload(await client.call("/arm_mover/safe_move", {"joint_1": 1.5}, 1, timeout=3.0))  # 7.5 s
+        assert reply["status"] == "EXECUTING" and "still running" in reply["message"]
+        goal = arm.active_goal
+        assert goal is not None and goal.id == reply["goal_id"]
+        moved = arm.joint_state.position[0]
+        await arm.sleep(0.3)
+        assert arm.joint_state.position[0] > moved + 0.03  # the goal goes on
+        assert payload(await client.call("/arm_mover/cancel", {"goal_id": goal.id}, 2))["canceled"] is True
+
+
+@pytest.mark.anyio
+async def test_status_messages_are_published_from_the_event_loop(monkeypatch) -> None:
+    """Issue 21, defect 6: the SDK warns against publishing from its callbacks; a refused
+    parameter set's status is published on the event loop's thread, not the callback's."""
+    from arm_async.viz import live as live_module
+
+    threads: list[threading.Thread] = []
+    status = live_module._Calls._status
+
+    def watched(self, message: str, level: str) -> None:
+        threads.append(threading.current_thread())
+        status(self, message, level)
+
+    monkeypatch.setattr(live_module._Calls, "_status", watched)
+    async with open_arm(camera=False, params=PARAMS) as arm, foxglove(arm, port=0, control=True) as live, \
+            connect(live.url) as ws:
+        client = await open_client(ws)
+        await client.send({"op": "setParameters", "id": "bad", "parameters": [{"name": "max_velocity", "value": 5.0}]})
+        await client.expect(lambda m: m.get("op") == "status" and m.get("id") == "arm_async/parameters")
+        assert threads == [threading.current_thread()]

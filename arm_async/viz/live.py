@@ -52,8 +52,16 @@ DEFAULT_PORT = 8765
 BACKLOG = 32
 #: Time broadcasts per second of wall time at most.
 TIME_RATE = 60.0
-#: Service calls waiting for the event loop at most.
+#: Service calls in flight at most (each holds one of the SDK's threads until answered); a cancel
+#: is never counted nor refused.
 MAX_PENDING = 64
+#: How long a ``wait=true`` safe_move holds its SDK thread at most [s of wall time]: the SDK's
+#: Python services answer by returning, so a longer goal is answered at this bound, still running
+#: (its end comes on ``/arm_mover/safe_move/status``).
+WAIT_BOUND = 30.0
+#: How long a cancel holds its SDK thread at most [s of wall time]: the event loop answers it at
+#: its next turn, so only a stuck or closing loop reaches this.
+CANCEL_BOUND = 5.0
 SERVICES = {"safe_move": "/arm_mover/safe_move", "cancel": "/arm_mover/cancel"}
 _OPTIONS = ("target", "speed", "clamp", "wait")
 #: Status ids of the view's messages to the app.
@@ -170,28 +178,51 @@ class _Calls(ServerListener):
         """The parameters as the event loop last saw them (replaced whole, never mutated)."""
         self._snapshot = arm.params.snapshot()
         self.server: Any = None
-        self.pending: set[concurrent.futures.Future[bytes]] = set()
+        self.pending: set[_Pending] = set()
+        """The safe_move calls in flight (a cancel is not one)."""
         self.handles: dict[int, GoalHandle] = {}
         self.publish_scene: Callable[[], None] = lambda: None
         """Log the geometry again (set to the bridge's, once it runs)."""
 
     # -- on the SDK's threads -----------------------------------------------------------------
 
-    def _call(self, kind: str, request: dict[str, Any]) -> bytes:
-        future: concurrent.futures.Future[bytes] = concurrent.futures.Future()
-        self.pending.add(future)
+    def _call(self, request: dict[str, Any]) -> bytes:
+        """A safe_move: queued for the view's task on the event loop; waits WAIT_BOUND at most."""
+        if len(self.pending) >= MAX_PENDING:  # racy by a few calls at most: a bound on threads held
+            raise ArmError(f"the live view is busy: {MAX_PENDING} safe_move calls are in flight; retry later")
+        call = _Pending()
+        self.pending.add(call)
         try:
-            if not self.portal.call(self._enqueue, kind, request, future):
+            if not self.portal.call(self._enqueue, request, call):
                 raise ArmError("the live view has closed")
-            return future.result()
+            try:
+                return call.future.result(timeout=WAIT_BOUND)
+            except concurrent.futures.TimeoutError:
+                accepted = call.accepted
+                if accepted is None:
+                    raise ArmError(f"safe_move: not accepted within {WAIT_BOUND:g} s; is the arm's "
+                                   "event loop stuck?") from None
+                return json.dumps({**accepted, "message": (
+                    f"still running after {WAIT_BOUND:g} s: its end comes on {TOPICS['status']}; cancel it "
+                    f"with {SERVICES['cancel']} {{\"goal_id\": {accepted['goal_id']}}}")}).encode()
         finally:
-            self.pending.discard(future)
+            self.pending.discard(call)
 
-    def _enqueue(self, kind: str, request: dict[str, Any], future: concurrent.futures.Future[bytes]) -> None:
+    def _enqueue(self, request: dict[str, Any], call: _Pending) -> None:
         try:
-            self._send.send_nowait((kind, request, future))
+            self._send.send_nowait(("safe_move", request, call))
         except (anyio.WouldBlock, anyio.ClosedResourceError, anyio.BrokenResourceError):
-            _fail(future, ArmError(f"the live view is busy or closed: {MAX_PENDING} calls wait already"))
+            _fail(call.future, ArmError(f"the live view is busy or closed: {MAX_PENDING} calls wait already"))
+
+    def _cancel_now(self, request: dict[str, Any], future: concurrent.futures.Future[bytes]) -> None:
+        """On the event loop, at its next turn: a cancel takes no queue and waits for no task."""
+        try:
+            answer = self._cancel(request)
+        except (ArmError, ValueError) as exc:
+            _fail(future, exc)
+        else:
+            if not future.done():
+                future.set_result(json.dumps(answer).encode())
 
     def _request(self, payload: bytes, what: str) -> dict[str, Any]:
         try:
@@ -218,7 +249,7 @@ class _Calls(ServerListener):
                              f"[{len(self.joints)} angles]")
         if not isinstance(request.get("wait", True), bool):
             raise ValueError(f"safe_move: wait must be true or false, got {request['wait']!r}")
-        return self._call("safe_move", request)
+        return self._call(request)
 
     def cancel(self, req: Any) -> bytes:
         """``/arm_mover/cancel``: cancel the active goal (or goal ``goal_id``)."""
@@ -229,7 +260,13 @@ class _Calls(ServerListener):
         goal = request.get("goal_id")
         if goal is not None and (isinstance(goal, bool) or not isinstance(goal, int)):
             raise ValueError(f"cancel: goal_id must be an integer, got {goal!r}")
-        return self._call("cancel", request)
+        future: concurrent.futures.Future[bytes] = concurrent.futures.Future()
+        if not self.portal.call(self._cancel_now, request, future):
+            raise ArmError("the live view has closed")
+        try:
+            return future.result(timeout=CANCEL_BOUND)
+        except concurrent.futures.TimeoutError:
+            raise ArmError(f"cancel: the arm's event loop did not answer within {CANCEL_BOUND:g} s") from None
 
     def on_subscribe(self, client: Any, channel: Any) -> None:
         if channel.topic == TOPICS["scene"]:
@@ -259,8 +296,8 @@ class _Calls(ServerListener):
             else:
                 values = dict(checked.snapshot().values)
                 self.portal.call(self._apply, changes)
-        if problem is not None:
-            self._status(f"parameters not set, nothing changed: {problem}", "Warning")
+        if problem is not None:  # published from the event loop: never from an SDK callback
+            self.portal.call(self._status, f"parameters not set, nothing changed: {problem}", "Warning")
             values = self.values
         return [_parameter(p.name, values[p.name]) for p in parameters if p.name in values]
 
@@ -297,12 +334,10 @@ class _Calls(ServerListener):
             if len(self.handles) > 100:
                 self.handles.pop(next(iter(self.handles)))
 
-    async def serve(self, kind: str, request: dict[str, Any], future: concurrent.futures.Future[bytes]) -> None:
+    async def serve(self, request: dict[str, Any], call: _Pending) -> None:
+        future = call.future
         try:
-            if kind == "safe_move":
-                answer = await self._safe_move(request)
-            else:
-                answer = self._cancel(request)
+            answer = await self._safe_move(request, call)
         except (ArmError, ValueError) as exc:
             _fail(future, exc)
         except BaseException:
@@ -312,7 +347,7 @@ class _Calls(ServerListener):
             if not future.done():
                 future.set_result(json.dumps(answer).encode())
 
-    async def _safe_move(self, request: dict[str, Any]) -> dict[str, Any]:
+    async def _safe_move(self, request: dict[str, Any], call: _Pending) -> dict[str, Any]:
         arm = self.arm
         target = request["target"] if "target" in request else {k: v for k, v in request.items() if k in self.joints}
         if "target" in request and not isinstance(target, list):
@@ -320,9 +355,10 @@ class _Calls(ServerListener):
         options = {k: request[k] for k in ("speed", "clamp") if k in request}
         handle = await arm.start_move(target, **options)
         self.note(handle)
+        call.accepted = {"goal_id": handle.id, "status": handle.status.name, "target": list(handle.target),
+                         "clamped": list(handle.clamped), "planned_duration": handle.planned_duration}
         if not request.get("wait", True):
-            return {"goal_id": handle.id, "status": handle.status.name, "target": list(handle.target),
-                    "clamped": list(handle.clamped), "planned_duration": handle.planned_duration}
+            return call.accepted
         try:
             result = await handle.wait()
         except BaseException:
@@ -342,6 +378,16 @@ class _Calls(ServerListener):
         canceled = handle.cancel()
         return {"canceled": canceled, "goal_id": handle.id, "status": handle.status.name,
                 "message": "cancel requested" if canceled else f"goal #{handle.id} is {handle.status.name}"}
+
+
+class _Pending:
+    """One safe_move call in flight: the answer, and the goal once accepted (set on the event loop)."""
+
+    __slots__ = ("accepted", "future")
+
+    def __init__(self) -> None:
+        self.future: concurrent.futures.Future[bytes] = concurrent.futures.Future()
+        self.accepted: dict[str, Any] | None = None
 
 
 def _fail(future: concurrent.futures.Future[bytes], exc: BaseException) -> None:
@@ -427,7 +473,7 @@ async def foxglove(
     logging.getLogger("foxglove").setLevel(max(logging.getLogger("foxglove").level, logging.WARNING))
     context = fg.Context()
     portal = _Portal()
-    send, receive = anyio.create_memory_object_stream[tuple[str, dict[str, Any], Any]](MAX_PENDING)
+    send, receive = anyio.create_memory_object_stream[tuple[str, dict[str, Any], _Pending]](MAX_PENDING)
     calls = _Calls(arm, portal, send, control=control)
     capabilities = [Capability.Services] if control else []
     try:
@@ -469,8 +515,8 @@ async def foxglove(
 
                 async def serve_calls() -> None:
                     async with receive:
-                        async for kind, request, future in receive:
-                            tg.start_soon(calls.serve, kind, request, future)
+                        async for _, request, call in receive:
+                            tg.start_soon(calls.serve, request, call)
 
                 tg.start_soon(serve_calls)
                 try:
@@ -480,6 +526,6 @@ async def foxglove(
     finally:
         portal.open = False
         send.close()
-        for future in list(calls.pending):
-            _fail(future, ArmError("the live view has closed"))
+        for call in list(calls.pending):
+            _fail(call.future, ArmError("the live view has closed"))
         server.stop()

@@ -97,3 +97,96 @@ async def test_with_control_on_the_view_advertises_both_services_and_sets_parame
             reply = await client.call("/arm_mover/safe_move", MOVE, 1)
             assert reply["op"] == "serviceCallResponse"
         assert arm.joint_state.position == pytest.approx((0.3, 0.3), abs=0.01)  # it moved
+
+
+EVIL = "http://evil.example.com"
+
+
+async def refused_everything(client: Client, ws, arm, control: bool) -> None:
+    """Every way to move the arm or change it, tried; each refused; the arm as it was."""
+    start, before = arm.joint_state.position, dict(arm.params)
+    for k, (name, request) in enumerate([("/arm_mover/safe_move", MOVE), ("/arm_mover/safe_move", {"target": [0.3, 0.3]}),
+                                         ("/arm_mover/cancel", {})]):
+        if control:
+            reply = await client.call(name, request, k)
+            assert reply["op"] == "serviceCallFailure" and "may watch, not control" in reply["message"]
+    for sid in range(1, 4):  # any service id at all
+        await ws.send(service_call(sid, 50 + sid, json.dumps(MOVE).encode()))
+        assert (await client.expect(lambda m: m.get("callId") == 50 + sid))["op"] == "serviceCallFailure"  # noqa: B023
+    assert await try_to_set(client, "set") == {"max_velocity": 1.0}
+    status = await client.expect(lambda m: m.get("op") == "status" and m.get("id") == "arm_async/parameters")
+    assert ("--foxglove-origin" if control else "--foxglove-control") in status["message"]
+    await arm.sleep(0.5)
+    assert arm.active_goal is None and dict(arm.params) == before
+    assert arm.joint_state.position == pytest.approx(start, abs=1e-9) == (0.0, 0.0)  # it never moved
+
+
+@pytest.mark.anyio
+@pytest.mark.parametrize("control", [False, True], ids=["read-only", "control"])
+async def test_a_web_page_cannot_move_the_arm_or_set_a_parameter(control: bool, caplog) -> None:
+    async with open_arm(camera=False, params=PARAMS) as arm, foxglove(arm, port=0, control=control) as live:
+        async with connect(live.url, origin=EVIL) as ws:
+            client, _ = await hello(ws)
+            assert await parameters(client, "g") == table(arm)  # it may watch
+            await refused_everything(client, ws, arm, control)
+        if control:
+            assert any(EVIL in r.getMessage() and "--foxglove-origin" in r.getMessage() for r in caplog.records)
+
+
+@pytest.mark.anyio
+async def test_the_private_port_behind_the_gate_gives_no_control() -> None:
+    """A page that finds the SDK's own port by scanning gets no voucher: it may watch only."""
+    async with open_arm(camera=False, params=PARAMS) as arm, foxglove(arm, port=0, control=True) as live:
+        assert live.server.port != live.port
+        async with connect(f"ws://127.0.0.1:{live.server.port}") as ws:  # not even an Origin
+            client, _ = await hello(ws)
+            await refused_everything(client, ws, arm, True)
+
+
+@pytest.mark.anyio
+@pytest.mark.parametrize(("origins", "origin"), [
+    ((), None),  # a native client, whatever the list
+    (("https://app.foxglove.dev",), "https://app.foxglove.dev"),  # the default: Foxglove's web app
+    (("http://localhost:3000", "https://example.org"), "http://LOCALHOST:3000"),
+    (("https://example.org:443/",), "https://example.org"),
+], ids=["native", "foxglove-app", "configured", "normalized"])
+async def test_an_allowed_origin_may_move_the_arm(origins, origin) -> None:
+    kwargs = {"origins": origins} if origins else {}
+    async with open_arm(camera=False, params=PARAMS) as arm, \
+            foxglove(arm, port=0, control=True, **kwargs) as live:
+        async with connect(live.url, origin=origin) as ws:
+            client, _ = await hello(ws)
+            reply = await client.call("/arm_mover/safe_move", MOVE, 1)
+            assert reply["op"] == "serviceCallResponse", reply
+            assert await try_to_set(client, "s") == {"max_velocity": 0.5}
+        assert arm.joint_state.position == pytest.approx((0.3, 0.3), abs=0.01)
+
+
+@pytest.mark.anyio
+async def test_the_foxglove_app_is_refused_when_the_list_does_not_name_it() -> None:
+    async with (
+        open_arm(camera=False, params=PARAMS) as arm,
+        foxglove(arm, port=0, control=True, origins=["http://localhost:3000"]) as live,
+        connect(live.url, origin="https://app.foxglove.dev") as ws,
+    ):
+        client, _ = await hello(ws)
+        await refused_everything(client, ws, arm, True)
+
+
+def test_origins_are_compared_as_browsers_send_them() -> None:
+    from arm_async.viz.gate import normalize_origin
+
+    assert normalize_origin("HTTPS://App.Foxglove.dev/") == "https://app.foxglove.dev"
+    assert normalize_origin("http://localhost:80") == "http://localhost"
+    assert normalize_origin("http://[::1]:8080") == "http://[::1]:8080"
+    for bad in ["null", "file://", "app.foxglove.dev", "https://app.foxglove.dev/x", "ws://a", "https://u@a", ""]:
+        with pytest.raises(ValueError, match="not a web origin"):
+            normalize_origin(bad)
+
+
+@pytest.mark.anyio
+async def test_a_bad_origin_in_the_list_is_refused_before_serving() -> None:
+    async with open_arm(camera=False) as arm:
+        with pytest.raises(ValueError, match="not a web origin: 'app.foxglove.dev'"):
+            async with foxglove(arm, port=0, control=True, origins=["app.foxglove.dev"]):
+                pass

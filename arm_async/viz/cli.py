@@ -36,6 +36,16 @@ def _size(path: Path) -> str:
         return "?"
 
 
+def _gate_options(args: argparse.Namespace) -> dict[str, Any]:
+    """``--foxglove-origin`` and ``--foxglove-tls`` as ``foxglove``'s arguments (left out when not given)."""
+    options: dict[str, Any] = {}
+    if getattr(args, "foxglove_origin", None):
+        options["origins"] = args.foxglove_origin
+    if getattr(args, "foxglove_tls", None):
+        options["tls"] = tuple(args.foxglove_tls)
+    return options
+
+
 @asynccontextmanager
 async def views(args: argparse.Namespace, arm: Arm) -> AsyncIterator[None]:
     """What the options ask for, around the command's work; a summary line for each at the end."""
@@ -55,7 +65,7 @@ async def views(args: argparse.Namespace, arm: Arm) -> AsyncIterator[None]:
                 stack.callback(live_recorded)
             live = await stack.enter_async_context(
                 foxglove(arm, host=args.foxglove_host, port=args.foxglove_port, image=args.image, record=args.record,
-                         control=getattr(args, "foxglove_control", False)))
+                         control=getattr(args, "foxglove_control", False), **_gate_options(args)))
             seen["live"] = live
             print(f"  live view: {live.url} (Foxglove: Open connection > Foxglove WebSocket), "
                   f"{'realtime' if arm.realtime else 'fast mode: sim time races ahead of the wall clock'}", flush=True)

@@ -21,13 +21,18 @@ import ipaddress
 import json
 import logging
 import os
+import secrets
+import ssl
 import time
-from collections.abc import AsyncIterator, Callable, Mapping
+import urllib.parse
+import warnings
+from collections.abc import AsyncIterator, Awaitable, Callable, Iterable, Mapping
 from contextlib import asynccontextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import anyio
+import anyio.abc
 
 from ..errors import ArmError, ParameterError
 from ._deps import need
@@ -35,14 +40,17 @@ from ._deps import need
 need("foxglove", "the Foxglove live view")
 from foxglove.websocket import ServerListener
 
+from ..remote._zenoh import InsecureListenWarning  # the class only: no Zenoh is imported
 from .channels import JPEG_QUALITY, TOPICS, Bridge, ns
+from .gate import DEFAULT_ORIGINS, Gate, normalize_origin
 from .recorder import recording
 
 if TYPE_CHECKING:
     from ..arm import Arm
     from ..goals import GoalHandle, MoveResult
 
-__all__ = ("DEFAULT_HOST", "DEFAULT_PORT", "SERVICES", "LiveView", "foxglove", "is_loopback")
+__all__ = ("DEFAULT_HOST", "DEFAULT_ORIGINS", "DEFAULT_PORT", "SERVICES", "InsecureListenWarning", "LiveView",
+           "foxglove", "is_loopback")
 
 log = logging.getLogger("arm_async.viz")
 
@@ -69,6 +77,12 @@ STATUS_PARAMETERS = "arm_async/parameters"
 #: Why a read-only view refuses a parameter set (the app shows it).
 READ_ONLY = ("the live view is read-only: serve it with control to set parameters and call safe_move "
              "(CLI: --foxglove-control; code: viz.foxglove(arm, control=True))")
+#: Why a connection of a view with control on may not control (the app shows it).
+NO_CONTROL = ("this connection may watch, not control: it comes from a web page whose Origin is not allowed "
+              "control (allow it: --foxglove-origin ORIGIN; code: viz.foxglove(arm, control=True, origins=[...])), "
+              "or not through the live view's port")
+#: The id prefix of the gate's vouchers (``gate.py``).
+VOUCH = "arm_async/vouch/"
 
 
 def is_loopback(host: str) -> bool:
@@ -151,16 +165,18 @@ class LiveView:
     server: Any
     control: bool = False
     """Whether clients may move the arm (the services) and set parameters."""
+    tls: bool = False
+    """Whether it serves ``wss://``."""
 
     @property
     def url(self) -> str:
         """The WebSocket URL to open in Foxglove."""
         host = f"[{self.host}]" if ":" in self.host else self.host
-        return f"ws://{host}:{self.port}"
+        return f"{'wss' if self.tls else 'ws'}://{host}:{self.port}"
 
-    def app_url(self) -> str | None:
+    def app_url(self) -> str:
         """A link that opens this view in the Foxglove web app."""
-        return self.server.app_url()  # type: ignore[no-any-return]
+        return f"{DEFAULT_ORIGINS[0]}?ds=foxglove-websocket&ds.url={urllib.parse.quote(self.url, safe='')}"
 
 
 class _Calls(ServerListener):
@@ -181,10 +197,17 @@ class _Calls(ServerListener):
         self.pending: set[_Pending] = set()
         """The safe_move calls in flight (a cancel is not one)."""
         self.handles: dict[int, GoalHandle] = {}
+        self.controllers: dict[int, str | None] = {}
+        """The SDK's ids of the clients the gate vouched for, and their Origin (None: a native client)."""
+        self._vouchers: dict[str, tuple[str | None, anyio.Event]] = {}
         self.publish_scene: Callable[[], None] = lambda: None
         """Log the geometry again (set to the bridge's, once it runs)."""
 
     # -- on the SDK's threads -----------------------------------------------------------------
+
+    def may_control(self, client_id: int) -> bool:
+        """Whether this client may call the services and set parameters (the gate vouched for it)."""
+        return self.control and client_id in self.controllers
 
     def _call(self, request: dict[str, Any]) -> bytes:
         """A safe_move: queued for the view's task on the event loop; waits WAIT_BOUND at most."""
@@ -236,6 +259,8 @@ class _Calls(ServerListener):
 
     def safe_move(self, req: Any) -> bytes:
         """``/arm_mover/safe_move``: move, answer when the goal ends (or at acceptance with wait false)."""
+        if not self.may_control(req.client_id):
+            raise ArmError(f"safe_move: {NO_CONTROL}")
         request = self._request(req.payload, "safe_move")
         named = {k: v for k, v in request.items() if k in self.joints}
         unknown = [k for k in request if k not in self.joints and k not in _OPTIONS]
@@ -253,6 +278,8 @@ class _Calls(ServerListener):
 
     def cancel(self, req: Any) -> bytes:
         """``/arm_mover/cancel``: cancel the active goal (or goal ``goal_id``)."""
+        if not self.may_control(req.client_id):
+            raise ArmError(f"cancel: {NO_CONTROL}")
         request = self._request(req.payload, "cancel")
         unknown = [k for k in request if k != "goal_id"]
         if unknown:
@@ -273,6 +300,12 @@ class _Calls(ServerListener):
             self.portal.call(self.publish_scene)
 
     def on_get_parameters(self, client: Any, param_names: list[str], request_id: str | None = None) -> list[Any]:
+        if request_id is not None and request_id.startswith(VOUCH):  # the gate's voucher for this client
+            voucher = self._vouchers.pop(request_id, None)
+            if voucher is not None:
+                self.controllers[client.id] = voucher[0]
+                self.portal.call(voucher[1].set)
+            return []
         values = self.values
         return [_parameter(n, values[n]) for n in (param_names or list(values)) if n in values]
 
@@ -281,7 +314,7 @@ class _Calls(ServerListener):
 
         values = self.values
         changes: dict[str, Any] = {}
-        problem = None if self.control else READ_ONLY
+        problem = None if self.may_control(client.id) else NO_CONTROL if self.control else READ_ONLY
         for p in parameters if problem is None else ():
             if p.name not in self.specs:
                 problem = f"unknown parameter {p.name!r}; valid names: {', '.join(self.specs)}"
@@ -308,6 +341,21 @@ class _Calls(ServerListener):
             self.server.publish_status(message, getattr(StatusLevel, level), id=STATUS_PARAMETERS)
 
     # -- on the event loop ---------------------------------------------------------------------
+
+    def vouch(self, origin: str | None) -> tuple[str, Callable[[], Awaitable[None]]]:
+        """A one-time token for the gate to send as a ``getParameters`` id, and what to await until
+        the SDK has shown it to ``on_get_parameters`` (which grants control to that client id)."""
+        token = VOUCH + secrets.token_urlsafe(24)
+        taken = anyio.Event()
+        self._vouchers[token] = (origin, taken)
+
+        async def wait() -> None:
+            try:
+                await taken.wait()
+            finally:
+                self._vouchers.pop(token, None)
+
+        return token, wait
 
     def _apply(self, changes: dict[str, Any]) -> None:
         try:
@@ -435,13 +483,16 @@ async def foxglove(
     jpeg_quality: int = JPEG_QUALITY,
     name: str = "arm_async",
     control: bool = False,
+    origins: Iterable[str] = DEFAULT_ORIGINS,
+    tls: tuple[str | os.PathLike[str], str | os.PathLike[str]] | None = None,
 ) -> AsyncIterator[LiveView]:
     """Serve ``arm`` to the Foxglove app over WebSocket for the block (see the module docstring).
 
     Args:
         arm: An open arm (realtime mode is what you want to watch).
-        host: Address to listen on; loopback by default. Any other address lets everyone who can
-            reach it move the arm and set its parameters (a warning says so).
+        host: Address to listen on; loopback by default. Any other address warns
+            (``InsecureListenWarning``): everyone who can reach it may watch, and with ``control``
+            any native client among them may move the arm (use ``tls`` and a firewall).
         port: TCP port; 0 picks a free one (``LiveView.port``).
         image: Camera channel format: "jpeg" (the default: ~10 kB a frame, 1.9 ms of encoding per
             frame on the event loop) or "raw" (lossless RGB8, 1.0 ms a frame, but ~28 MB/s at 640x480
@@ -455,10 +506,17 @@ async def foxglove(
         control: Let clients move the arm: advertise the services ``/arm_mover/safe_move`` and
             ``/arm_mover/cancel`` and accept parameter sets. Off by default: the view is read-only
             (every channel and the parameters' values, no service; a parameter set is refused with a
-            status message saying how to turn control on).
+            status message saying how to turn control on). On: the gate (``arm_async.viz.gate``)
+            lets only native clients (no ``Origin`` header) and the pages of ``origins`` control;
+            other web pages may watch.
+        origins: With ``control``, the web pages allowed control (``scheme://host[:port]``); the
+            Foxglove web app by default.
+        tls: ``(certificate, key)``: PEM files (an X.509 certificate, its PKCS#8 key) to serve
+            ``wss://`` with: read-only through the SDK's own TLS option, with control by the gate.
 
     Raises:
         OSError: the port is in use (the message says how to pick another).
+        ValueError: a bad port, origin or TLS file (the message says which).
     """
     fg = need("foxglove", "the Foxglove live view")
     from foxglove.websocket import Capability
@@ -467,31 +525,52 @@ async def foxglove(
         raise ValueError(f"port must be an int in [0, 65535] (0: any free port), got {port!r}")
     if image is None:
         image = "jpeg"
+    if isinstance(origins, str):
+        origins = (origins,)
+    allowed = tuple(normalize_origin(o) for o in origins)  # a bad one raises here, naming it
+    identity = _tls_identity(tls)
     if not is_loopback(host):
-        log.warning("the live view listens on %s:%d: whoever reaches it can move the arm and set its parameters",
-                    host, port)
+        warnings.warn(
+            f"the live view listens on {host}:{port}: beyond this machine, anyone who reaches it can watch the arm"
+            + (", and any native client among them can move it; serve it with tls=... (--foxglove-tls) behind a "
+               "firewall" if control else " (read-only: control is off)"),
+            InsecureListenWarning, stacklevel=3)
     logging.getLogger("foxglove").setLevel(max(logging.getLogger("foxglove").level, logging.WARNING))
     context = fg.Context()
     portal = _Portal()
     send, receive = anyio.create_memory_object_stream[tuple[str, dict[str, Any], _Pending]](MAX_PENDING)
     calls = _Calls(arm, portal, send, control=control)
     capabilities = [Capability.Services] if control else []
+    listener = None
+    if control:  # the gate listens on the view's address, the SDK on a private loopback port
+        try:
+            listener = await anyio.create_tcp_listener(local_host=host, local_port=port)
+        except OSError as exc:
+            raise _listen_error(host, port, exc) from None
+        public_port = listener.extra(anyio.abc.SocketAttribute.local_port)
     try:
-        server = fg.start_server(
-            name=name, host=host, port=port, context=context, server_listener=calls,
-            services=_services(calls) if control else None,
-            capabilities=[*capabilities, Capability.Parameters, Capability.Time],
-            supported_encodings=["json"], message_backlog_size=BACKLOG,
-        )
-    except RuntimeError as exc:
-        if "in use" in str(exc) or "os error 98" in str(exc):
-            raise OSError(f"cannot serve the live view on {host}:{port}: the port is in use (another live view?); "
-                          "pick another with port=... (CLI: --foxglove-port), or port=0 for any free one") from None
-        raise OSError(f"cannot serve the live view on {host}:{port}: {exc}") from None
+        try:
+            server = fg.start_server(
+                name=name, host="127.0.0.1" if control else host, port=0 if control else port, context=context,
+                server_listener=calls, services=_services(calls) if control else None,
+                capabilities=[*capabilities, Capability.Parameters, Capability.Time],
+                supported_encodings=["json"], message_backlog_size=BACKLOG,
+                tls_cert=None if control or identity is None else identity[0],
+                tls_key=None if control or identity is None else identity[1],
+            )
+        except RuntimeError as exc:
+            raise _listen_error(host, port, exc) from None
+    except BaseException:
+        if listener is not None:
+            await anyio.aclose_forcefully(listener)
+        raise
+    if listener is None:
+        public_port = server.port
     calls.server = server
     if control:
-        log.info("the live view on %s:%d has control on: its clients may call %s and set parameters",
-                 host, server.port, " and ".join(SERVICES.values()))
+        log.info("the live view on %s:%d has control on: its native clients and the pages of %s may call %s "
+                 "and set parameters", host, public_port, ", ".join(allowed) or "no origin",
+                 " and ".join(SERVICES.values()))
     try:
         async with recording(arm, context, record, image=image, compression=compression, overwrite=True,
                              jpeg_quality=jpeg_quality) as rec:
@@ -519,8 +598,11 @@ async def foxglove(
                             tg.start_soon(calls.serve, request, call)
 
                 tg.start_soon(serve_calls)
+                if listener is not None:
+                    ssl_context = None if identity is None else identity[2]
+                    tg.start_soon(Gate(listener, server.port, allowed, calls.vouch, ssl_context).serve)
                 try:
-                    yield LiveView(host, server.port, b, server, control)
+                    yield LiveView(host, public_port, b, server, control, identity is not None)
                 finally:
                     tg.cancel_scope.cancel()
     finally:
@@ -529,3 +611,30 @@ async def foxglove(
         for call in list(calls.pending):
             _fail(call.future, ArmError("the live view has closed"))
         server.stop()
+        if listener is not None:
+            await anyio.aclose_forcefully(listener)
+
+
+def _listen_error(host: str, port: int, exc: BaseException) -> OSError:
+    if "in use" in str(exc) or "os error 98" in str(exc) or getattr(exc, "errno", None) == 98:
+        return OSError(f"cannot serve the live view on {host}:{port}: the port is in use (another live view?); "
+                       "pick another with port=... (CLI: --foxglove-port), or port=0 for any free one")
+    return OSError(f"cannot serve the live view on {host}:{port}: {exc}")
+
+
+def _tls_identity(tls: tuple[str | os.PathLike[str], str | os.PathLike[str]] | None,
+                  ) -> tuple[bytes, bytes, ssl.SSLContext] | None:
+    """The certificate and key files' bytes (for the SDK), and a server context (for the gate)."""
+    if tls is None:
+        return None
+    if not isinstance(tls, tuple) or len(tls) != 2:
+        raise ValueError(f"tls must be (certificate file, key file), got {tls!r}")
+    cert, key = (os.fspath(f) for f in tls)
+    try:
+        context = ssl.create_default_context(ssl.Purpose.CLIENT_AUTH)
+        context.load_cert_chain(cert, key)
+        with open(cert, "rb") as c, open(key, "rb") as k:
+            return c.read(), k.read(), context
+    except (OSError, ssl.SSLError) as exc:
+        raise ValueError(f"tls: cannot use certificate {cert} with key {key}: {exc}; give PEM files "
+                         "(an X.509 certificate and its PKCS#8 private key)") from None

@@ -141,12 +141,19 @@ class Client:
         return DecoderFactory().decoder_for("protobuf", schema)  # type: ignore[return-value]
 
 
-def connect(url: str) -> websockets.asyncio.client.connect:
-    """``async with connect(url) as ws: client = Client(ws)``."""
-    from websockets.asyncio.client import connect as ws_connect
-    from websockets.typing import Subprotocol
+def connect(url: str, *, origin: str | None = None, ssl: Any = None) -> websockets.asyncio.client.connect:
+    """``async with connect(url) as ws: client = Client(ws)``.
 
-    return ws_connect(url, subprotocols=[Subprotocol(SUBPROTOCOL)], max_size=None, max_queue=64)
+    Args:
+        origin: The ``Origin`` header to send, as a browser sends its page's (None: none, as a
+            native client).
+        ssl: An ``ssl.SSLContext`` for a ``wss://`` URL (None: the default one).
+    """
+    from websockets.asyncio.client import connect as ws_connect
+    from websockets.typing import Origin, Subprotocol
+
+    return ws_connect(url, subprotocols=[Subprotocol(SUBPROTOCOL)], max_size=None, max_queue=64,
+                      origin=None if origin is None else Origin(origin), ssl=ssl)
 
 
 async def _connect_retrying(url: str, within: float) -> Any:

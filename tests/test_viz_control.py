@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import logging
+import warnings
 
 import pytest
 
@@ -189,4 +190,84 @@ async def test_a_bad_origin_in_the_list_is_refused_before_serving() -> None:
     async with open_arm(camera=False) as arm:
         with pytest.raises(ValueError, match="not a web origin: 'app.foxglove.dev'"):
             async with foxglove(arm, port=0, control=True, origins=["app.foxglove.dev"]):
+                pass
+
+
+def throwaway_certificate(folder) -> tuple:
+    """A self-signed certificate for 127.0.0.1 and its PKCS#8 key (PEM files), and a client
+    context that trusts it."""
+    import datetime
+    import ipaddress
+    import ssl
+
+    pytest.importorskip("cryptography", reason="the test extra (cryptography) is not installed")
+    from cryptography import x509
+    from cryptography.hazmat.primitives import hashes, serialization
+    from cryptography.hazmat.primitives.asymmetric import ec
+    from cryptography.x509.oid import NameOID
+
+    now = datetime.datetime.now(datetime.UTC)
+    key = ec.generate_private_key(ec.SECP256R1())
+    name = x509.Name([x509.NameAttribute(NameOID.COMMON_NAME, "arm-live-view")])
+    cert = (x509.CertificateBuilder().subject_name(name).issuer_name(name).public_key(key.public_key())
+            .serial_number(x509.random_serial_number()).not_valid_before(now - datetime.timedelta(minutes=5))
+            .not_valid_after(now + datetime.timedelta(days=1))
+            .add_extension(x509.SubjectAlternativeName([x509.IPAddress(ipaddress.ip_address("127.0.0.1"))]),
+                           critical=False)
+            .add_extension(x509.BasicConstraints(ca=True, path_length=None), critical=True)
+            .sign(key, hashes.SHA256()))
+    cert_file, key_file = folder / "live.pem", folder / "live.key"
+    cert_file.write_bytes(cert.public_bytes(serialization.Encoding.PEM))
+    key_file.write_bytes(key.private_bytes(serialization.Encoding.PEM, serialization.PrivateFormat.PKCS8,
+                                           serialization.NoEncryption()))
+    client = ssl.create_default_context(cafile=str(cert_file))
+    return (cert_file, key_file), client
+
+
+@pytest.mark.anyio
+@pytest.mark.parametrize("control", [False, True], ids=["read-only: the SDK's TLS", "control: the gate's TLS"])
+async def test_the_view_serves_wss_with_a_certificate(control: bool, tmp_path) -> None:
+    from websockets.exceptions import InvalidMessage
+
+    tls, trusting = throwaway_certificate(tmp_path)
+    async with open_arm(camera=False, params=PARAMS) as arm, foxglove(arm, port=0, control=control, tls=tls) as live:
+        assert live.url == f"wss://127.0.0.1:{live.port}" and "wss%3A%2F%2F" in live.app_url()
+        async with connect(live.url, ssl=trusting) as ws:
+            client, _ = await hello(ws)
+            assert await parameters(client, "g") == table(arm)
+            if control:
+                assert (await client.call("/arm_mover/safe_move", MOVE, 1))["op"] == "serviceCallResponse"
+        if control:
+            async with connect(live.url, ssl=trusting, origin=EVIL) as ws:  # the gate reads Origin inside TLS
+                client, _ = await hello(ws)
+                reply = await client.call("/arm_mover/safe_move", {"joint_1": 0.0}, 2)
+                assert reply["op"] == "serviceCallFailure" and "may watch, not control" in reply["message"]
+        with pytest.raises((OSError, InvalidMessage, TimeoutError)):  # plain ws:// gets nothing
+            async with connect(f"ws://127.0.0.1:{live.port}", open_timeout=3) as ws:
+                pass
+        assert arm.joint_state.position == pytest.approx((0.3, 0.3) if control else (0.0, 0.0), abs=0.01)
+
+
+@pytest.mark.anyio
+async def test_a_bad_certificate_is_refused_before_serving(tmp_path) -> None:
+    (tmp_path / "junk.pem").write_text("not a certificate")
+    async with open_arm(camera=False) as arm:
+        with pytest.raises(ValueError, match="tls: cannot use certificate .*junk.pem.*PEM files"):
+            async with foxglove(arm, port=0, tls=(tmp_path / "junk.pem", tmp_path / "junk.pem")):
+                pass
+
+
+@pytest.mark.anyio
+@pytest.mark.parametrize("control", [False, True], ids=["read-only", "control"])
+async def test_listening_beyond_loopback_warns(control: bool) -> None:
+    from arm_async.remote import InsecureListenWarning
+
+    async with open_arm(camera=False) as arm:
+        with pytest.warns(InsecureListenWarning, match="anyone who reaches it can watch the arm") as caught:
+            async with foxglove(arm, host="0.0.0.0", port=0, control=control) as live:
+                assert live.url.startswith("ws://0.0.0.0:")
+        assert ("can move it" in str(caught[0].message)) is control
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", InsecureListenWarning)
+            async with foxglove(arm, port=0, control=control):  # loopback: no warning
                 pass

@@ -141,19 +141,21 @@ class Client:
         return DecoderFactory().decoder_for("protobuf", schema)  # type: ignore[return-value]
 
 
-def connect(url: str, *, origin: str | None = None, ssl: Any = None) -> websockets.asyncio.client.connect:
+def connect(url: str, *, origin: str | None = None, ssl: Any = None,
+            open_timeout: float = 10.0) -> websockets.asyncio.client.connect:
     """``async with connect(url) as ws: client = Client(ws)``.
 
     Args:
         origin: The ``Origin`` header to send, as a browser sends its page's (None: none, as a
             native client).
         ssl: An ``ssl.SSLContext`` for a ``wss://`` URL (None: the default one).
+        open_timeout: How long the opening handshake may take [s].
     """
     from websockets.asyncio.client import connect as ws_connect
     from websockets.typing import Origin, Subprotocol
 
     return ws_connect(url, subprotocols=[Subprotocol(SUBPROTOCOL)], max_size=None, max_queue=64,
-                      origin=None if origin is None else Origin(origin), ssl=ssl)
+                      origin=None if origin is None else Origin(origin), ssl=ssl, open_timeout=open_timeout)
 
 
 async def _connect_retrying(url: str, within: float) -> Any:

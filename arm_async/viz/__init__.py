@@ -1,8 +1,9 @@
 """See it and keep it: the Foxglove live view, MCAP recordings, plots and video of an arm.
 
-``async with arm_async.viz.foxglove(arm):`` serves the arm to the Foxglove app (joint states, the
-camera, every body's frame and the arm's geometry for the 3D panel, goal status and feedback, the
-safe_move and cancel services, the parameters); ``async with arm_async.viz.record(arm, "run.mcap"):``
+``async with arm_async.viz.foxglove(arm):`` serves the arm to the Foxglove app, read-only (joint
+states, the camera, every body's frame and the arm's geometry for the 3D panel, goal status and
+feedback, the parameters; with ``control=True`` also the safe_move and cancel services and
+parameter sets, for native clients and the allowed web pages); ``async with arm_async.viz.record(arm, "run.mcap"):``
 records the same channels; ``async with arm_async.viz.video(arm, "run.mp4"):`` writes the camera;
 ``arm_async.viz.plot_recording("run.mcap", "run.png")`` draws the joints against their limits.
 

@@ -2,16 +2,24 @@
 
 Open ``https://app.foxglove.dev`` (or the desktop app), "Open connection", ``ws://127.0.0.1:8765``.
 The server advertises the channels of ``arm_async.viz.channels`` (joint states, the camera, the
-frame of every body and the arm's geometry for the 3D panel, goal status and feedback), the
-services ``/arm_mover/safe_move`` and ``/arm_mover/cancel``, and the arm's parameters (read and
-set, validated as ``arm.params.update``: a set with any bad value changes nothing). Its clock is
-sim time (``broadcast_time``).
+frame of every body and the arm's geometry for the 3D panel, goal status and feedback) and the
+arm's parameters. Its clock is sim time (``broadcast_time``).
+
+Who may move the arm. Read-only by default: no service, and a parameter set is refused with a
+status message. With ``control=True`` the services ``/arm_mover/safe_move`` and
+``/arm_mover/cancel`` are advertised and parameters can be set (validated as
+``arm.params.update``: a set with any bad value changes nothing), by the clients the gate
+(``arm_async.viz.gate``) vouched for: native clients and the allowed web pages (``origins``); any
+other page may watch only.
 
 Threads: the server runs on the SDK's Rust threads. Its service and parameter callbacks run on
-those threads too; they never touch the arm: a service call is handed to the event loop with one
+those threads too; they never touch the arm. A safe_move is handed to the event loop with one
 ``call_soon_threadsafe`` (trio: ``TrioToken.run_sync_soon``) and served there by the view's own
-task; a parameter set is validated against a copy of the values the event loop keeps current,
-then applied on the event loop the same way. Nothing runs per tick on another thread.
+task, its SDK thread waiting ``WAIT_BOUND`` at most; a cancel is handed over the same way but
+answered by the loop at its next turn, queued behind nothing. A parameter set is validated against
+a copy of the values the event loop keeps current, then applied on the event loop the same way;
+status messages are published from the event loop, never from a callback. Nothing runs per tick
+on another thread.
 """
 
 from __future__ import annotations

@@ -271,3 +271,63 @@ async def test_listening_beyond_loopback_warns(control: bool) -> None:
             warnings.simplefilter("error", InsecureListenWarning)
             async with foxglove(arm, port=0, control=control):  # loopback: no warning
                 pass
+
+
+def test_the_command_line_view_across_processes() -> None:
+    """``arm-async move ... --foxglove --foxglove-control --foxglove-origin ...`` in its own process:
+    a page not named watches and moves nothing, the named page and a native client move the arm;
+    checked from the view's own joint-state channel."""
+    import asyncio
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    pytest.importorskip("mcap_protobuf", reason="the viz extra (mcap-protobuf-support) is not installed")
+
+    async def joints(client: Client) -> tuple[float, ...]:
+        client.backlog.clear()
+        msg = await client.expect(lambda m: m.get("topic") == "/joint_states", 10)
+        return tuple(j.position for j in client.decoder("/joint_states")(msg["payload"]).joints)
+
+    async def drive(url: str) -> None:
+        async with connect(url, origin="https://app.foxglove.dev") as ws:  # not named: watches only
+            client, _ = await hello(ws)
+            await client.subscribe("/joint_states")
+            start = await joints(client)
+            reply = await client.call("/arm_mover/safe_move", MOVE, 1)
+            assert reply["op"] == "serviceCallFailure" and "may watch, not control" in reply["message"]
+            await asyncio.sleep(0.5)
+            assert await joints(client) == pytest.approx(start, abs=1e-6)
+            assert start == pytest.approx((0.2, 0.2), abs=0.01)
+        for k, origin in enumerate(["http://localhost:3000", None]):
+            async with connect(url, origin=origin) as ws:
+                client, _ = await hello(ws)
+                await client.subscribe("/joint_states")
+                target = 0.4 + 0.1 * k
+                reply = await client.call("/arm_mover/safe_move", {"joint_1": target, "joint_2": target}, 2)
+                assert json.loads(reply["payload"])["status"] == "SUCCEEDED"
+                assert await joints(client) == pytest.approx((target, target), abs=0.01)
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "arm_async.cli", "move", "0.2", "0.2", "--foxglove", "--foxglove-port", "0",
+         "--foxglove-control", "--foxglove-origin", "http://localhost:3000"],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    try:
+        url, line = None, ""
+        while "holding" not in line:  # the move has ended: the view stays up until Ctrl-C
+            line = proc.stdout.readline()
+            assert line, "the command ended early"
+            if "live view: " in line:
+                url = line.split("live view: ")[1].split()[0]
+        assert url is not None
+        asyncio.run(drive(url))
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGINT)
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(timeout=10)
+        proc.stdout.close()

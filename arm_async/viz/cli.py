@@ -13,6 +13,7 @@ import os
 import signal
 import sys
 import time
+import warnings
 from collections.abc import AsyncIterator
 from contextlib import AsyncExitStack, asynccontextmanager
 from pathlib import Path
@@ -53,7 +54,7 @@ async def views(args: argparse.Namespace, arm: Arm) -> AsyncIterator[None]:
         # Each summary is registered before its context is entered, so it prints after that
         # context has closed: after its last message is written.
         if args.foxglove:
-            from .live import foxglove
+            from .live import InsecureListenWarning, foxglove
 
             seen: dict[str, Any] = {}
             if args.record:
@@ -63,9 +64,14 @@ async def views(args: argparse.Namespace, arm: Arm) -> AsyncIterator[None]:
                         _recorded(Path(args.record), seen["live"].bridge.stats.messages)
 
                 stack.callback(live_recorded)
-            live = await stack.enter_async_context(
-                foxglove(arm, host=args.foxglove_host, port=args.foxglove_port, image=args.image, record=args.record,
-                         control=getattr(args, "foxglove_control", False), **_gate_options(args)))
+            with warnings.catch_warnings(record=True) as caught:  # said on one line, as the remote says it
+                warnings.simplefilter("always", InsecureListenWarning)
+                live = await stack.enter_async_context(
+                    foxglove(arm, host=args.foxglove_host, port=args.foxglove_port, image=args.image,
+                             record=args.record, control=getattr(args, "foxglove_control", False),
+                             **_gate_options(args)))
+            for w in caught:
+                print(f"  warning: {w.message}", file=sys.stderr, flush=True)
             seen["live"] = live
             print(f"  live view: {live.url} (Foxglove: Open connection > Foxglove WebSocket), "
                   f"{'realtime' if arm.realtime else 'fast mode: sim time races ahead of the wall clock'}", flush=True)

@@ -537,12 +537,6 @@ async def foxglove(
         origins = (origins,)
     allowed = tuple(normalize_origin(o) for o in origins)  # a bad one raises here, naming it
     identity = _tls_identity(tls)
-    if not is_loopback(host):
-        warnings.warn(
-            f"the live view listens on {host}:{port}: beyond this machine, anyone who reaches it can watch the arm"
-            + (", and any native client among them can move it; serve it with tls=... (--foxglove-tls) behind a "
-               "firewall" if control else " (read-only: control is off)"),
-            InsecureListenWarning, stacklevel=3)
     logging.getLogger("foxglove").setLevel(max(logging.getLogger("foxglove").level, logging.WARNING))
     context = fg.Context()
     portal = _Portal()
@@ -580,6 +574,12 @@ async def foxglove(
                  "and set parameters", host, public_port, ", ".join(allowed) or "no origin",
                  " and ".join(SERVICES.values()))
     try:
+        if not is_loopback(host):
+            warnings.warn(
+                f"the live view listens on {host}:{public_port}: beyond this machine, anyone who reaches it can watch "
+                "the arm" + (", and any native client among them can move it; serve it with tls=... (--foxglove-tls) "
+                             "behind a firewall" if control else " (read-only: control is off)"),
+                InsecureListenWarning, stacklevel=3)
         async with recording(arm, context, record, image=image, compression=compression, overwrite=True,
                              jpeg_quality=jpeg_quality) as rec:
             b = rec.bridge

@@ -331,3 +331,29 @@ def test_the_command_line_view_across_processes() -> None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait(timeout=10)
         proc.stdout.close()
+
+
+@pytest.mark.anyio
+async def test_connections_that_are_not_websockets_do_not_disturb_the_gate(monkeypatch) -> None:
+    """Garbage, an endless head, a silent client: each ends at the gate (HANDSHAKE_TIMEOUT for
+    the silent one) while a real client is served meanwhile."""
+    from arm_async.viz import gate
+
+    monkeypatch.setattr(gate, "HANDSHAKE_TIMEOUT", 0.5)
+    async with open_arm(camera=False, params=PARAMS) as arm, foxglove(arm, port=0, control=True) as live:
+        silent = await anyio.connect_tcp("127.0.0.1", live.port)
+        junk = await anyio.connect_tcp("127.0.0.1", live.port)
+        await junk.send(b"\x16\x03\x01 not http at all\r\n\r\n")
+        endless = await anyio.connect_tcp("127.0.0.1", live.port)
+        await endless.send(b"GET / HTTP/1.1\r\n" + b"X-Pad: " + b"a" * (gate.HEAD_LIMIT + 10))
+        async with connect(live.url) as ws:
+            client, _ = await hello(ws)
+            assert (await client.call("/arm_mover/safe_move", MOVE, 1))["op"] == "serviceCallResponse"
+        for stream in (silent, endless):
+            with anyio.fail_after(3):  # the gate hangs up on each
+                with pytest.raises((anyio.EndOfStream, anyio.BrokenResourceError, ConnectionResetError)):
+                    while True:
+                        await stream.receive()
+        for stream in (silent, junk, endless):
+            await stream.aclose()
+        assert arm.joint_state.position == pytest.approx((0.3, 0.3), abs=0.01)

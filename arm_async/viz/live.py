@@ -204,6 +204,8 @@ class _Calls(ServerListener):
         self.server: Any = None
         self.pending: set[_Pending] = set()
         """The safe_move calls in flight (a cancel is not one)."""
+        self.cancels: set[concurrent.futures.Future[bytes]] = set()
+        """The cancels handed to the event loop, not answered yet (failed when the view closes)."""
         self.handles: dict[int, GoalHandle] = {}
         self.controllers: dict[int, str | None] = {}
         """The SDK's ids of the clients the gate vouched for, and their Origin (None: a native client)."""
@@ -241,7 +243,7 @@ class _Calls(ServerListener):
 
     def _enqueue(self, request: dict[str, Any], call: _Pending) -> None:
         try:
-            self._send.send_nowait(("safe_move", request, call))
+            self._send.send_nowait((request, call))
         except (anyio.WouldBlock, anyio.ClosedResourceError, anyio.BrokenResourceError):
             _fail(call.future, ArmError(f"the live view is busy or closed: {MAX_PENDING} calls wait already"))
 
@@ -296,12 +298,15 @@ class _Calls(ServerListener):
         if goal is not None and (isinstance(goal, bool) or not isinstance(goal, int)):
             raise ValueError(f"cancel: goal_id must be an integer, got {goal!r}")
         future: concurrent.futures.Future[bytes] = concurrent.futures.Future()
-        if not self.portal.call(self._cancel_now, request, future):
-            raise ArmError("the live view has closed")
+        self.cancels.add(future)
         try:
+            if not self.portal.call(self._cancel_now, request, future):
+                raise ArmError("the live view has closed")
             return future.result(timeout=CANCEL_BOUND)
         except concurrent.futures.TimeoutError:
             raise ArmError(f"cancel: the arm's event loop did not answer within {CANCEL_BOUND:g} s") from None
+        finally:
+            self.cancels.discard(future)
 
     def on_subscribe(self, client: Any, channel: Any) -> None:
         if channel.topic == TOPICS["scene"]:
@@ -540,7 +545,7 @@ async def foxglove(
     logging.getLogger("foxglove").setLevel(max(logging.getLogger("foxglove").level, logging.WARNING))
     context = fg.Context()
     portal = _Portal()
-    send, receive = anyio.create_memory_object_stream[tuple[str, dict[str, Any], _Pending]](MAX_PENDING)
+    send, receive = anyio.create_memory_object_stream[tuple[dict[str, Any], _Pending]](MAX_PENDING)
     calls = _Calls(arm, portal, send, control=control)
     capabilities = [Capability.Services] if control else []
     listener = None
@@ -602,7 +607,7 @@ async def foxglove(
 
                 async def serve_calls() -> None:
                     async with receive:
-                        async for _, request, call in receive:
+                        async for request, call in receive:
                             tg.start_soon(calls.serve, request, call)
 
                 tg.start_soon(serve_calls)
@@ -616,8 +621,8 @@ async def foxglove(
     finally:
         portal.open = False
         send.close()
-        for call in list(calls.pending):
-            _fail(call.future, ArmError("the live view has closed"))
+        for future in [c.future for c in list(calls.pending)] + list(calls.cancels):
+            _fail(future, ArmError("the live view has closed"))
         server.stop()
         if listener is not None:
             await anyio.aclose_forcefully(listener)

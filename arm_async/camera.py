@@ -8,7 +8,6 @@ unless ``CameraConfig.shadows``: the cheap settings on a CPU (llvmpipe) renderer
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass
 from typing import Any
 
@@ -146,21 +145,14 @@ class Renderer:
             flags[getattr(mujoco.mjtRndFlag, flag)] = False
         flags[mujoco.mjtRndFlag.mjRND_SHADOW] = config.shadows
         self._raw = np.empty(self.shape, np.uint8)
-        context = getattr(mujoco, "GLContext", None)
         try:
-            if context is None:  # a MUJOCO_GL that renders without OpenGL
-                raise RuntimeError(f"MUJOCO_GL={os.environ.get('MUJOCO_GL', '')} gives no OpenGL context")
-            self._gl = context(config.width, config.height)
+            self._gl = _mujoco.new_context(config.width, config.height)
             self._gl.make_current()
             self._context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100.value)
             mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self._context)
         except Exception as exc:  # EGL/OpenGL failures surface as many exception types
             self.close()
-            raise RenderError(
-                f"the camera renderer could not start ({type(exc).__name__}: {exc}). "
-                "Run with camera=False (CLI: --no-camera) to simulate without images, or set "
-                "MUJOCO_GL to a backend this machine has (egl, osmesa, glfw)."
-            ) from exc
+            raise RenderError(_mujoco.backend_error(exc)) from exc
 
     @property
     def scene(self) -> mujoco.MjvScene:

@@ -14,9 +14,9 @@ from typing import TypeVar
 
 import anyio
 
-import scenes
 from trajectories import MAX_DURATION
 
+from . import scenes
 from ._core import Core, GoalRequest, Statistics
 from ._core.clock import SimCancelScope
 from ._inputs import goal_options, targets, vector

@@ -28,8 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-import scenes
-
+from . import scenes
 from ._mujoco import mujoco
 from .errors import SceneError
 

@@ -10,13 +10,13 @@ import anyio
 import numpy as np
 import pytest
 
-import scenes
 from arm_async import (
     GoalRejected,
     GoalStatus,
     MoveCanceled,
     MovePreempted,
     ParameterError,
+    scenes,
 )
 from arm_async.events import Cause
 from arm_async.testing import sim_arm

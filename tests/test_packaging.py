@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import tomllib
@@ -38,7 +39,31 @@ def test_the_wheel_ships_py_typed_and_the_license(tmp_path) -> None:
     assert zipfile.ZipFile(wheel).read(licenses[0]).decode() == (ROOT / "LICENSE").read_text()
     metadata = zipfile.ZipFile(wheel).read(next(n for n in names if n.endswith(".dist-info/METADATA"))).decode()
     assert "License-Expression: Apache-2.0" in metadata and "License-File: LICENSE" in metadata
-    assert "scenes/simple_arm/scene.xml" in names and "arm_async/robot_spawn.toml" in names
+    assert "arm_async/scenes/simple_arm/scene.xml" in names and "arm_async/robot_spawn.toml" in names
+    # Only our two packages at the top: a top-level `scenes` would collide with any user's scenes/ folder.
+    assert {n.split("/")[0] for n in names if not n.split("/")[0].endswith(".dist-info")} == {
+        "arm_async", "trajectories"}
+
+
+def test_a_scenes_folder_of_the_users_changes_nothing(tmp_path) -> None:
+    """A project of the user's with its own ``scenes`` package, run from its folder: both work."""
+    (tmp_path / "scenes").mkdir()
+    (tmp_path / "scenes" / "__init__.py").write_text("MINE = True\n")
+    code = (
+        "import anyio, scenes, arm_async\n"
+        "async def main():\n"
+        "    async with arm_async.open_arm(camera=False) as arm:\n"
+        "        print(*arm.joint_names, (await arm.safe_move(0.5, 0.5)).status.name, scenes.MINE)\n"
+        "anyio.run(main)\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True,
+                         timeout=120, check=False)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["joint_1", "joint_2", "SUCCEEDED", "True"]
+    cli = subprocess.run([sys.executable, "-m", "arm_async.cli", "demo", "--fast", "--no-camera", "--out", "out"],
+                         cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120, check=False)
+    assert cli.returncode == 0 and "Traceback" not in cli.stderr, cli.stderr
 
 
 def test_the_sdist_includes_the_license() -> None:

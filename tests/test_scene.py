@@ -9,8 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 
-import scenes
-from arm_async import SceneError
+from arm_async import SceneError, scenes
 from arm_async.camera import CameraConfig, Renderer
 from arm_async.scene import load_scene
 from trajectories import JointLimits, Stepper

@@ -1,4 +1,5 @@
-"""MJCF scenes shipped with arm_async, loaded through ``importlib.resources``.
+"""MJCF scenes shipped with arm_async (package data of ``arm_async.scenes``), loaded through
+``importlib.resources``.
 
 Each scene is a folder holding ``scene.xml`` (sky, floor, light, props) which includes the robot
 file, following MuJoCo Menagerie's layout. ``simple_arm`` is the lesson's arm and world.

@@ -6,6 +6,8 @@ import asyncio
 import io
 import json
 import struct
+import subprocess
+import sys
 import threading
 
 import numpy as np
@@ -305,3 +307,40 @@ async def test_a_fast_arm_broadcasts_its_clock_at_most_time_rate_a_second() -> N
         assert 5 <= len(stamps) <= TIME_RATE * wall + 5, (len(stamps), wall)  # a flood would be thousands
         assert stamps == sorted(stamps)
         assert (stamps[-1] - stamps[0]) / 1e9 > 1.0  # sim time ran ahead of the wall clock meanwhile
+
+
+#: Run first in a subprocess: ``import sniffio`` fails there, as on a fresh ``[viz]`` install
+#: (anyio does not depend on sniffio; only trio, of the test extra, brings it).
+NO_SNIFFIO = '''
+import importlib.abc, sys
+class NoSniffio(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name.partition(".")[0] == "sniffio":
+            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+sys.meta_path.insert(0, NoSniffio())
+'''
+
+
+def test_the_live_view_needs_no_sniffio() -> None:
+    """``foxglove(arm)`` serves a joint state and a service call with sniffio unimportable."""
+    code = NO_SNIFFIO + (
+        "import json, anyio\n"
+        "from arm_async import open_arm\n"
+        "from arm_async.viz import foxglove\n"
+        "from arm_async.viz.wsclient import Client, connect, op_is\n"
+        "async def main():\n"
+        "    async with open_arm(camera=False) as arm, foxglove(arm, port=0) as live, connect(live.url) as ws:\n"
+        "        client = Client(ws)\n"
+        "        await client.expect(op_is('advertiseServices'))\n"
+        "        await client.subscribe('/joint_states')\n"
+        "        state = await client.expect(lambda m: m.get('topic') == '/joint_states', 10)\n"
+        "        names = [j.name for j in client.decoder('/joint_states')(state['payload']).joints]\n"
+        "        answer = await client.call('/arm_mover/safe_move', {'joint_1': 0.5}, 1)\n"
+        "        print(*names, json.loads(answer['payload'])['status'], round(arm.joint_state.position[0], 2))\n"
+        "    print('sniffio' in sys.modules)\n"
+        "import sys\n"
+        "anyio.run(main)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=False)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["joint_1", "joint_2", "SUCCEEDED", "0.5", "False"]

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import anyio
+import anyio.lowlevel
 
 from ..errors import ArmError, ParameterError
 from ._deps import need
@@ -74,16 +75,10 @@ class _Portal:
     """Hands a callable to the event loop from any thread, without waiting (asyncio or trio)."""
 
     def __init__(self) -> None:
-        import sniffio
-
-        if sniffio.current_async_library() == "trio":
-            import trio
-
-            self._call: Callable[..., Any] = trio.lowlevel.current_trio_token().run_sync_soon
-        else:
-            import asyncio
-
-            self._call = asyncio.get_running_loop().call_soon_threadsafe
+        # anyio's own token of the running loop (no sniffio: anyio does not need it, only trio
+        # brings it): asyncio's loop, or trio's TrioToken. Each has its thread-safe "call soon".
+        loop: Any = anyio.lowlevel.current_token().native_token
+        self._call: Callable[..., Any] = getattr(loop, "run_sync_soon", None) or loop.call_soon_threadsafe
         self.open = True
 
     def call(self, fn: Callable[..., Any], *args: Any) -> bool:

@@ -61,8 +61,10 @@ class ServerStatistics:
         clients: Clients whose liveliness token is alive now.
         departed: Clients whose token lapsed.
         orphaned: Goals canceled because their client's token lapsed.
-        joint_states: Joint states published.
-        frames: Camera frames published.
+        joint_states: Joint states published (only while somebody subscribes to them).
+        frames: Camera frames published (only while somebody subscribes: the camera renders for
+            them only then).
+        feedback: Goal feedback messages published (only while somebody subscribes to them).
     """
 
     requests: int
@@ -74,6 +76,7 @@ class ServerStatistics:
     orphaned: int
     joint_states: int
     frames: int
+    feedback: int
 
 
 class _Query:
@@ -180,7 +183,7 @@ class Server:
         self._params = arm.params.snapshot()
         self._image_wanted = anyio.Event()
         self._counts = dict.fromkeys(("requests", "bad_requests", "errors", "goals", "orphaned", "joint_states",
-                                      "frames"), 0)
+                                      "frames", "feedback"), 0)
         self._send, self._receive = anyio.create_memory_object_stream[tuple[str, Any]](QUEUE)
         self._info = wire.encode_info(self._describe())
 
@@ -201,7 +204,8 @@ class Server:
         """Counters of requests, goals, clients and publications."""
         c = self._counts
         return ServerStatistics(c["requests"], c["bad_requests"], c["errors"], c["goals"], len(self._clients),
-                                len(self._departed), c["orphaned"], c["joint_states"], c["frames"])
+                                len(self._departed), c["orphaned"], c["joint_states"], c["frames"],
+                                c["feedback"])
 
     def _describe(self) -> wire.Info:
         from .. import __version__
@@ -345,8 +349,9 @@ class Server:
         pub, uuid = self._pubs["feedback"], goal.uuid
         async with goal.handle.feedback(queue_size=64) as feedback:
             async for fb in feedback:
-                if pub.matching_status:
+                if pub.matching_status.matching:  # a MatchingStatus object (always truthy): read its flag
                     pub.put(wire.encode_feedback(uuid, fb), timestamp=self._session.new_timestamp())
+                    self._counts["feedback"] += 1
         result = await goal.handle.wait()
         goal.result = wire.encode_result(uuid, result)
         for q in goal.waiters:
@@ -479,7 +484,7 @@ class Server:
         async with self.arm.joint_states(queue_size=64) as states:
             async for state in states:
                 self._check_params()
-                if pub.matching_status:
+                if pub.matching_status.matching:
                     pub.put(wire.encode_joint_state(state), timestamp=session.new_timestamp())
                     self._counts["joint_states"] += 1
         log.warning("the served arm %s has closed: withdrawing the server", self.keys.prefix)
@@ -499,7 +504,7 @@ class Server:
                 await self._image_wanted.wait()
                 async with self.arm.frames(queue_size=1) as frames:  # the camera renders while this is open
                     async for frame in frames:
-                        if not pub.matching_status:
+                        if not pub.matching_status.matching:  # the last subscriber left: stop rendering
                             break
                         buffer = wire.encode_frame(frame, buffer)
                         pub.put(buffer, timestamp=session.new_timestamp())

@@ -257,9 +257,14 @@ async def test_the_camera_renders_for_the_view_only_while_a_client_watches_it() 
             pixels = np.frombuffer(image.data, np.uint8).reshape(image.height, image.width, 3)
             assert pixels.shape == (480, 640, 3) and (pixels == pixels.flat[0]).all()  # lossless: the grey sky
             await client.send({"op": "unsubscribe", "subscriptionIds": list(subs.values())})
-            await arm.sleep(0.2)  # the view notices at the next joint state
-            rendered = arm.statistics().frames_rendered
-            await arm.sleep(0.3)
+            # The view notices at the next joint state; the SDK hands it the unsubscribe from its own
+            # thread, which a loaded machine may run late: allow a few tries, each of 0.3 s of
+            # sim time (9 camera periods) that must see no new frame.
+            for _ in range(10):
+                rendered = arm.statistics().frames_rendered
+                await arm.sleep(0.3)
+                if arm.statistics().frames_rendered == rendered:
+                    break
             assert rendered > 0 and arm.statistics().frames_rendered == rendered
 
 

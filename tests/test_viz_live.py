@@ -317,14 +317,24 @@ async def test_a_fast_arm_broadcasts_its_clock_at_most_time_rate_a_second() -> N
 
 
 @pytest.mark.anyio
-async def test_a_cancel_never_waits_behind_queued_safe_moves() -> None:
+async def test_a_cancel_never_waits_behind_queued_safe_moves(monkeypatch) -> None:
     """Issue 21, defect 3: 150 safe_move calls (from 6 connections: a client's control queue is
-    BACKLOG long), then a cancel, all reach the view while its event loop is held; the cancel is
-    answered (not refused busy) and cancels the goal that was active when it arrived, before any of
-    the queued safe_moves starts (else that goal ends PREEMPTED)."""
-    import time
+    BACKLOG long) are held on the event loop before they start a goal; a cancel sent after them is
+    answered (not refused busy) while they wait, and cancels the goal that was active when it
+    arrived; released, none of them had started before it (else that goal ends PREEMPTED)."""
     from contextlib import AsyncExitStack
 
+    from arm_async.viz import live as live_module
+
+    release, held = anyio.Event(), []
+    safe_move = live_module._Calls._safe_move
+
+    async def holding(self, request, call):  # each queued call waits here, before start_move
+        held.append(request)
+        await release.wait()
+        return await safe_move(self, request, call)
+
+    monkeypatch.setattr(live_module._Calls, "_safe_move", holding)
     async with (
         open_arm(camera=False, realtime=True, params=PARAMS) as arm,
         foxglove(arm, port=0, control=True) as live,
@@ -338,12 +348,17 @@ async def test_a_cancel_never_waits_behind_queued_safe_moves() -> None:
         for k in range(150):
             await sockets[k % 6].send(struct.pack("<BIII", 2, move, k, 4) + b"json"
                                       + b'{"target": [0.0, 0.0], "wait": false}')
+        with anyio.fail_after(30):
+            while len(held) < 25:  # the first connection's calls, all sent before its cancel, wait
+                await anyio.sleep(0.01)
         await sockets[0].send(struct.pack("<BIII", 2, cancel, 999, 4) + b"json" + b"{}")
-        time.sleep(0.5)  # noqa: ASYNC251 -- hold the loop: every call is handed over before it runs again
         reply = await clients[0].expect(lambda m: m.get("callId") == 999, 10)
+        waiting = len(held)
         assert payload(reply) == {"canceled": True, "goal_id": handle.id, "status": "CANCELING",
                                   "message": "cancel requested"}
+        release.set()
         assert (await handle.wait()).status.name == "CANCELED"
+        assert waiting >= 25
 
 
 @pytest.mark.anyio

@@ -16,7 +16,6 @@ import anyio
 
 from trajectories import MAX_DURATION
 
-from . import scenes
 from ._core import Core, GoalRequest, Statistics
 from ._core.clock import SimCancelScope
 from ._inputs import goal_options, targets, vector
@@ -36,7 +35,7 @@ from .events import Observer
 from .goals import GoalHandle, GoalStatus, MoveResult
 from .messages import Frame, JointState
 from .params import Params, specs_for
-from .scene import load_scene
+from .scene import LESSON, load_scene
 from .topics import Subscription
 
 __all__ = ("Arm", "open_arm")
@@ -54,7 +53,7 @@ _OUTCOME_ERRORS: Mapping[GoalStatus, type[MoveError]] = {
 
 @asynccontextmanager
 async def open_arm(
-    scene: str | os.PathLike[str] | mujoco.MjModel = scenes.DEFAULT,
+    scene: str | os.PathLike[str] | mujoco.MjModel = LESSON,
     *,
     joints: Sequence[str] | None = None,
     realtime: bool = False,

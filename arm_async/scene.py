@@ -21,23 +21,48 @@ import copy
 import math
 import os
 from collections.abc import Sequence
-from contextlib import ExitStack
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
-from . import scenes
 from ._mujoco import mujoco
 from .errors import SceneError
 
-__all__ = ("CAMERA", "JOINTS", "LESSON", "Scene", "find_camera", "load_scene")
+__all__ = ("CAMERA", "JOINTS", "LESSON", "Scene", "embedded_scenes", "find_camera", "load_scene", "scenes_folder")
 
-#: The lesson's scene, joints and camera.
+#: The lesson's scene (the one ``open_arm`` loads when none is given), joints and camera.
 LESSON = "simple_arm"
 JOINTS = ("joint_1", "joint_2")
 CAMERA = "rgb_camera"
+
+_PACKAGE = Path(__file__).resolve().parent
+
+
+def scenes_folder() -> Path:
+    """The folder of the embedded scenes, one sub-folder per scene holding ``scene.xml``.
+
+    The repository's ``scenes/`` folder (MJCF files only, no Python package) is installed inside
+    the package: ``arm_async/scenes/`` in a wheel (the wheel has no top-level ``scenes`` that would
+    collide with a user's ``scenes/`` folder). A source checkout or an editable install reads the
+    repository's ``scenes/`` next to ``arm_async/`` itself. Neither depends on the working folder.
+
+    Raises:
+        SceneError: neither folder holds the lesson's scene (a broken install).
+    """
+    candidates = (_PACKAGE / "scenes", _PACKAGE.parent / "scenes")  # installed wheel, then source checkout
+    for folder in candidates:
+        if (folder / LESSON / "scene.xml").is_file():
+            return folder
+    raise SceneError(
+        f"the embedded scenes are missing: neither {candidates[0]} nor {candidates[1]} holds {LESSON}/scene.xml; "
+        "reinstall arm_async (pip install --force-reinstall arm_async)"
+    )
+
+
+def embedded_scenes() -> tuple[str, ...]:
+    """Names of the embedded scenes (the sub-folders of :func:`scenes_folder` holding ``scene.xml``)."""
+    return tuple(sorted(p.name for p in scenes_folder().iterdir() if (p / "scene.xml").is_file()))
 
 _REL = 1e-9  # relative tolerance when recognising -kp in biasprm
 
@@ -137,7 +162,7 @@ def find_camera(model: mujoco.MjModel, name: str, scene: str = "<model>") -> int
 
 
 def load_scene(
-    scene: str | os.PathLike[str] | mujoco.MjModel = scenes.DEFAULT, joints: Sequence[str] | None = None
+    scene: str | os.PathLike[str] | mujoco.MjModel = LESSON, joints: Sequence[str] | None = None
 ) -> Scene:
     """Compile ``scene`` (an embedded scene's name, a path to an MJCF file, or an ``MjModel``) and
     find its arm: ``joints`` names them, in order; by default, the joints of its position servos.
@@ -148,23 +173,21 @@ def load_scene(
     if isinstance(scene, mujoco.MjModel):
         return _index("<MjModel>", copy.copy(scene), joints)  # the arm adjusts its model: never the caller's
     name = os.fspath(scene)
-    with ExitStack() as stack:
-        if name in scenes.available():
-            ref = resources.files(scenes) / name / "scene.xml"
-            path = stack.enter_context(resources.as_file(ref))
-        elif name.endswith(".xml") or os.sep in name:
-            path = Path(name)
-            if not path.is_file():
-                raise SceneError(f"scene file {name!r} does not exist")
-        else:
-            raise SceneError(
-                f"unknown scene {name!r}; embedded scenes: {', '.join(scenes.available())} "
-                "(or pass a path to an MJCF .xml file)"
-            )
-        try:
-            model = mujoco.MjModel.from_xml_path(str(path))
-        except ValueError as exc:
-            raise SceneError(f"scene {name!r} does not compile: {exc}") from None
+    embedded = embedded_scenes()
+    if name in embedded:
+        path = scenes_folder() / name / "scene.xml"
+    elif name.endswith(".xml") or os.sep in name:
+        path = Path(name)
+        if not path.is_file():
+            raise SceneError(f"scene file {name!r} does not exist")
+    else:
+        raise SceneError(
+            f"unknown scene {name!r}; embedded scenes: {', '.join(embedded)} (or pass a path to an MJCF .xml file)"
+        )
+    try:
+        model = mujoco.MjModel.from_xml_path(str(path))
+    except ValueError as exc:
+        raise SceneError(f"scene {name!r} does not compile: {exc}") from None
     return _index(name, model, joints)
 
 

@@ -797,7 +797,7 @@ MUTANTS = [
 
 
 def copy_tree(dest: Path) -> None:
-    for name in ("arm_async", "trajectories", "tests", "pyproject.toml"):
+    for name in ("arm_async", "trajectories", "scenes", "tests", "pyproject.toml"):
         src = ROOT / name
         if src.is_dir():
             shutil.copytree(src, dest / name, ignore=shutil.ignore_patterns("__pycache__", ".hypothesis"))

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import logging
 import math
-from importlib import resources
 
 import anyio
 import numpy as np
@@ -16,9 +15,9 @@ from arm_async import (
     MoveCanceled,
     MovePreempted,
     ParameterError,
-    scenes,
 )
 from arm_async.events import Cause
+from arm_async.scene import scenes_folder
 from arm_async.testing import sim_arm
 
 pytestmark = pytest.mark.anyio
@@ -250,7 +249,7 @@ async def test_speed_scales_the_limits_for_one_goal() -> None:
 
 
 def obstacle_scene(tmp_path) -> str:
-    robot = resources.files(scenes) / "simple_arm" / "simple_arm.xml"
+    robot = scenes_folder() / "simple_arm" / "simple_arm.xml"
     path = tmp_path / "obstacle.xml"
     path.write_text(f"""<mujoco>
   <include file="{robot}"/>

@@ -22,10 +22,9 @@ from arm_async import (
     ParameterError,
     SceneError,
     open_arm,
-    scenes,
 )
 from arm_async.events import Cause
-from arm_async.scene import load_scene
+from arm_async.scene import load_scene, scenes_folder
 from arm_async.testing import sim_arm
 
 pytestmark = pytest.mark.anyio
@@ -137,7 +136,7 @@ def test_a_model_that_cannot_be_driven_says_what_was_found_and_what_is_needed(tm
 
 
 def test_velocity_servos_on_some_joints_only_are_refused_by_name(tmp_path) -> None:
-    shutil.copytree(Path(scenes.__file__).parent / "simple_arm", tmp_path, dirs_exist_ok=True)
+    shutil.copytree(scenes_folder() / "simple_arm", tmp_path, dirs_exist_ok=True)
     arm_xml = tmp_path / "simple_arm.xml"
     lines = arm_xml.read_text().splitlines(True)
     servo = [line for line in lines if "<velocity name=" in line and "joint_2" in line]
@@ -374,7 +373,7 @@ async def test_the_hot_loop_drives_the_servos_as_the_observed_loop_does(scene, t
     setpoint). It must drive the arm exactly as the general, observed loop does; and, with the
     feed-forward, hold the target against gravity at the end."""
     if scene == "velocity-first":  # simple_arm with its velocity servos listed first: no servo block
-        shutil.copytree(Path(scenes.__file__).parent / "simple_arm", tmp_path, dirs_exist_ok=True)
+        shutil.copytree(scenes_folder() / "simple_arm", tmp_path, dirs_exist_ok=True)
         arm_xml = tmp_path / "simple_arm.xml"
         text = arm_xml.read_text()
         position = "".join(line for line in text.splitlines(True) if "<position name=" in line)

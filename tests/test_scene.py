@@ -3,25 +3,29 @@
 from __future__ import annotations
 
 import math
-from importlib import resources
+from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 
-from arm_async import SceneError, scenes
+from arm_async import SceneError
 from arm_async.camera import CameraConfig, Renderer
-from arm_async.scene import load_scene
+from arm_async.scene import embedded_scenes, load_scene, scenes_folder
 from trajectories import JointLimits, Stepper
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def warnings_of(data: mujoco.MjData) -> list[int]:
     return [w.number for w in data.warning]
 
 
-def test_embedded_scenes_are_package_data() -> None:
-    assert "simple_arm" in scenes.available()
-    folder = resources.files(scenes) / "simple_arm"
+def test_the_embedded_scenes_are_the_repositorys_scenes_folder() -> None:
+    """In this checkout (editable install) the scenes are read from the repository's scenes/."""
+    assert embedded_scenes() == ("simple_arm",)
+    folder = scenes_folder() / "simple_arm"
+    assert folder.resolve() == (ROOT / "scenes" / "simple_arm").resolve()
     assert '<include file="simple_arm.xml"/>' in (folder / "scene.xml").read_text()
     assert 'key name="home"' in (folder / "simple_arm.xml").read_text()
 

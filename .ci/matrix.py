@@ -17,7 +17,8 @@ so each dependency is downloaded once per machine) and runs what a user of that 
 
 Every command must exit 0 (a refusal: 2, with its one line) with no traceback on stderr. The rows
 run side by side; each prints its steps with their wall times, and the matrix its total. Exit
-status 1 names the first failure of each row. Run it from anywhere: ``python .ci/matrix.py``.
+status 1 names the first failure of each row. Run it from anywhere: ``python .ci/matrix.py``;
+``python .ci/matrix.py viz remote`` runs those rows only.
 """
 
 from __future__ import annotations
@@ -43,7 +44,10 @@ T = TypeVar("T")
 ROWS = [("base", ""), ("viz", "viz"), ("remote", "remote"), ("remote+viz", "remote,viz")]
 #: Import names of each extra's packages: none may be importable in an install without that extra.
 #: (websockets is not among them: MuJoCo's own mujoco-studio brings it.)
-PACKAGES = {"viz": ("foxglove", "mcap", "mcap_protobuf", "matplotlib", "imageio_ffmpeg", "PIL"), "remote": ("zenoh",)}
+PACKAGES = {
+    "viz": ("foxglove", "mcap", "mcap_protobuf", "matplotlib", "imageio", "imageio_ffmpeg", "PIL"),
+    "remote": ("zenoh",),
+}
 TIMEOUT = 180  # [s] for any one command
 ENV = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV")}
 _print = threading.Lock()
@@ -71,6 +75,7 @@ class Row:
         self.dir = work / name.replace("+", "_")
         self.venv = self.dir / "venv"
         self.steps: list[tuple[str, float]] = []
+        self.procs: list[subprocess.Popen[str]] = []  # the row's background processes, ended with it
 
     def bin(self, name: str) -> str:
         return str(self.venv / "bin" / name)
@@ -93,8 +98,17 @@ class Row:
         return self.run(self.bin("arm-async"), *args, expect=expect)
 
     def popen(self, *args: str) -> subprocess.Popen[str]:
-        return subprocess.Popen(list(args), cwd=self.dir, env=ENV, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+        proc = subprocess.Popen(list(args), cwd=self.dir, env=ENV, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True, start_new_session=True)
+        self.procs.append(proc)
+        return proc
+
+    def end_procs(self) -> None:
+        """Kill what a failed step left running (a server, a WebSocket client), by its own pid."""
+        for proc in self.procs:
+            if proc.poll() is None:
+                proc.kill()
+                proc.communicate()
 
     # -- the rows ----------------------------------------------------------------------------------
 
@@ -175,7 +189,7 @@ class Row:
         endpoint = f"tcp/127.0.0.1:{free_port()}"
         server = self.popen(self.bin("arm-async"), "serve", "--listen", endpoint, *extra)
         assert server.stdout is not None
-        said = []
+        said: list[str] = []
         while not (said and said[-1].startswith("serving ")):  # after the live view's line, with --foxglove
             said.append(server.stdout.readline())
             if not said[-1] or len(said) > 20:
@@ -230,15 +244,24 @@ class Row:
         try:
             self.step(f"install {self.wheel.name}[{self.extras}] in a clean venv", self.install)
             {"base": self.base, "viz": self.viz, "remote": self.remote, "remote+viz": self.remote_viz}[self.name]()
-        except (Failed, subprocess.TimeoutExpired, OSError) as exc:
+        except Failed as exc:
             return f"{self.name}: {exc}"
+        # a timeout, or output the row could not read (no JSON, no number): the row fails, the others go on
+        except (subprocess.SubprocessError, OSError, ValueError, LookupError) as exc:
+            return f"{self.name}: {type(exc).__name__}: {exc}"
         finally:
+            self.end_procs()
             with _print:
                 print(f"  {self.name:<10} {time.monotonic() - start:6.1f} s  row done", flush=True)
         return None
 
 
-def main() -> int:
+def main(argv: list[str]) -> int:
+    names = [name for name, _ in ROWS]
+    unknown = [a for a in argv if a not in names]
+    if unknown:
+        print(f"unknown row {unknown[0]!r}: the rows are {', '.join(names)} (none given: all)", file=sys.stderr)
+        return 2
     start = time.monotonic()
     work = Path(tempfile.mkdtemp(prefix="arm-async-matrix-"))
     try:
@@ -247,7 +270,7 @@ def main() -> int:
                         "-w", str(dist), str(ROOT)], check=True, env=ENV)
         (wheel,) = dist.glob("arm_async-*.whl")
         print(f"install matrix: {wheel.name}, built in {time.monotonic() - start:.1f} s", flush=True)
-        rows = [Row(name, extras, work, wheel) for name, extras in ROWS]
+        rows = [Row(name, extras, work, wheel) for name, extras in ROWS if not argv or name in argv]
         with ThreadPoolExecutor(len(rows)) as pool:  # each row waits on its subprocesses
             failures = [f for f in pool.map(Row.go, rows) if f]
     finally:
@@ -260,4 +283,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(sys.argv[1:]))

@@ -52,7 +52,8 @@ CASES = [
 BAD_GL = [pytest.param(*case, id=case[0]) for case in CASES] + [
     # This machine's own case, where it has no OSMesa (the cases above need none and have it or not).
     pytest.param("osmesa-missing", None, "osmesa", "MUJOCO_GL=osmesa: OSMesa is not installed on this machine",
-                 "set MUJOCO_GL=egl", marks=pytest.mark.skipif(HAS_OSMESA, reason="this machine has OSMesa")),
+                 "set MUJOCO_GL=egl", marks=pytest.mark.skipif(HAS_OSMESA, reason="this machine has OSMesa"),
+                 id="osmesa-missing"),
 ]
 
 

@@ -256,6 +256,14 @@ class Row:
         return None
 
 
+def build_wheel(dist: Path) -> Path:
+    """The one wheel of the matrix, built from the checkout into ``dist``."""
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--disable-pip-version-check",
+                    "-w", str(dist), str(ROOT)], check=True, env=ENV)
+    (wheel,) = dist.glob("arm_async-*.whl")
+    return wheel
+
+
 def main(argv: list[str]) -> int:
     names = [name for name, _ in ROWS]
     unknown = [a for a in argv if a not in names]
@@ -265,10 +273,7 @@ def main(argv: list[str]) -> int:
     start = time.monotonic()
     work = Path(tempfile.mkdtemp(prefix="arm-async-matrix-"))
     try:
-        dist = work / "dist"
-        subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--disable-pip-version-check",
-                        "-w", str(dist), str(ROOT)], check=True, env=ENV)
-        (wheel,) = dist.glob("arm_async-*.whl")
+        wheel = build_wheel(work / "dist")
         print(f"install matrix: {wheel.name}, built in {time.monotonic() - start:.1f} s", flush=True)
         rows = [Row(name, extras, work, wheel) for name, extras in ROWS if not argv or name in argv]
         with ThreadPoolExecutor(len(rows)) as pool:  # each row waits on its subprocesses

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import subprocess
 import sys
@@ -118,3 +119,31 @@ def test_the_sdist_includes_the_license_and_the_scenes() -> None:
     hatch = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["hatch"]["build"]["targets"]
     assert {"LICENSE", "scenes"} <= set(hatch["sdist"]["include"])
     assert hatch["wheel"]["force-include"] == {"scenes": "arm_async/scenes"}
+
+
+def test_ci_runs_the_install_matrix_and_a_failing_row_fails_it(monkeypatch, tmp_path, capsys) -> None:
+    """.ci/run runs .ci/matrix.py under `set -e`; the matrix exits 1 when one row fails (the others
+    still run), 0 when all pass, 2 for a row it does not know."""
+    run = (ROOT / ".ci" / "run").read_text()
+    commands = [line.split("#")[0].strip() for line in run.splitlines() if not line.startswith("#")]
+    assert "set -euo pipefail" in commands and "python .ci/matrix.py" in commands
+    spec = importlib.util.spec_from_file_location("matrix", ROOT / ".ci" / "matrix.py")
+    assert spec is not None and spec.loader is not None
+    matrix = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(matrix)
+    ran: list[str] = []
+
+    def go(row) -> str | None:
+        ran.append(row.name)
+        return f"{row.name}: broken" if row.name in broken else None
+
+    monkeypatch.setattr(matrix.Row, "go", go)
+    monkeypatch.setattr(matrix, "build_wheel", lambda dist: dist / "arm_async-0-py3-none-any.whl")
+    broken = {"viz"}
+    assert matrix.main([]) == 1
+    assert sorted(ran) == ["base", "remote", "remote+viz", "viz"]
+    assert "FAILED viz: broken" in capsys.readouterr().err
+    broken = set()
+    assert matrix.main(["remote"]) == 0
+    assert matrix.main(["nope"]) == 2
+    assert "the rows are base, viz, remote, remote+viz" in capsys.readouterr().err

@@ -14,4 +14,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the bench's options to ``parser``."""
     parser.add_argument("--quick", action="store_true", help="short runs (a smoke test, figures are rough)")
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
-    parser.add_argument("--no-camera", action="store_true", help="skip the figures that need the camera")
+    camera = parser.add_mutually_exclusive_group()
+    camera.add_argument("--camera", dest="no_camera", action="store_false", default=False,
+                        help="measure the figures that need the camera too (the default)")
+    camera.add_argument("--no-camera", dest="no_camera", action="store_true",
+                        help="skip the figures that need the camera (no OpenGL needed)")

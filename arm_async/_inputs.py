@@ -48,6 +48,9 @@ def targets(
             if name not in joints:
                 raise error(f"{what}: unknown joint {name!r}; this arm's joints are {', '.join(joints)}")
             named[name] = joint(name, x, error)
+        if not named:
+            raise error(f"{what}: the mapping names no joint, so there is nothing to move; name at least one of "
+                        f"{', '.join(joints)}")
         return named
     if len(values) == 1 and is_vector(values[0]):
         values = tuple(values[0])  # type: ignore[arg-type]

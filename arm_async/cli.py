@@ -11,22 +11,31 @@ Bad arguments give a one-line error and exit code 2.
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 import time
 from collections.abc import Awaitable, Callable, Sequence
 from contextlib import AbstractAsyncContextManager, nullcontext
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NoReturn
+from typing import TYPE_CHECKING, Any
 
 from . import _bench_args
+from ._cli_args import (
+    Parser,
+    UsageError,
+    arm_options,
+    camera_of,
+    configure_logging,
+    launch_config,
+    log_options,
+    positive,
+    realtime_of,
+)
 
 # Everything else is imported by the command that needs it: ``arm-async --help`` and ``--version``
 # import neither MuJoCo nor anyio, and a broken OpenGL setup cannot break them.
 if TYPE_CHECKING:
     from .arm import Arm
-    from .camera import CameraConfig
     from .config import LaunchConfig
     from .goals import MoveResult
     from .params import Value
@@ -37,34 +46,13 @@ __all__ = ("main",)
 DESCRIPTION = "The arm-async command line: the lesson's rosrun/roslaunch/rosservice/rosparam, the async way."
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
-
-
-class UsageError(Exception):
-    """A bad argument found after parsing: one line on stderr, exit code 2."""
-
-
 def _scene_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--config", metavar="FILE", help="launch config (TOML); default: the shipped robot_spawn.toml")
+    """``--config`` and ``--scene`` of ``params``, which opens no arm."""
+    p.add_argument("--config", metavar="FILE",
+                   help="launch config (TOML); default: the shipped robot_spawn.toml (its path is printed)")
     p.add_argument("--scene", metavar="SCENE",
-                   help="an embedded scene or an MJCF file (any arm of position servos); without --config, "
-                   "the shipped launch file does not apply to it")
-
-
-def _common(p: argparse.ArgumentParser, *, camera: bool = False) -> None:
-    _scene_options(p)
-    pace = p.add_mutually_exclusive_group()
-    pace.add_argument("--realtime", dest="realtime", action="store_true", default=None,
-                      help="pace sim time to the wall clock")
-    pace.add_argument("--fast", dest="realtime", action="store_false",
-                      help="run as fast as possible (deterministic; the default)")
-    p.add_argument("--log-level", default="INFO", metavar="LEVEL",
-                   help="console log level: DEBUG, INFO, WARNING, ERROR (default INFO)")
-    p.add_argument("--log-file", metavar="FILE", help="also write every log record, debug included, to FILE")
-    if camera:
-        p.add_argument("--no-camera", action="store_true", help="run without the camera (no OpenGL needed)")
+                   help="an embedded scene, an MJCF .xml file or a compiled .mjb model; without --config, the "
+                   "shipped launch file does not apply to it")
 
 
 def _viz_options(p: argparse.ArgumentParser, *, camera: bool, hold: bool = True) -> None:
@@ -85,22 +73,20 @@ def _viz_options(p: argparse.ArgumentParser, *, camera: bool, hold: bool = True)
         g.add_argument("--hold", type=float, metavar="S", default=None,
                        help="after the work, keep the arm and its views up S s of sim time (default 0; with "
                        "--foxglove until Ctrl-C)")
-    if not camera:
-        g.add_argument("--camera", action="store_true", help="render the camera (for --foxglove and --record)")
 
 
 def _parser() -> argparse.ArgumentParser:
     from . import __version__
 
-    parser = _Parser(prog="arm-async", description=DESCRIPTION)
+    parser = Parser(prog="arm-async", description=DESCRIPTION)
     parser.add_argument("--version", action="version", version=f"arm-async {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True
 
     demo = sub.add_parser("demo", help="the lesson's launch: look away from the sky, save before/after images",
                           description="Start the arm looking at the sky, run look_away, and stop once the "
                           "arm has looked away and settled. Saves before.png and after.png.")
-    _common(demo, camera=True)
+    arm_options(demo, camera="on, as the config's [camera] table says", realtime="off, unless --foxglove")
     demo.add_argument("--duration", type=float, default=20.0, metavar="S",
                       help="give up after S seconds of sim time (default 20)")
     demo.add_argument("--out", default=".", metavar="DIR", help="folder for before.png and after.png (default .)")
@@ -112,11 +98,9 @@ def _parser() -> argparse.ArgumentParser:
                       help="target of each joint, in order [rad, or m for a slide joint]")
     move.add_argument("--from", dest="start", type=float, nargs="+", metavar="Q",
                       help="start position of each joint (default: the config's start, else the scene's home)")
-    move.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                      help="set an arm_mover parameter (repeatable), as rosparam set")
     move.add_argument("--speed", type=float, default=1.0, help="fraction (0, 1] of the limits (default 1)")
     move.add_argument("--no-clamp", action="store_true", help="reject an out-of-zone target instead of clamping")
-    _common(move)
+    arm_options(move, camera="off (--video turns it on)", realtime="off, unless --foxglove")
     _viz_options(move, camera=False)
 
     mover = sub.add_parser("mover", help="run simple_mover and print joint states (rosrun simple_mover)",
@@ -124,7 +108,7 @@ def _parser() -> argparse.ArgumentParser:
     mover.add_argument("--duration", type=float, default=10.0, metavar="S", help="sim seconds (default 10)")
     mover.add_argument("--print-rate", type=float, default=2.0, metavar="HZ",
                        help="joint states printed per sim second (default 2)")
-    _common(mover)
+    arm_options(mover, camera="off (--video turns it on)", realtime="off, unless --foxglove")
     _viz_options(mover, camera=False)
 
     params = sub.add_parser("params", help="list the arm_mover parameters as move and demo apply them",
@@ -132,6 +116,7 @@ def _parser() -> argparse.ArgumentParser:
                             "file robot_spawn.toml, or --config FILE): value, default, unit, meaning, and "
                             "where the value came from.")
     _scene_options(params)
+    log_options(params)
 
     plot = sub.add_parser("plot", help="draw a recording's joints against their limits (the viz extra)",
                           description="Draw each joint's position, velocity, acceleration and jerk from an MCAP "
@@ -141,27 +126,18 @@ def _parser() -> argparse.ArgumentParser:
     plot.add_argument("--joints", nargs="+", metavar="NAME", help="only these joints (default: all)")
     plot.add_argument("--lesson", action="store_true",
                       help="instead, the lesson's step command beside the recorded move (the bench's figure 6)")
+    log_options(plot)
 
     bench = sub.add_parser("bench", help="measure the async design against the bare loop and the lesson's way",
                            description=_bench_args.DESCRIPTION)
     _bench_args.add_arguments(bench)
+    log_options(bench)
 
     from .remote.commands import add_commands  # argparse only: no Zenoh, no MuJoCo
 
-    add_commands(sub, _scene_options, lambda p: _viz_options(p, camera=True, hold=False))
+    add_commands(sub, arm_options, log_options, lambda p: _viz_options(p, camera=True, hold=False))
+    parser.commands = dict(sub.choices)
     return parser
-
-
-def _config(args: argparse.Namespace) -> LaunchConfig:
-    """The launch config a command runs: ``--config`` (or the shipped one), on ``--scene`` if given
-    (then, without ``--config``, only that scene's defaults apply)."""
-    from .config import LaunchConfig
-
-    scene = getattr(args, "scene", None)
-    if scene and not args.config:
-        return LaunchConfig(scene=scene, source=f"defaults of {scene}").with_scene(scene)
-    cfg = LaunchConfig.load(args.config) if args.config else LaunchConfig.default()
-    return cfg.with_scene(scene) if scene else cfg
 
 
 def _views(args: argparse.Namespace, arm: Arm) -> AbstractAsyncContextManager[None]:
@@ -178,28 +154,6 @@ async def _hold(args: argparse.Namespace, arm: Arm) -> None:
         from .viz.cli import hold
 
         await hold(args, arm)
-
-
-def _realtime(args: argparse.Namespace, cfg: LaunchConfig) -> bool:
-    """``--realtime``/``--fast``, else the config's; a live view is watched, so realtime by default."""
-    if args.realtime is not None:
-        return bool(args.realtime)
-    return True if getattr(args, "foxglove", False) else cfg.realtime
-
-
-def _camera(args: argparse.Namespace, cfg: LaunchConfig) -> bool | CameraConfig:
-    """The camera of ``move`` and ``mover``: off, unless --camera or --video asks for it."""
-    if not (args.camera or args.video):
-        return False
-    from .camera import CameraConfig
-
-    return cfg.camera or CameraConfig()
-
-
-def _positive(name: str, value: float, what: str = "number of seconds") -> float:
-    if not (math.isfinite(value) and value > 0):
-        raise UsageError(f"{name} must be a positive {what}, got {value!r}")
-    return value
 
 
 def _out_dir(value: str) -> Path:
@@ -246,23 +200,11 @@ def _print_result(result: MoveResult, joints: Sequence[str]) -> None:
 async def _move(args: argparse.Namespace, cfg: LaunchConfig) -> int:
     from .arm import open_arm
     from .errors import MoveError
-    from .params import Params, specs_for
-    from .scene import load_scene
 
-    params = Params(cfg.params, specs_for(load_scene(cfg.scene, cfg.joints)))
-    for item in args.param:
-        name, sep, value = item.partition("=")
-        if not sep:
-            raise UsageError(f"--param needs NAME=VALUE, got {item!r}")
-        try:
-            number = float(value)
-        except ValueError:
-            raise UsageError(f"--param {name}: {value!r} is not a number") from None
-        params[name.strip()] = number
     start = tuple(args.start) if args.start else cfg.start
-    realtime = _realtime(args, cfg)
-    async with open_arm(cfg.scene, joints=cfg.joints, realtime=realtime, camera=_camera(args, cfg), params=params,
-                        start=start) as arm, _views(args, arm):
+    camera = camera_of(args, cfg, default=False)
+    async with open_arm(cfg.scene, joints=cfg.joints, realtime=realtime_of(args, cfg), camera=camera or False,
+                        params=cfg.params, start=start) as arm, _views(args, arm):
         try:
             result = await arm.safe_move(*args.target, clamp=not args.no_clamp, speed=args.speed)
         except MoveError as exc:
@@ -278,12 +220,12 @@ async def _mover(args: argparse.Namespace, cfg: LaunchConfig) -> int:
     from .arm import open_arm
     from .nodes import simple_mover
 
-    duration = _positive("--duration", args.duration)
-    every = 1.0 / _positive("--print-rate", args.print_rate, "rate in Hz (joint states per sim second)")
-    realtime = _realtime(args, cfg)
+    duration = positive("--duration", args.duration)
+    every = 1.0 / positive("--print-rate", args.print_rate, "rate in Hz (joint states per sim second)")
+    camera = camera_of(args, cfg, default=False)
     async with (
-        open_arm(cfg.scene, joints=cfg.joints, realtime=realtime, camera=_camera(args, cfg), params=cfg.params,
-                 start=cfg.start) as arm,
+        open_arm(cfg.scene, joints=cfg.joints, realtime=realtime_of(args, cfg), camera=camera or False,
+                 params=cfg.params, start=cfg.start) as arm,
         _views(args, arm),
     ):
         async with anyio.create_task_group() as tg:
@@ -307,10 +249,10 @@ async def _demo(args: argparse.Namespace, cfg: LaunchConfig) -> int:
     from .errors import MoveError
     from .nodes import look_away, simple_mover
 
-    duration = _positive("--duration", args.duration)
+    duration = positive("--duration", args.duration)
     out = _out_dir(args.out)
-    camera = None if args.no_camera else cfg.camera
-    realtime = _realtime(args, cfg)
+    camera = camera_of(args, cfg, default=True)
+    realtime = realtime_of(args, cfg)
     zone = ", ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={_listed(v)}" for k, v in cfg.params.items())
     print(f"arm_async demo: the simple_arm lesson's launch ({cfg.source})")
     cam = "off" if camera is None else f"{camera.width}x{camera.height} @ {camera.rate:g} Hz"
@@ -322,6 +264,7 @@ async def _demo(args: argparse.Namespace, cfg: LaunchConfig) -> int:
         start = ", ".join(f"{n}={q:g}" for n, q in zip(arm.joint_names, arm.joint_state.position))
         print(f"  t={arm.time:.3f} s  start at {start}")
         results: list[MoveResult] = []
+        ended: list[float] = []  # the sim time the goal ended at (its waiter wakes on that tick)
         if camera is None:
             target = cfg.look_away_target or _demo_target(arm)
             print(f"  camera off: look_away has nothing to watch; calling safe_move{tuple(target)} directly")
@@ -329,6 +272,7 @@ async def _demo(args: argparse.Namespace, cfg: LaunchConfig) -> int:
                 results.append(await arm.safe_move(*target))
             except MoveError as exc:
                 results.append(exc.result)
+            ended.append(arm.time)
         else:
             async with arm.frames() as frames:
                 before = await frames.receive()
@@ -342,6 +286,7 @@ async def _demo(args: argparse.Namespace, cfg: LaunchConfig) -> int:
                 async def watch() -> None:
                     results.extend(await look_away(arm, target=cfg.look_away_target,
                                                    tolerance=cfg.look_away_tolerance, max_moves=1))
+                    ended.append(arm.time)
                     tg.cancel_scope.cancel()
 
                 if cfg.look_away:
@@ -353,23 +298,27 @@ async def _demo(args: argparse.Namespace, cfg: LaunchConfig) -> int:
                   "(is [nodes] look_away on, and is the arm looking at the sky?)")
             return 1
         result = results[0]
-        await arm.sleep(0.5)  # settle
-        state = arm.joint_state
         lesson = "never" if result.lesson_time_elapsed is None else f"{result.lesson_time_elapsed:.3f} s"
-        print(f"  t={arm.time:.3f} s  safe_move {result.status.name}: time_elapsed {result.time_elapsed:.3f} s "
+        end = ended[0] if ended else arm.time
+        print(f"  t={end:.3f} s  safe_move {result.status.name}: time_elapsed {result.time_elapsed:.3f} s "
               f"(optimal plan {result.planned_duration:.3f} s; by the lesson's rule, within 0.05 rad: {lesson})")
+        await arm.sleep(0.5)  # settle
+        settled = arm.time
+        state = arm.joint_state
         pose = ", ".join(f"{n}={q:.4f}" for n, q in zip(state.name, state.position))
-        print(f"  final pose: {pose}")
+        print(f"  t={state.stamp:.3f} s  final pose: {pose}")
         still = False
         if camera is not None:
             async with arm.frames() as frames:
                 after = await frames.receive()
+                while after.stamp < settled:  # a frame of before the settle (the camera streams already)
+                    after = await frames.receive()
             path = _save(out / "after.png", after.image)
             still = after.is_uniform(cfg.look_away_tolerance)
             what = "still a uniform image" if still else "the numbered boards, no longer the sky"
             print(f"  t={after.stamp:.3f} s  the camera sees {what} -> {path}")
-        sim = arm.time
         await _hold(args, arm)
+        sim = arm.time  # the hold included: the wall time below includes it too
     elapsed = time.perf_counter() - wall
     print(f"done: {sim:.2f} s of sim time in {elapsed:.2f} s of wall time ({sim / elapsed:.1f}x real time)")
     if not result.succeeded:
@@ -401,7 +350,7 @@ def _params(args: argparse.Namespace) -> int:
     from .params import Params, specs_for
     from .scene import load_scene
 
-    cfg = _config(args)
+    cfg = launch_config(args)
     scene = load_scene(cfg.scene, cfg.joints)
     specs = specs_for(scene)
     values = cfg.params
@@ -425,22 +374,41 @@ def _params(args: argparse.Namespace) -> int:
     return 0
 
 
-def _logging(level: str, log_file: str | None) -> None:
-    from .logs import configure
-
-    try:
-        configure(level, log_file)
-    except OSError as exc:
-        raise UsageError(f"--log-file {log_file}: cannot open it ({exc.strerror})") from None
-
-
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``arm-async``; returns the exit code."""
+    """Entry point of ``arm-async``; returns the exit code.
+
+    A reader that closes the pipe early (``arm-async mover | head -2``) ends the command quietly
+    with exit code 0: what it asked for was printed; the arm closes (braking) as on any other end.
+    """
     parser = _parser()
     args = parser.parse_args(argv)
+    try:
+        code = _run(args)
+        sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's own flush at exit
+    except BaseException as exc:
+        if not _broken_pipe(exc):
+            raise
+        # The standard recipe: stdout goes to /dev/null so that the interpreter's last flush of
+        # what is still buffered cannot fail again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+        return 0
+    return code
+
+
+def _broken_pipe(exc: BaseException) -> bool:
+    """Whether ``exc`` is a ``BrokenPipeError``, alone or as every leaf of an exception group."""
+    if isinstance(exc, BaseExceptionGroup):
+        return all(_broken_pipe(e) for e in exc.exceptions)
+    return isinstance(exc, BrokenPipeError)
+
+
+def _run(args: argparse.Namespace) -> int:
     from .errors import ArmError
 
     try:
+        configure_logging(args)
         if args.command == "params":
             return _params(args)
         if args.command == "plot":
@@ -454,13 +422,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         from .remote.commands import COMMANDS, run
 
         if args.command in COMMANDS:
-            return run(args, config=_config, configure_logging=_logging, print_result=_print_result, views=_views)
-        _logging(args.log_level, args.log_file)
-        cfg = _config(args)
+            return run(args, print_result=_print_result, views=_views)
+        cfg = launch_config(args)
         runner = {"demo": _demo, "move": _move, "mover": _mover}[args.command]
         import anyio
 
         return anyio.run(_interruptible, runner, args, cfg)
+    except BrokenPipeError:
+        raise
     except (UsageError, ArmError, ValueError, OSError) as exc:
         print(f"arm-async {args.command}: error: {exc}", file=sys.stderr)
         return 2

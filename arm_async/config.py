@@ -61,6 +61,13 @@ class LaunchConfig:
         _checked(self, joints, scene)
         return replace(self, scene=scene)
 
+    def with_params(self, values: dict[str, Value]) -> LaunchConfig:
+        """This config with ``values`` set over its ``[arm_mover]`` (``--param``), checked together
+        against its scene's parameters: ``ParameterError`` (nothing set) when one is invalid."""
+        checked = Params(self.params, specs_for(_arm_of(self.scene, self.joints, f"{self.source}: [arm] scene")))
+        checked.update(values)
+        return replace(self, params={k: checked[k] for k in {**self.params, **values}})
+
     @classmethod
     def default(cls) -> LaunchConfig:
         """The config shipped with arm_async (``robot_spawn.toml``)."""
@@ -93,7 +100,7 @@ class LaunchConfig:
         arm_scene = get("arm", "scene", "simple_arm")
         if not isinstance(arm_scene, str) or not arm_scene:
             raise ConfigError(f"{where('arm', 'scene')} must be a scene name or MJCF path, got {arm_scene!r}")
-        if arm_scene.endswith(".xml") and not Path(arm_scene).is_absolute():
+        if arm_scene.endswith((".xml", ".mjb")) and not Path(arm_scene).is_absolute():
             arm_scene = str(Path(name).parent / arm_scene)  # relative to the config file
 
         camera: CameraConfig | None = None

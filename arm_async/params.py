@@ -16,7 +16,7 @@ lesson's 1 rad/s; acceleration 2, jerk 10). ``PARAMS`` is simple_arm's table.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from os import PathLike
 from typing import TYPE_CHECKING, Any, NamedTuple, NoReturn, TypeAlias
@@ -191,14 +191,16 @@ def _check(specs: Mapping[str, ParamSpec], name: str, value: object) -> Value:
     return number(name, value, spec.low, spec.high, unit=spec.unit, error=ParameterError)
 
 
-def _check_all(values: Mapping[str, Value], n: int) -> None:
+def _check_all(values: Mapping[str, Value], n: int, changed: Iterable[str] = ()) -> None:
+    changed = set(changed)
     for j in range(1, n + 1):
-        lo, hi = values[f"min_joint_{j}_angle"], values[f"max_joint_{j}_angle"]
+        low, high = f"min_joint_{j}_angle", f"max_joint_{j}_angle"
+        lo, hi = values[low], values[high]
         if lo > hi:  # type: ignore[operator]
-            raise ParameterError(
-                f"min_joint_{j}_angle ({lo:g}) must be <= max_joint_{j}_angle ({hi:g}); "
-                "set both at once with params.update(...)"
-            )
+            kept = high if low in changed and high not in changed else low if high in changed and low not in changed \
+                else None
+            hint = f" ({kept} keeps its value: change both together)" if kept else ""
+            raise ParameterError(f"{low} ({lo:g}) must be <= {high} ({hi:g}){hint}")
 
 
 class Params(Mapping[str, Value]):
@@ -255,7 +257,7 @@ class Params(Mapping[str, Value]):
         new = dict(self._values)
         for name, value in changes.items():
             new[name] = _check(self.specs, name, value)
-        _check_all(new, self._n)
+        _check_all(new, self._n, changes)
         self._values = new
         self._snapshot = None
 

@@ -137,10 +137,15 @@ def find_camera(model: mujoco.MjModel, name: str, scene: str = "<model>") -> int
     return cid
 
 
+#: The first bytes of a compiled MuJoCo model (``.mjb``): its ID_HEADER, 54321 as a little-endian int.
+_MJB = (54321).to_bytes(4, "little")
+
+
 def load_scene(
     scene: str | os.PathLike[str] | mujoco.MjModel = scenes.DEFAULT, joints: Sequence[str] | None = None
 ) -> Scene:
-    """Compile ``scene`` (an embedded scene's name, a path to an MJCF file, or an ``MjModel``) and
+    """Compile ``scene`` (an embedded scene's name, a path to an MJCF file or a compiled ``.mjb``
+    model, or an ``MjModel``) and
     find its arm: ``joints`` names them, in order; by default, the joints of its position servos.
 
     Raises:
@@ -153,19 +158,27 @@ def load_scene(
         if name in scenes.available():
             ref = resources.files(scenes) / name / "scene.xml"
             path = stack.enter_context(resources.as_file(ref))
-        elif name.endswith(".xml") or os.sep in name:
+        elif name.endswith((".xml", ".mjb")) or os.sep in name:
             path = Path(name)
+            if path.is_dir():
+                raise SceneError(f"scene {name!r} is a directory; name the MJCF .xml file (or the .mjb model) in it")
             if not path.is_file():
                 raise SceneError(f"scene file {name!r} does not exist")
         else:
             raise SceneError(
                 f"unknown scene {name!r}; embedded scenes: {', '.join(scenes.available())} "
-                "(or pass a path to an MJCF .xml file)"
+                "(or pass a path to an MJCF .xml file or a compiled .mjb model)"
             )
+        with open(path, "rb") as f:
+            binary = path.suffix != ".xml" and f.read(4) == _MJB
+        if path.suffix == ".mjb" and not binary:
+            raise SceneError(f"scene {name!r} is not a compiled MuJoCo model (an .mjb file starts with MuJoCo's "
+                             "binary header; an MJCF file ends in .xml)")
         try:
-            model = mujoco.MjModel.from_xml_path(str(path))
+            model = mujoco.MjModel.from_binary_path(str(path)) if binary else mujoco.MjModel.from_xml_path(str(path))
         except ValueError as exc:
-            raise SceneError(f"scene {name!r} does not compile: {exc}") from None
+            what = "is not a MuJoCo model this MuJoCo reads" if binary else "does not compile"
+            raise SceneError(f"scene {name!r} {what}: {exc}") from None
     return _index(name, model, joints)
 
 

@@ -367,3 +367,12 @@ def test_params_load_from_toml(tmp_path) -> None:
     with pytest.raises(ParameterError, match=r"arm.toml: max_joint_2_angle must be a number"):
         p.load(f)
     assert p["max_joint_2_angle"] == 1.57
+
+
+async def test_a_mapping_that_names_no_joint_is_refused_nothing_to_move() -> None:
+    async with sim_arm() as arm:
+        handle = await arm.start_move(1.0, 1.0)
+        with pytest.raises(GoalRejected, match="names no joint, so there is nothing to move"):
+            await arm.safe_move({})
+        assert handle.status is GoalStatus.EXECUTING  # the running goal is undisturbed
+        assert (await handle.wait()).status is GoalStatus.SUCCEEDED

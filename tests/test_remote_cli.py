@@ -5,10 +5,11 @@ from __future__ import annotations
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from remote_helpers import child, endpoint
+from remote_helpers import child, endpoint, free_port
 
 ARM_ASYNC = str(Path(sys.executable).with_name("arm-async"))
 
@@ -27,7 +28,7 @@ def test_serve_then_call_echo_param_list_cancel() -> None:
         assert out.returncode == 0 and out.stdout.strip() == "max_joint_2_angle: 0.3", out.stderr
         out = tool("call", "safe_move", "0.4", "0.8", *where)
         assert out.returncode == 0, out.stderr
-        assert "100.0%" in out.stdout and "status: SUCCEEDED" in out.stdout
+        assert "status: SUCCEEDED" in out.stdout
         assert "target: [0.4, 0.3]  # clamped: joint_2" in out.stdout  # the parameter set above applied
         out = tool("echo", "joint_states", "--once", *where)
         assert out.returncode == 0 and "name: [joint_1, joint_2]" in out.stdout and out.stdout.count("---") == 1
@@ -99,3 +100,105 @@ def test_serve_records_and_shows_what_remote_clients_do(tmp_path) -> None:
     data = read_recording(mcap)
     assert [g.status for g in data.goals] == ["SUCCEEDED"]
     assert tuple(data.position[-1]) == pytest.approx((0.6, 0.3), abs=0.01)
+
+
+# -- the command line, consistent (issue 20) ------------------------------------------------------
+
+def one_line(out: subprocess.CompletedProcess[str], code: int = 2) -> str:
+    assert out.returncode == code, (out.stdout, out.stderr)
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in out.stderr, out.stderr
+    return lines[0]
+
+
+def test_endpoint_and_zenoh_config_errors_say_what_is_wrong(tmp_path) -> None:
+    line = one_line(tool("echo", "joint_states", "--connect", "127.0.0.1:7447"))
+    assert "--connect 127.0.0.1:7447: an endpoint is PROTOCOL/ADDRESS" in line and "Json5Err" not in line
+    line = one_line(tool("serve", "--no-camera", "--listen", "tpc/127.0.0.1:7447"))
+    assert "--listen tpc/127.0.0.1:7447: unknown protocol 'tpc'" in line and "tcp" in line
+    missing = tmp_path / "missing.json5"
+    line = one_line(tool("list", "--zenoh-config", str(missing)))
+    assert f"--zenoh-config {missing}: no such file" in line
+
+
+def test_param_list_refuses_an_extra_argument() -> None:
+    line = one_line(tool("param", "list", "extra", "--connect", endpoint()))
+    assert "param list takes no argument, got 'extra'" in line
+
+
+def test_list_finds_every_arm_through_a_router_and_prefix_filters() -> None:
+    router_ep, direct = endpoint(), endpoint()
+    with child("-m", "arm_async.cli", "router", "--listen", router_ep) as router:
+        assert router.stdout.readline().startswith(f"Zenoh router listening on {router_ep}")
+        with (
+            child("-m", "arm_async.cli", "serve", "--no-camera", "--connect", router_ep, "--prefix", "lab/left") as a,
+            child("-m", "arm_async.cli", "serve", "--no-camera", "--connect", router_ep, "--prefix", "lab/right") as b,
+            child("-m", "arm_async.cli", "serve", "--no-camera", "--listen", direct, "--prefix", "bench") as c,
+        ):
+            for server in (a, b, c):
+                assert server.stdout.readline().startswith("serving "), server.stderr.read()
+            deadline = time.monotonic() + 20
+            while True:  # the routes to the servers are up within a moment of their start
+                out = tool("list", "--connect", router_ep, "--connect", direct)
+                if out.stdout.count("joints joint_1, joint_2") == 3 or time.monotonic() > deadline:
+                    break
+                time.sleep(0.3)
+            assert out.returncode == 0, out.stderr
+            for prefix, where in (("lab/left", router_ep), ("lab/right", router_ep), ("bench", direct)):
+                assert f"  {prefix} (at {where}): simple_arm, joints joint_1, joint_2" in out.stdout, out.stdout
+            out = tool("list", "--connect", router_ep, "--connect", direct, "--prefix", "lab")
+            shown = [line.split()[0] for line in out.stdout.splitlines() if line.startswith("  ") and
+                     not line.startswith("    ")]
+            assert shown == ["lab/left", "lab/right"], out.stdout
+            out = tool("call", "safe_move", "0.3", "0.2", "--connect", router_ep, "--prefix", "lab/right")
+            assert out.returncode == 0 and "status: SUCCEEDED" in out.stdout, out.stderr
+
+
+def test_router_listening_beyond_this_machine_warns() -> None:
+    with child("-m", "arm_async.cli", "router", "--listen", f"tcp/0.0.0.0:{free_port()}") as router:
+        line = router.stderr.readline()
+        assert "arm-async router: warning: listening on tcp/0.0.0.0:" in line and "--zenoh-config" in line
+
+
+@pytest.fixture(scope="module")
+def served_ep() -> Iterator[str]:
+    """One served arm (realtime, no camera) for the tests below; its endpoint."""
+    ep = endpoint()
+    with child("-m", "arm_async.cli", "serve", "--no-camera", "--listen", ep) as server:
+        assert server.stdout.readline().startswith("serving ")
+        yield ep
+
+
+@pytest.mark.parametrize("argv", [["echo", "joint_states"], ["list"]])
+def test_a_pipe_closed_early_ends_the_tool_quietly(served_ep, argv) -> None:
+    proc = subprocess.Popen([ARM_ASYNC, *argv, "--connect", served_ep], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert proc.stdout is not None and proc.stderr is not None
+    first = proc.stdout.readline()  # `arm-async echo joint_states | head -1`
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=30) == 0 and first and err == "", err
+
+
+def test_calls_progress_bar_is_off_when_stdout_is_not_a_terminal(served_ep) -> None:
+    out = tool("call", "safe_move", "0.2", "0.2", "--connect", served_ep)  # stdout is a pipe
+    assert out.returncode == 0 and "status: SUCCEEDED" in out.stdout
+    assert "%" not in out.stdout and "\r" not in out.stdout and "[#" not in out.stdout, out.stdout
+
+
+def test_ctrl_c_in_call_cancels_the_goal_and_says_so(served_ep) -> None:
+    import signal
+
+    call = subprocess.Popen([ARM_ASYNC, "call", "safe_move", "1.5", "1.5", "--speed", "0.1", "--connect", served_ep],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(3.0)  # mid-goal (about 30 s at this speed)
+    call.send_signal(signal.SIGINT)
+    stdout, stderr = call.communicate(timeout=30)
+    assert call.returncode == 130, (stdout, stderr)
+    assert "status: CANCELED" in stdout and "Traceback" not in stderr
+    line = stderr.strip().splitlines()[-1]
+    assert line.startswith("arm-async call: SIGINT: goal ") and "canceled; the arm braked to a stop at" in line
+    assert "closed" not in line
+    position = [float(v) for v in stdout.split("position: [")[1].split("]")[0].split(",")]
+    assert all(0.01 < q < 1.4 for q in position), position  # stopped on the way, well short of 1.5
+    reported = [float(x.split("=")[1]) for x in line.split("stop at ")[1].split(", ")]
+    assert reported == pytest.approx(position, abs=1e-4)

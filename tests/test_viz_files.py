@@ -127,7 +127,8 @@ def test_the_cli_records_plots_and_films_the_demo(tmp_path, capsys) -> None:
     assert f"recorded {mcap}" in text and f"video {mp4}" in text and "safe_move SUCCEEDED" in text
     data = read_recording(mcap)
     size, _, frames = video_frames(mp4)
-    assert size == (640, 480) and frames == periods(CAMERA_RATE, 0.001, 0.0, frames / CAMERA_RATE)
+    # one frame per camera period: the k-th at tick round(k / (rate dt)), up to half a tick after k / rate
+    assert size == (640, 480) and frames == periods(CAMERA_RATE, 0.001, 0.0, frames / CAMERA_RATE + 0.0005)
     assert data.messages["/rgb_camera/image_raw"] >= frames  # the recorder closes after the video
     assert main(["plot", str(mcap), "-o", str(tmp_path / "joints.png")]) == 0
     assert main(["plot", str(mcap), "--lesson"]) == 0
@@ -205,3 +206,51 @@ def test_without_the_viz_extra_the_core_works_and_the_flags_say_what_to_install(
     assert "CODE 2" in out.stdout
     assert "pip install 'arm_async[viz]'" in out.stderr and "Traceback" not in out.stderr
     assert "RAISED MissingExtra" in out.stdout and "foxglove-sdk" in out.stdout
+
+
+@pytest.fixture
+def one_move(tmp_path, capsys):
+    """A recorded move (joint_1 to its zone's upper bound) and what the command printed."""
+    mcap = tmp_path / "move.mcap"
+    assert main(["move", "1.57", "0.5", "--record", str(mcap)]) == 0
+    return mcap, capsys.readouterr().out
+
+
+def test_sizes_under_1_mb_print_in_kb(one_move) -> None:
+    mcap, text = one_move
+    size = mcap.stat().st_size
+    assert size < 1e6 and f"{mcap}: " in text and f"{size / 1e3:.1f} kB" in text  # not "0.1 MB"
+
+
+def test_plot_of_one_joint_reports_what_it_drew(one_move, capsys) -> None:
+    mcap, _ = one_move
+    out = mcap.with_name("j1.png")
+    assert main(["plot", str(mcap), "--joints", "joint_1", "-o", str(out)]) == 0
+    line = capsys.readouterr().out.strip()
+    assert line.startswith(f"wrote {out} (joint_1; ") and "joint_2" not in line
+
+
+def test_plot_legend_fits_and_its_lines_and_labels_are_told_apart(one_move, monkeypatch) -> None:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from arm_async.viz import plot
+
+    mcap, _ = one_move
+    figures = []
+    save = plot._save
+    monkeypatch.setattr(plot, "_save", lambda fig, out: figures.append(fig) or save(fig, out))
+    plot.plot_recording(mcap, mcap.with_name("j1.png"), joints=["joint_1"])
+    fig = figures[0]
+    canvas = FigureCanvasAgg(fig)  # drawn again as savefig drew it: the same layout, the same pixels
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    box = fig.bbox
+    legend = fig.legends[0].get_window_extent(renderer)
+    assert box.x0 <= legend.x0 and legend.x1 <= box.x1 and box.y0 <= legend.y0, (legend, box)
+    lines = {line.get_label(): line for ax in fig.axes for line in ax.get_lines()}
+    zone, limit = lines["safe zone"], lines["limit in force"]
+    assert (zone.get_color(), zone.get_linestyle()) != (limit.get_color(), limit.get_linestyle())
+    position = fig.axes[0]  # joint_1's position: the goal's label above the zone's upper bound (1.57 rad)
+    label = next(t for t in position.texts if t.get_text().startswith("#1 "))
+    top = position.transData.transform((0.0, 1.57))[1]
+    assert label.get_window_extent(renderer).y0 > top

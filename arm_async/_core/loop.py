@@ -161,6 +161,7 @@ class Core:
         self._lateness: deque[float] = deque(maxlen=100_000)
         self._lateness_max = 0.0
         self._resyncs = 0
+        self._paced: tuple[float, int] | None = None  # fast mode held to the wall clock: (wall, tick) at its start
 
     # -- requests from other tasks (synchronous, non-blocking) ---------------------------------
 
@@ -276,6 +277,12 @@ class Core:
 
     # -- the task --------------------------------------------------------------------------------
 
+    def pace(self, on: bool) -> None:
+        """Fast mode only: from now on (``on``) pace sim time to the wall clock, as realtime mode
+        does, or (``not on``) race ahead again. A fast arm held after its work (``--hold``) steps
+        at the wall clock's pace instead of spinning a core; the clock rule still holds."""
+        self._paced = (anyio.current_time(), self.clock.tick) if on else None
+
     def start_camera(self) -> None:
         """Create the renderer (on the event loop's thread, where it will be used); may raise
         ``RenderError``. Synchronous, so a failure reaches ``open_arm``'s caller unwrapped."""
@@ -330,8 +337,13 @@ class Core:
                     await anyio.sleep(wait)
                 else:
                     await anyio.lowlevel.checkpoint()
-            elif not self._still_settled():
-                await self._settle()
+            else:
+                if self._paced is not None:
+                    wall, tick = self._paced
+                    await anyio.sleep(max(wall + (self.clock.tick - tick) * dt - clock(), 0.0))
+                    self._settled = False  # others may have run meanwhile
+                if not self._still_settled():
+                    await self._settle()
             for _ in range(MAX_ROUNDS):
                 if not self._apply():
                     break

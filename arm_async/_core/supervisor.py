@@ -172,6 +172,9 @@ class Supervisor:
         plan = self._envelope.start(motion)
         self._emit(PlanStarted(clock.tick, Cause.GOAL, plan.kind, request.id, ps, request.speed, plan.target))
         self._active = _Active(handle, ps, clock.tick + self._envelope.stepper.ticks_remaining)
+        q, _ = self._measure()
+        if max([abs(a - b) for a, b in zip(q, handle.target)]) <= LESSON_TOLERANCE:
+            self._active.lesson_elapsed = 0.0  # already there: the lesson's at_goal holds at once
         handle._transition(GoalStatus.EXECUTING)
         self._emit(GoalChanged(clock.tick, handle.id, GoalStatus.EXECUTING, "accepted"))
         request.handle = handle

@@ -28,7 +28,8 @@ import anyio
 from ..errors import ConfigError
 from .errors import ConnectionLost, require_zenoh
 
-__all__ = ("DEFAULTS", "Bridge", "InsecureListenWarning", "is_loopback", "session_config")
+__all__ = ("DEFAULTS", "LINKS", "Bridge", "InsecureListenWarning", "endpoint_problem", "is_loopback", "open_router",
+           "session_config")
 
 log = logging.getLogger("arm_async.remote")
 
@@ -51,6 +52,22 @@ class InsecureListenWarning(UserWarning):
     TLS and authentication are configured (``--zenoh-config``)."""
 
 
+#: The link protocols of eclipse-zenoh's Python wheel (an endpoint is ``PROTOCOL/ADDRESS``).
+LINKS = ("tcp", "udp", "tls", "quic", "ws", "unixsock-stream")
+_ENDPOINT = re.compile(r"^([A-Za-z0-9_-]+)/([^?#]+)([?#].*)?$")
+
+
+def endpoint_problem(endpoint: str) -> str | None:
+    """What is wrong with a Zenoh endpoint's form (``tcp/127.0.0.1:7447``), or None."""
+    m = _ENDPOINT.match(endpoint)
+    if m is None:
+        return ("an endpoint is PROTOCOL/ADDRESS[?METADATA][#CONFIG], like tcp/127.0.0.1:7447 or "
+                "tls/robot.local:7448")
+    if m.group(1) not in LINKS:
+        return f"unknown protocol {m.group(1)!r}; Zenoh's are {', '.join(LINKS)} (like tcp/127.0.0.1:7447)"
+    return None
+
+
 _HOST = re.compile(r"^[a-z]+/(\[[^\]]*\]|[^:#]*)")
 
 
@@ -66,6 +83,10 @@ def session_config(mode: str, *, listen: Iterable[str] = (), connect: Iterable[s
     """A ``zenoh.Config``: the user's (a JSON5 file, or a mapping of ``"path/to/key": value``),
     ``DEFAULTS`` where it keeps Zenoh's defaults, then ``mode`` and the endpoints given."""
     zenoh: Any = require_zenoh()
+    for ep in (*listen, *connect):
+        problem = endpoint_problem(ep)
+        if problem is not None:
+            raise ConfigError(f"endpoint {ep!r}: {problem}")
     if user is None or isinstance(user, Mapping):
         conf = zenoh.Config()
         for key, value in (user or {}).items():
@@ -74,6 +95,8 @@ def session_config(mode: str, *, listen: Iterable[str] = (), connect: Iterable[s
             except zenoh.ZError as exc:
                 raise ConfigError(f"zenoh config {key} = {value!r}: {_reason(exc)}") from None
     else:
+        if not os.path.isfile(user):
+            raise ConfigError(f"{os.fspath(user)}: no such Zenoh configuration file")
         try:
             conf = zenoh.Config.from_file(os.fspath(user))
         except zenoh.ZError as exc:
@@ -84,8 +107,9 @@ def session_config(mode: str, *, listen: Iterable[str] = (), connect: Iterable[s
             conf.insert_json5(key, json.dumps(value))
     try:
         conf.insert_json5("mode", json.dumps(mode))
-        conf.insert_json5("listen/endpoints", json.dumps(list(listen)))
-        conf.insert_json5("connect/endpoints", json.dumps(list(connect)))
+        conf.insert_json5("listen/endpoints", json.dumps(list(listen)))  # never Zenoh's default: every interface
+        if connect or not isinstance(user, (str, os.PathLike)):  # else the file's routers, if it names any
+            conf.insert_json5("connect/endpoints", json.dumps(list(connect)))
     except zenoh.ZError as exc:
         raise ConfigError(f"bad endpoint in {list(listen) + list(connect)}: {_reason(exc)}") from None
     return conf
@@ -105,6 +129,16 @@ def warn_if_exposed(endpoints: Iterable[str]) -> None:
                 "configure TLS and user/password authentication with --zenoh-config (README: Security)",
                 InsecureListenWarning, stacklevel=3,
             )
+
+
+def open_router(listen: Iterable[str], user: str | os.PathLike[str] | Mapping[str, object] | None,
+                failure: Callable[[str], BaseException]) -> Any:
+    """A Zenoh session in router mode (eclipse-zenoh's own router, no ``zenohd``) listening on ``listen``:
+    the peers (``serve``) and clients that connect to it reach each other through it. Close it with
+    ``close_session``."""
+    endpoints = list(listen)
+    warn_if_exposed(endpoints)
+    return open_session(session_config("router", listen=endpoints, user=user), failure)
 
 
 def open_session(conf: Any, failure: Callable[[str], BaseException]) -> Any:

@@ -117,6 +117,7 @@ async def serve(
     *,
     prefix: str = "simple_arm",
     listen: str | Iterable[str] = "tcp/127.0.0.1:7447",
+    connect: str | Iterable[str] = (),
     zenoh_config: str | os.PathLike[str] | Mapping[str, object] | None = None,
 ) -> AsyncIterator[Server]:
     """Serve the open ``arm`` over Zenoh for as long as the block runs.
@@ -126,7 +127,10 @@ async def serve(
         prefix: The first chunks of every key expression (``simple_arm/joint_states``, ...); serve
             several arms under different prefixes (on different endpoints, or through a router).
         listen: The endpoint(s) to listen on. The default stays on this machine; another interface
-            is served only when named here, with an ``InsecureListenWarning``.
+            is served only when named here, with an ``InsecureListenWarning``. ``()`` listens nowhere
+            (with ``connect``: reached through the router only).
+        connect: Zenoh router(s) to join (``arm-async router``): clients that connect to the router
+            reach this arm, and the others that joined it, through it.
         zenoh_config: Zenoh's own configuration: a JSON5 file or a mapping of ``"path/to/key": value``
             (TLS certificates, ``transport/auth/usrpwd``, a router to connect to, ...).
 
@@ -141,8 +145,9 @@ async def serve(
     keys = wire.Keys(prefix)
     endpoints = [listen] if isinstance(listen, str) else list(listen)
     _zenoh.warn_if_exposed(endpoints)
-    conf = _zenoh.session_config("peer", listen=endpoints, user=zenoh_config)
-    where = ", ".join(endpoints) or "no endpoint"
+    routers = [connect] if isinstance(connect, str) else list(connect)
+    conf = _zenoh.session_config("peer", listen=endpoints, connect=routers, user=zenoh_config)
+    where = ", ".join(endpoints + [f"the router at {r}" for r in routers]) or "no endpoint"
     session = _zenoh.open_session(conf, lambda why: ServeError(
         f"cannot serve {prefix!r} on {where}: {why} (is another arm-async serve running there? pick "
         "another endpoint with --listen)"))

@@ -31,9 +31,10 @@ def wanted(args: argparse.Namespace) -> bool:
 
 def _size(path: Path) -> str:
     try:
-        return f"{path.stat().st_size / 1e6:.1f} MB"
+        size = path.stat().st_size
     except OSError:
         return "?"
+    return f"{size / 1e6:.1f} MB" if size >= 1e6 else f"{size / 1e3:.1f} kB"
 
 
 @asynccontextmanager
@@ -103,13 +104,26 @@ def _videoed(vid: Any) -> None:
 async def hold(args: argparse.Namespace, arm: Arm) -> None:
     """``--hold S``: keep the arm and its views up S more seconds of sim time after the work
     (default 0, or with ``--foxglove`` until Ctrl-C). Ctrl-C (or SIGTERM) ends the hold normally."""
-    import anyio
 
     seconds = args.hold if args.hold is not None else (math.inf if args.foxglove else 0.0)
     if seconds <= 0:
         return
+    paced = " (fast mode: sim time paced to the wall clock meanwhile)" if not arm.realtime else ""
     print("  holding: the arm and its views stay up " + ("until Ctrl-C" if math.isinf(seconds) else
-          f"{seconds:g} s of sim time (Ctrl-C ends it)"), flush=True)
+          f"{seconds:g} s of sim time (Ctrl-C ends it)") + paced, flush=True)
+    core = arm._core
+    if not arm.realtime:
+        core.pace(True)  # nobody waits on sim time any more: do not race ahead for nothing
+    try:
+        await _held(arm, seconds)
+    finally:
+        if not arm.realtime:
+            core.pace(False)
+
+
+async def _held(arm: Arm, seconds: float) -> None:
+    import anyio
+
     with anyio.open_signal_receiver(signal.SIGINT, signal.SIGTERM) as signals:
         async with anyio.create_task_group() as tg:
 
@@ -154,6 +168,7 @@ def plot_command(args: argparse.Namespace) -> int:
     else:
         path = plot_recording(data, out, joints=args.joints, title=f"{source.name}: {len(data.states)} joint states, "
                               f"{len(data.goals)} goal(s)")
-    print(f"wrote {os.fspath(path)} ({', '.join(data.joints)}; {len(data.states)} joint states over "
-          f"{data.states[-1] - data.states[0]:.2f} s)")
+    drawn = "the lesson's step command beside the first goal" if args.lesson else ", ".join(args.joints or data.joints)
+    print(f"wrote {os.fspath(path)} ({drawn}; {len(data.states)} joint states over "
+          f"{data.states[-1] - data.states[0]:.2f} s, {len(data.goals)} goal(s)), {_size(path)}")
     return 0

@@ -34,6 +34,12 @@ Progress = Callable[[int, int], None]
 
 _ROWS = (("position", "{u}"), ("velocity", "{u}/s"), ("acceleration", "{u}/s²"), ("jerk", "{u}/s³"))
 _PHASE_COLOURS = {"EXECUTING": "#2ca02c", "CANCELING": "#ff7f0e"}
+#: The safe zone (position) and the limits in force (velocity, acceleration, jerk) look different.
+_ZONE = {"color": "#9467bd", "lw": 1.0, "ls": "-."}
+_LIMIT = {"color": "#d62728", "lw": 0.9, "ls": ":"}
+#: Head room above the highest line [fraction of the data range]: the goal labels sit there, clear
+#: of the limit lines.
+_HEAD_ROOM = 0.22
 
 
 @dataclass
@@ -247,12 +253,14 @@ def plot_recording(
                     for key in ("zone_min", "zone_max"):
                         tt, vv = _steps(data.limits, key, j, t_end)
                         vv = np.where(np.abs(vv) >= 999.0, np.nan, vv)  # commands: only the ±1000 bound
-                        ax.step(tt, vv, where="post", color="#d62728", lw=0.9, ls=":",
-                                label="safe zone" if key == "zone_min" else None)
+                        ax.step(tt, vv, where="post", **_ZONE, label="safe zone" if key == "zone_min" else None)
                 else:
                     tt, vv = _steps(data.limits, keys[quantity], j, t_end)
-                    ax.step(tt, vv, where="post", color="#d62728", lw=0.9, ls=":", label="limit in force")
-                    ax.step(tt, -vv, where="post", color="#d62728", lw=0.9, ls=":")
+                    ax.step(tt, vv, where="post", **_LIMIT, label="limit in force")
+                    ax.step(tt, -vv, where="post", **_LIMIT)
+            if r == 0:
+                low, high = ax.get_ylim()
+                ax.set_ylim(low, high + _HEAD_ROOM * (high - low))  # the goal labels' row, above every line
             ax.grid(True, alpha=0.3)
             if r == 0:
                 ax.set_title(names[j], fontsize=10)
@@ -267,7 +275,8 @@ def plot_recording(
 
     seen["goal executing"] = Patch(color=_PHASE_COLOURS["EXECUTING"], alpha=0.25)
     seen["goal canceling"] = Patch(color=_PHASE_COLOURS["CANCELING"], alpha=0.35)
-    fig.legend(list(seen.values()), list(seen.keys()), loc="outside lower center", ncol=min(len(seen), 6), fontsize=8)
+    fig.legend(list(seen.values()), list(seen.keys()), loc="outside lower center", fontsize=8,
+               ncol=min(len(seen), 3 * cols))  # three entries per joint column fit its width
     name = Path(os.fspath(source)).name if not isinstance(source, RecordingData) else "recording"
     fig.suptitle(title or f"{name}: {len(data.states)} joint states over {t_end:.2f} s, {len(data.goals)} goal(s)",
                  fontsize=11)

@@ -317,7 +317,7 @@ def test_cli_demo_with_a_camera_on_a_scene_without_one_says_so_in_one_line() -> 
                          capture_output=True, text=True, check=False)
     lines = out.stderr.strip().splitlines()
     assert out.returncode == 2 and len(lines) == 1, out.stderr
-    assert "has no camera named 'rgb_camera'" in lines[0] and "camera=False" in lines[0]
+    assert "has no camera named 'rgb_camera'" in lines[0] and "--no-camera" in lines[0] and "camera=False" not in lines[0]
 
 
 def test_a_launch_config_takes_the_scenes_keys(tmp_path) -> None:

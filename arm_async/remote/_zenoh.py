@@ -108,7 +108,7 @@ def session_config(mode: str, *, listen: Iterable[str] = (), connect: Iterable[s
     try:
         conf.insert_json5("mode", json.dumps(mode))
         conf.insert_json5("listen/endpoints", json.dumps(list(listen)))  # never Zenoh's default: every interface
-        if connect or not isinstance(user, (str, os.PathLike)):  # else the file's routers, if it names any
+        if connect:  # else the user configuration's routers, if it names any (Zenoh's default: none)
             conf.insert_json5("connect/endpoints", json.dumps(list(connect)))
     except zenoh.ZError as exc:
         raise ConfigError(f"bad endpoint in {list(listen) + list(connect)}: {_reason(exc)}") from None

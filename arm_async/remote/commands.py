@@ -396,7 +396,14 @@ async def _list(args: argparse.Namespace, print_result: Any) -> int:
                                       "running there?)")
 
             conf = _zenoh.session_config("client", connect=[ep], user=args.zenoh_config)
-            sessions.append((ep, _zenoh.open_session(conf, unreachable)))
+            try:
+                sessions.append((ep, _zenoh.open_session(conf, unreachable)))
+            except ConnectionLost as exc:
+                if len(endpoints) == 1:
+                    raise
+                print(f"arm-async list: {exc}; listing the others", file=sys.stderr, flush=True)
+        if not sessions:
+            raise ConnectionLost(f"cannot reach any of {', '.join(endpoints)}")
         bridge = _zenoh.Bridge()
         queries = [(ep, session, _zenoh.get_liveliness(session, bridge, "**/_alive/server"))
                    for ep, session in sessions]

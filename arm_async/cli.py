@@ -2,10 +2,12 @@
 
 Commands: ``demo`` (the launch file), ``move`` (rosservice call /arm_mover/safe_move),
 ``mover`` (rosrun simple_arm simple_mover), ``params`` (rosparam list/get), ``plot`` (a recording's
-joints), ``bench``; for an arm served over Zenoh (``arm_async.remote.commands``): ``serve``, ``call``,
-``echo``, ``param``, ``list``, ``cancel``. ``demo``, ``move``, ``mover`` and ``serve`` take
+joints), ``bench``; for an arm served over Zenoh (``arm_async.remote.commands``): ``serve``,
+``router``, ``call``, ``echo``, ``param``, ``list``, ``cancel``. ``demo``, ``move``, ``mover`` and
+``serve`` open an arm and take the same options (``arm_async._cli_args.arm_options``), and
 ``--foxglove``, ``--record`` and ``--video`` (the viz extra; rviz, rosbag and rqt_image_view of today).
-Bad arguments give a one-line error and exit code 2.
+Bad arguments give a one-line error pointing to the command's ``--help`` and exit code 2; output into
+a pipe closed early ends a command quietly with exit code 0.
 """
 
 from __future__ import annotations
@@ -441,7 +443,9 @@ def _run(args: argparse.Namespace) -> int:
         print(f"arm-async {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"arm-async {args.command}: interrupted; the arm braked to a stop and closed", file=sys.stderr)
+        opened = args.command in ("demo", "move", "mover")  # the others open no arm (call and serve say theirs)
+        print(f"arm-async {args.command}: interrupted" + ("; the arm braked to a stop and closed" if opened else ""),
+              file=sys.stderr)
         return 130
 
 

@@ -205,3 +205,14 @@ def test_ctrl_c_in_call_cancels_the_goal_and_says_so(served_ep) -> None:
     assert all(0.01 < q < 1.4 for q in position), position  # stopped on the way, well short of 1.5
     reported = [float(x.split("=")[1]) for x in line.split("stop at ")[1].split(", ")]
     assert reported == pytest.approx(position, abs=1e-4)
+
+
+def test_ctrl_c_in_echo_says_interrupted_and_nothing_about_an_arm(served_ep) -> None:
+    import signal
+
+    echo = subprocess.Popen([ARM_ASYNC, "echo", "joint_states", "--connect", served_ep], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    assert echo.stdout is not None and echo.stdout.readline().startswith("stamp: ")
+    echo.send_signal(signal.SIGINT)
+    _, stderr = echo.communicate(timeout=30)
+    assert echo.returncode == 130 and stderr.strip().splitlines()[-1] == "arm-async echo: interrupted", stderr

@@ -2,9 +2,10 @@
 
 ``serve`` (rosrun the arm as a node), ``call safe_move Q...`` (rosservice call: a progress bar from the
 feedback, then the result), ``echo joint_states|feedback|rgb_camera/image_raw`` (rostopic echo),
-``param list|get|set`` (rosparam), ``list`` (what a server offers), ``cancel`` (cancel goals). Each
-client tool takes ``--connect ENDPOINT`` (default: a server on this machine, tcp/127.0.0.1:7447),
-``--prefix`` and ``--zenoh-config``.
+``param list|get|set`` (rosparam), ``list`` (every arm the endpoints reach), ``cancel`` (cancel goals),
+``router`` (a Zenoh router that several servers join, so that clients reach them all at one
+endpoint). Each client tool takes ``--connect ENDPOINT`` (default: a server on this machine,
+tcp/127.0.0.1:7447; repeatable for ``list``), ``--prefix`` and ``--zenoh-config``.
 
 ``add_commands`` adds the subcommands to the CLI's parser and imports nothing else; ``run`` runs one.
 Without eclipse-zenoh every one of them says which extra to install.

@@ -108,9 +108,11 @@ async def hold(args: argparse.Namespace, arm: Arm) -> None:
     seconds = args.hold if args.hold is not None else (math.inf if args.foxglove else 0.0)
     if seconds <= 0:
         return
-    paced = " (fast mode: sim time paced to the wall clock meanwhile)" if not arm.realtime else ""
-    print("  holding: the arm and its views stay up " + ("until Ctrl-C" if math.isinf(seconds) else
-          f"{seconds:g} s of sim time (Ctrl-C ends it)") + paced, flush=True)
+    span = "until Ctrl-C" if math.isinf(seconds) else f"{seconds:g} s of sim time"
+    notes = ([] if math.isinf(seconds) else ["Ctrl-C ends it"]) + (
+        [] if arm.realtime else ["fast mode: sim time paced to the wall clock meanwhile"])
+    print(f"  holding: the arm and its views stay up {span}" + (f" ({'; '.join(notes)})" if notes else ""),
+          flush=True)
     core = arm._core
     if not arm.realtime:
         core.pace(True)  # nobody waits on sim time any more: do not race ahead for nothing

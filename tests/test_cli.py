@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -280,20 +281,29 @@ ARM_OPTIONS = ("--camera", "--no-camera", "--realtime", "--fast", "--param", "--
                "--log-file")
 
 
-def _options(parser) -> set[str]:
-    return {s for action in parser._actions for s in action.option_strings}
+COMMANDS = ("demo", "move", "mover", "params", "plot", "bench", "serve", "router", "call", "echo", "param", "list",
+            "cancel")
 
 
-def test_every_command_that_opens_an_arm_takes_the_same_options() -> None:
-    from arm_async.cli import _parser
+def _options(command: str, capsys) -> set[str]:
+    """The options ``arm-async COMMAND --help`` lists (what a user reads)."""
+    with pytest.raises(SystemExit) as exit_:
+        main([command, "--help"])
+    assert exit_.value.code == 0
+    return set(re.findall(r"(?<![\w-])--[a-z][a-z-]*", capsys.readouterr().out))
 
-    commands = _parser().commands
+
+def test_every_command_that_opens_an_arm_takes_the_same_options(capsys) -> None:
     for name in ARM_COMMANDS:
-        missing = [o for o in ARM_OPTIONS if o not in _options(commands[name])]
+        missing = [o for o in ARM_OPTIONS if o not in _options(name, capsys)]
         assert not missing, (name, missing)
-    assert {"--camera", "--no-camera"} <= _options(commands["bench"])
-    for name, parser in commands.items():
-        assert "--log-level" in _options(parser), name
+    assert {"--camera", "--no-camera"} <= _options("bench", capsys)
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    listed = re.findall(r"^    ([a-z]+)  ", capsys.readouterr().out, re.MULTILINE)
+    assert set(listed) == set(COMMANDS), listed  # none left out below
+    for name in COMMANDS:
+        assert {"--log-level", "--log-file"} <= _options(name, capsys), name
 
 
 @pytest.mark.parametrize("argv", [["move", "--bogus", "1", "1"], ["params", "--bogus"], ["list", "--bogus"]])
@@ -399,8 +409,11 @@ def test_a_fast_hold_paces_to_the_wall_clock_instead_of_spinning_a_core() -> Non
     assert cpu < wall - 0.7 * hold, (cpu, wall)  # ... and at most 30 % of a core meanwhile
 
 
-def test_demo_summary_counts_the_hold(tmp_path, capsys) -> None:
-    assert main(["demo", "--no-camera", "--out", str(tmp_path), "--hold", "2"]) == 0
+@pytest.mark.parametrize("live", [[], ["--foxglove", "--foxglove-port", "0", "--fast"]], ids=["plain", "foxglove"])
+def test_demo_summary_counts_the_hold(tmp_path, capsys, live) -> None:
+    if live:
+        pytest.importorskip("foxglove")
+    assert main(["demo", "--no-camera", "--out", str(tmp_path), "--hold", "2", *live]) == 0
     lines = capsys.readouterr().out.splitlines()
     moved = float(next(x for x in lines if "safe_move SUCCEEDED" in x).split("t=")[1].split()[0])
     sim = float(lines[-1].split("done: ")[1].split()[0])

@@ -39,3 +39,23 @@ def test_the_docs_say_where_the_shipped_launch_file_is(tmp_path) -> None:
 
     assert (tmp_path / "mine.toml").read_text().strip() and LaunchConfig.load(tmp_path / "mine.toml").params == \
         LaunchConfig.default().params
+
+
+def test_the_router_example_of_the_remote_page_uses_the_tools_as_they_are() -> None:
+    """Its block is not run (it starts servers in the background; test_remote_cli.py runs the same
+    commands on free ports): each of its commands must parse as the CLI parses it."""
+    import re
+    import shlex
+
+    from arm_async.cli import _parser
+
+    text = (ROOT / "docs" / "remote.md").read_text()
+    block = next(b for b in re.findall(r"```sh\n(.*?)```", text, re.DOTALL) if "arm-async router" in b)
+    commands = [shlex.split(line, comments=True) for line in block.splitlines()]
+    commands = [[a for a in argv if a != "&"] for argv in commands if argv and argv[0] == "arm-async"]
+    assert [argv[1] for argv in commands] == ["router", "serve", "serve", "list", "call", "list"]
+    for argv in commands:
+        args = _parser().parse_args(argv[1:])  # exits 2 on an option the tool does not take
+        assert args.command == argv[1]
+    serves = [argv for argv in commands if argv[1] == "serve"]
+    assert all(argv[argv.index("--connect") + 1] == "tcp/127.0.0.1:7447" for argv in serves)

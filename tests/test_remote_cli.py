@@ -172,7 +172,7 @@ def served_ep() -> Iterator[str]:
         yield ep
 
 
-@pytest.mark.parametrize("argv", [["echo", "joint_states"], ["list"]])
+@pytest.mark.parametrize("argv", [["echo", "joint_states"], ["list"], ["call", "safe_move", "0.4", "0.1"]])
 def test_a_pipe_closed_early_ends_the_tool_quietly(served_ep, argv) -> None:
     proc = subprocess.Popen([ARM_ASYNC, *argv, "--connect", served_ep], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     assert proc.stdout is not None and proc.stderr is not None

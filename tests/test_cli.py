@@ -383,11 +383,15 @@ def test_move_onto_the_start_pose_meets_the_lessons_rule_at_once(capsys) -> None
 
 def test_demo_timeline_is_in_order_with_its_goals_own_end_time(tmp_path, capsys) -> None:
     pytest.importorskip("mcap")
-    mcap = tmp_path / "demo.mcap"
-    assert main(["demo", "--out", str(tmp_path), "--record", str(mcap)]) == 0
-    stamps = [float(line.split("t=")[1].split()[0]) for line in capsys.readouterr().out.splitlines()
-              if line.startswith("  t=")]
+    pytest.importorskip("imageio_ffmpeg")
+    mcap, mp4 = tmp_path / "demo.mcap", tmp_path / "demo.mp4"
+    assert main(["demo", "--out", str(tmp_path), "--record", str(mcap), "--video", str(mp4)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    stamps = [float(line.split("t=")[1].split()[0]) for line in lines if line.startswith("  t=")]
     assert stamps == sorted(stamps), stamps
+    assert len(stamps) == 5  # start, before.png, the goal's end, the final pose, after.png
+    video = next(line for line in lines if line.startswith(f"  video {mp4}: "))
+    assert video.endswith(f", {mp4.stat().st_size / 1e3:.1f} kB"), video  # under 1 MB: in kB
     from arm_async.viz.plot import read_recording
 
     goal = read_recording(mcap).goals[0]

@@ -323,6 +323,15 @@ def test_param_sets_a_parameter_on_every_arm_command(tmp_path, capsys) -> None:
     assert "target: [1.2, 1]  # clamped: joint_1" in text
     # joint_2 moves 1 rad at 0.25 rad/s at most: at least 4 s
     assert float(text.split("time_elapsed: ")[1].split()[0]) >= 4.0
+    # mover: simple_mover's steps at 0.1 rad/s at most, so each joint is within 0.1 t of where it started
+    assert main(["mover", "--duration", "3", "--print-rate", "1", "--param", "max_velocity=0.1"]) == 0
+    states = [x for x in capsys.readouterr().out.splitlines() if x.startswith("t=")]
+    assert len(states) == 4, states
+    for state in states:
+        t = float(state.split("t=")[1].split()[0])
+        joints = [float(x.split("=")[1]) for x in state.split() if x.startswith("joint_")]
+        assert all(abs(q) <= 0.1 * t + 1e-3 for q in joints), state
+        assert t < 2 or max(abs(q) for q in joints) > 0.05 * t, state  # it did move meanwhile
 
 
 def test_cli_errors_name_the_flags_not_python_arguments(tmp_path) -> None:

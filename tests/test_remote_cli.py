@@ -111,6 +111,18 @@ def one_line(out: subprocess.CompletedProcess[str], code: int = 2) -> str:
     return lines[0]
 
 
+def test_serve_takes_param_as_every_arm_command_does() -> None:
+    ep = endpoint()
+    with child("-m", "arm_async.cli", "serve", "--no-camera", "--fast", "--listen", ep, "--param",
+               "max_joint_2_angle=0.3", "--param", "max_velocity=0.5,0.25") as server:
+        line = server.stdout.readline()
+        assert line.startswith("serving simple_arm (simple_arm: joint_1, joint_2; camera off; fast"), line
+        out = tool("param", "get", "max_joint_2_angle", "--connect", ep)
+        assert out.returncode == 0 and out.stdout.strip() == "0.3", out.stderr
+        out = tool("param", "get", "max_velocity", "--connect", ep)
+        assert out.returncode == 0 and out.stdout.strip() == "[0.5, 0.25]", out.stdout
+
+
 def test_endpoint_and_zenoh_config_errors_say_what_is_wrong(tmp_path) -> None:
     line = one_line(tool("echo", "joint_states", "--connect", "127.0.0.1:7447"))
     assert "--connect 127.0.0.1:7447: an endpoint is PROTOCOL/ADDRESS" in line and "Json5Err" not in line

@@ -204,7 +204,7 @@ def test_without_the_viz_extra_the_core_works_and_the_flags_say_what_to_install(
                          capture_output=True, text=True, timeout=120, check=False)
     assert out.returncode == 0, out.stderr
     assert "CODE 2" in out.stdout
-    assert "pip install 'arm_async[viz]'" in out.stderr and "Traceback" not in out.stderr
+    assert "pip install 'arm_async[viz]'" in out.stderr and "pip install '.[viz]'" in out.stderr and "Traceback" not in out.stderr
     assert "RAISED MissingExtra" in out.stdout and "foxglove-sdk" in out.stdout
 
 

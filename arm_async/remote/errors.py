@@ -41,6 +41,7 @@ def require_zenoh() -> object:
         import zenoh
     except ImportError as exc:
         raise MissingExtra(
-            "serving or reaching an arm over the network needs eclipse-zenoh: pip install 'arm_async[remote]'"
+            "serving or reaching an arm over the network needs eclipse-zenoh: pip install 'arm_async[remote]' "
+            "(from a clone: pip install '.[remote]')"
         ) from exc
     return zenoh

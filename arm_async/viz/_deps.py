@@ -32,5 +32,5 @@ def need(module: str, what: str) -> ModuleType:
         package = PACKAGES.get(top, top)
         raise MissingExtra(
             f"{what} needs the Python package {package!r}, which is not installed ({exc}); "
-            "install the viz extra: pip install 'arm_async[viz]'"
+            "install the viz extra: pip install 'arm_async[viz]' (from a clone: pip install '.[viz]')"
         ) from None

@@ -793,6 +793,31 @@ MUTANTS = [
         "    if bias[1] == 0 and bias[0] == 0 and math.isclose(bias[2], -kp, rel_tol=_REL):\n        return \"position\"",
         ("tests/test_any_arm.py",),
     ),
+    # -- the live view's consent (issue 25) ------------------------------------------------------
+    Mutant(
+        "viz-gate-any-origin",
+        "the gate vouches for every web page, not only the allowed origins",
+        "arm_async/viz/gate.py",
+        "            return normalize_origin(origins[0]) in self.origins\n",
+        "            return True\n",
+        ("tests/test_viz_control.py",),
+    ),
+    Mutant(
+        "viz-control-without-token",
+        "with control on, every client may move the arm, whether or not the gate vouched for it",
+        "arm_async/viz/live.py",
+        "        return self.control and client_id in self.controllers\n",
+        "        return self.control\n",
+        ("tests/test_viz_control.py",),
+    ),
+    Mutant(
+        "viz-control-by-default",
+        "the live view lets clients move the arm unless told otherwise",
+        "arm_async/viz/live.py",
+        "    name: str = \"arm_async\",\n    control: bool = False,\n    origins",
+        "    name: str = \"arm_async\",\n    control: bool = True,\n    origins",
+        ("tests/test_viz_control.py",),
+    ),
 ]
 
 

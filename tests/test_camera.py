@@ -24,7 +24,10 @@ SMALL = CameraConfig(width=80, height=60)
 
 @pytest.fixture(params=["process", "thread"])
 def worker(request, monkeypatch) -> str:
-    monkeypatch.setattr(publishers, "RENDERER", request.param)
+    if request.param == "thread":  # the benchmark's figure 2b's render thread
+        from arm_async.bench.render_thread import ThreadRenderer
+
+        monkeypatch.setattr(publishers, "RENDERER", ThreadRenderer)
     return request.param
 
 

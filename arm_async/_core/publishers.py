@@ -10,6 +10,7 @@ from __future__ import annotations
 import subprocess
 import time
 from collections import deque
+from collections.abc import Callable
 
 import anyio
 import numpy as np
@@ -74,8 +75,10 @@ class JointStates:
             self.topic.published += 1
 
 
-#: Which render worker the camera uses ("process" or "thread"; see ``arm_async._core.render``).
-RENDERER = "process"
+#: What makes the camera's render worker, called as ``RENDERER(scene, config, realtime=...)``:
+#: ``make_renderer`` (render processes; see ``arm_async._core.render``). The benchmark's figure 2b
+#: swaps in a render thread (``arm_async.bench.render_thread.ThreadRenderer``) to measure both.
+RENDERER: Callable[..., FrameRenderer] = make_renderer
 #: Longest wall time [s] a frame may stay with the worker (fast mode: the stepping task's wait for
 #: a frame or a free slot; realtime: a frame in flight) before the camera is given up as hung: the
 #: worker is killed, the frames stream ends with a ``RenderError`` and the arm runs on.
@@ -135,7 +138,7 @@ class Camera:
 
         if _mujoco.GL_ERROR is not None:
             raise RenderError(_mujoco.GL_ERROR)
-        self._worker = make_renderer(self._scene, self.config, RENDERER, realtime=realtime)
+        self._worker = RENDERER(self._scene, self.config, realtime=realtime)
         self._worker.start()
 
     def processes(self) -> list[subprocess.Popen[bytes]]:

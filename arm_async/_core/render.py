@@ -4,34 +4,28 @@ stepping task.
 The stepping task hands the worker a snapshot of the state at a frame's tick (``mj_getState`` of
 the positions and mocap poses: a few hundred bytes) and goes on stepping; the worker, which owns
 its own ``MjModel``/``MjData`` copy and GL context, sets that state, draws it and hands the image
-back. Two workers exist, measured side by side by ``arm-async bench`` (figure "camera"):
+back. The worker is ``ProcessRenderer``: a child process (``python -m arm_async._render_worker``)
+fed over a socket pair, images in shared memory. It shares nothing with the control loop, not even
+the GIL. (The benchmark's figure 2b measures it against a render thread of this process,
+``arm_async.bench.render_thread.ThreadRenderer``, which is cheaper to start but whose Python parts
+compete for the GIL with the stepping task.)
 
-* ``ProcessRenderer`` (the default): a child process (``python -m arm_async._render_worker``)
-  fed over a socket pair, images in shared memory. It shares nothing with the control loop, not
-  even the GIL.
-* ``ThreadRenderer``: a thread of this process. Cheaper to start, but its Python parts compete for
-  the GIL with the stepping task.
-
-Both expose the same synchronous, non-blocking face to the stepping task (``submit``, ``collect``)
-plus one awaitable (``wait``) for when fast mode must wait for a frame; and ``error`` once the
-worker has failed or died.
+A worker (``FrameRenderer``) exposes a synchronous, non-blocking face to the stepping task
+(``submit``, ``collect``) plus one awaitable (``wait``) for when fast mode must wait for a frame;
+and ``error`` once the worker has failed or died.
 """
 
 from __future__ import annotations
 
 import contextlib
-import copy
 import json
 import logging
 import os
-import queue
 import socket
 import struct
 import subprocess
 import sys
 import tempfile
-import threading
-from collections import deque
 from collections.abc import Callable
 from multiprocessing import shared_memory
 from typing import Protocol
@@ -40,12 +34,11 @@ import anyio
 import numpy as np
 
 from .._mujoco import mujoco
-from ..camera import CameraConfig, Renderer
+from ..camera import CameraConfig
 from ..errors import RenderError
 from ..scene import Scene
 
-__all__ = ("FAST_WORKERS", "POOL_AFTER", "STATE", "FrameRenderer", "ProcessRenderer", "RendererPool",
-           "ThreadRenderer", "make_renderer")
+__all__ = ("FAST_WORKERS", "POOL_AFTER", "STATE", "FrameRenderer", "ProcessRenderer", "RendererPool", "make_renderer")
 
 log = logging.getLogger("arm_async")
 
@@ -53,8 +46,6 @@ log = logging.getLogger("arm_async")
 STATE = int(mujoco.mjtState.mjSTATE_QPOS | mujoco.mjtState.mjSTATE_MOCAP_POS | mujoco.mjtState.mjSTATE_MOCAP_QUAT)
 #: Frames a worker may have in hand at once (rendering or done but not yet collected).
 SLOTS = 4
-#: How long [s] ``close`` waits for a render thread to finish its frame before leaving it.
-THREAD_JOIN = 5.0
 #: How long [s] a render process whose socket closed is given to exit, for its exit code.
 DEATH_WAIT = 0.2
 #: Render processes of a fast-mode camera that streams (1: one process, as in realtime).
@@ -86,18 +77,14 @@ class FrameRenderer(Protocol):
         ...
 
 
-def make_renderer(scene: Scene, config: CameraConfig, kind: str = "process", *, realtime: bool) -> FrameRenderer:
-    """A worker of ``kind`` ("process" or "thread") for ``scene``'s camera.
+def make_renderer(scene: Scene, config: CameraConfig, *, realtime: bool) -> FrameRenderer:
+    """The render worker for ``scene``'s camera: render processes.
 
     In realtime mode a process worker draws single-threaded (llvmpipe's ``LP_NUM_THREADS=0``, unless
     the user set it) and stays on the last CPU, so the control loop has the others to itself. In
     fast mode the arm waits for its frames anyway: the workers may use every core, and a camera
     that streams draws with ``FAST_WORKERS`` processes side by side (``RendererPool``).
     """
-    if kind == "thread":
-        return ThreadRenderer(scene, config)
-    if kind != "process":
-        raise ValueError(f"renderer must be 'process' or 'thread', got {kind!r}")
     cpus = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else [0]
     if realtime or len(cpus) < 2 or FAST_WORKERS < 2:
         return ProcessRenderer(scene, config, cpus[-1] if realtime and len(cpus) > 1 else None, single=realtime)
@@ -109,107 +96,6 @@ def _failed(why: str) -> RenderError:
         f"the camera renderer stopped: {why}. The arm runs on without images; open it with "
         "camera=False (CLI: --no-camera) if this machine cannot render"
     )
-
-
-class _Signal:
-    """A self-pipe: a worker writes a byte per event; the stepping task waits on it with
-    ``anyio.wait_readable`` (both backends) and drains it without blocking."""
-
-    __slots__ = ("r", "w")
-
-    def __init__(self) -> None:
-        self.r, self.w = os.pipe()
-        os.set_blocking(self.r, False)
-
-    def drain(self) -> None:
-        try:
-            while os.read(self.r, 4096):
-                pass
-        except BlockingIOError:
-            pass
-
-    def close(self) -> None:
-        for fd in (self.r, self.w):
-            try:
-                os.close(fd)
-            except OSError:
-                pass
-
-
-class ThreadRenderer:
-    """A render thread: creates its GL context and draws on that thread only."""
-
-    def __init__(self, scene: Scene, config: CameraConfig) -> None:
-        self._scene = scene
-        self._config = config
-        self._jobs: queue.SimpleQueue[tuple[int, np.ndarray] | None] = queue.SimpleQueue()
-        self._done: deque[tuple[int, np.ndarray]] = deque()
-        self._signal = _Signal()
-        self._busy = 0
-        self._thread: threading.Thread | None = None
-        self.error: RenderError | None = None
-
-    def start(self) -> None:
-        self._thread = threading.Thread(target=self._run, name="arm_async renderer", daemon=True)
-        self._thread.start()
-
-    def _run(self) -> None:
-        model = copy.copy(self._scene.model)  # the renderer adjusts its model: never the arm's
-        data = mujoco.MjData(model)
-        renderer = None
-        try:
-            renderer = Renderer(model, self._config, self._scene.name)
-            while (job := self._jobs.get()) is not None:
-                seq, state = job
-                mujoco.mj_setState(model, data, state, STATE)
-                mujoco.mj_fwdKinematics(model, data)  # what a picture needs: no dynamics, no contacts
-                self._done.append((seq, renderer.render(data)))
-                os.write(self._signal.w, b".")
-        except BaseException as exc:  # noqa: BLE001 - reported to the stepping task, never lost
-            self.error = exc if isinstance(exc, RenderError) else _failed(f"{type(exc).__name__}: {exc}")
-            try:
-                os.write(self._signal.w, b"!")
-            except OSError:
-                pass
-        finally:
-            if renderer is not None:
-                renderer.close()
-
-    @property
-    def full(self) -> bool:
-        return self._busy >= SLOTS
-
-    @property
-    def processes(self) -> list[subprocess.Popen[bytes]]:
-        return []
-
-    def submit(self, seq: int, state: np.ndarray) -> bool:
-        if self.error is not None or self._busy >= SLOTS:
-            return False
-        self._busy += 1
-        self._jobs.put((seq, state))
-        return True
-
-    def collect(self) -> list[tuple[int, np.ndarray]]:
-        self._signal.drain()
-        out = []
-        while self._done:
-            out.append(self._done.popleft())
-        self._busy -= len(out)
-        return out
-
-    async def wait(self, seq: int) -> None:
-        await anyio.wait_readable(self._signal.r)
-
-    def close(self, kill: bool = False) -> None:
-        thread, self._thread = self._thread, None
-        if thread is not None:
-            self._jobs.put(None)
-            thread.join(timeout=0 if kill else THREAD_JOIN)  # a hung thread cannot be killed
-            if thread.is_alive() and not kill:
-                log.warning("the render thread did not finish its frame in %g s; left to end", THREAD_JOIN)
-        if thread is None or not thread.is_alive():
-            self._signal.close()
 
 
 # -- the process -----------------------------------------------------------------------------------

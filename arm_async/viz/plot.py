@@ -9,7 +9,7 @@ labelled with how it ended.
 
 ``plot_lesson_vs_recording`` puts the lesson's way beside ours for the recording's first goal:
 the lesson's arm_mover publishes the target once (a step) to Gazebo's PID position controllers,
-simulated as the benchmark's figure 6 does (``arm_async.bench.lesson_motion``), against our
+simulated as the benchmark's figure 6 does (``arm_async.bench.lesson_servo.lesson_motion``), against our
 jerk-limited move as recorded.
 """
 
@@ -310,7 +310,7 @@ def plot_lesson_vs_recording(
     Raises:
         ValueError: no goal, another arm, or a start away from (0, 0).
     """
-    from ..bench import lesson_motion
+    from ..bench.lesson_servo import lesson_motion
 
     data = source if isinstance(source, RecordingData) else read_recording(source, progress)
     if data.joints != ["joint_1", "joint_2"]:

@@ -138,7 +138,7 @@ MUTANTS = [
     Mutant(
         "viz-imported-by-the-cli",
         "every command imports the viz glue, viz flags or not",
-        "arm_async/cli.py",
+        "arm_async/cli/views.py",
         "    if not (args.foxglove or args.record or args.video):\n        return nullcontext()\n",
         "",
         ("tests/test_viz_files.py",),

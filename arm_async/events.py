@@ -14,7 +14,7 @@ import enum
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
 
-from trajectories import PlanKind, State
+from trajectories import JointLimits, PlanKind, SafeZone, State
 
 if TYPE_CHECKING:
     from .goals import GoalStatus
@@ -48,6 +48,11 @@ class PlanStarted:
         params: The parameter snapshot it was planned with (None for BRAKE).
         speed: Fraction of the kinematic limits (GOAL); 1 otherwise.
         target: Where it ends [rad] (where a pass goes through, for a moving command).
+        limits: The limits in force while it runs [rad/s, rad/s², rad/s³], as the motion
+            envelope decided them (the Safety rules' rule 2: lowered limits under a moving arm
+            leave the componentwise wider ones in force); a brake keeps those in force.
+        zone: The zone its reference stays in [rad] (rule 3: a goal's safe zone widened to where
+            the motion started; ±``MAX_POSITION`` for a command); a brake keeps the one in force.
         message: Why a brake started (cancel, abort, shutdown, ...), else "".
     """
 
@@ -58,6 +63,8 @@ class PlanStarted:
     params: ParamSet | None
     speed: float
     target: tuple[float, ...]
+    limits: JointLimits
+    zone: SafeZone
     message: str = ""
 
 

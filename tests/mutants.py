@@ -40,7 +40,7 @@ MUTANTS = [
     Mutant(
         "viz-drop-queued-states",
         "the recorder's close does not log the joint states still queued",
-        "arm_async/viz/channels.py",
+        "arm_async/viz/feed.py",
         "            while (state := states.receive_nowait()) is not None:\n                self._on_state(state)\n",
         "",
         ("tests/test_viz_record.py::test_a_recording_keeps_the_states_published_while_its_block_ends",
@@ -49,7 +49,7 @@ MUTANTS = [
     Mutant(
         "viz-frame-log-time",
         "camera frames are logged at the latest joint state's time, not at their own stamp",
-        "arm_async/viz/channels.py",
+        "arm_async/viz/feed.py",
         '        self._log("image", image, t)',
         '        self._log("image", image, ns(self.last_stamp))',
         ("tests/test_viz_record.py",),
@@ -71,12 +71,14 @@ MUTANTS = [
         ("tests/test_viz_record.py",),
     ),
     Mutant(
-        "viz-limits-no-rule-2",
-        "the recorded limits in force ignore the Safety rules' rule 2 (lowered under a moving arm)",
-        "arm_async/viz/channels.py",
-        "        if self._limits is not None and not new.admits(state):",
-        "        if False:",
-        ("tests/test_viz_files.py",),
+        "viz-limits-not-in-force",
+        "a goal's PlanStarted tells its own (speed-scaled) limits, not the limits in force (rule 2: lowered "
+        "under a moving arm); the recording shows what the event tells",
+        "arm_async/_core/supervisor.py",
+        "plan.target,\n                               self._envelope.limits, self._envelope.allowed))",
+        "plan.target,\n                               ps.limits.scaled(request.speed), self._envelope.allowed))",
+        ("tests/test_viz_files.py::test_a_recording_holds_the_limits_in_force_and_each_goals_phases",
+         "tests/test_viz_files.py"),
     ),
     Mutant(
         "viz-no-canceling-phase",
@@ -121,7 +123,7 @@ MUTANTS = [
     Mutant(
         "viz-always-render",
         "the live view subscribes to the camera whether or not a client watches it",
-        "arm_async/viz/channels.py",
+        "arm_async/viz/feed.py",
         "        wanted = image.has_sinks()",
         "        wanted = True",
         ("tests/test_viz_live.py",),
@@ -546,7 +548,7 @@ MUTANTS = [
     Mutant(
         "viz-render-error-tears-down",
         "a render failure escapes the bridge's frames task and ends the live view and the recording",
-        "arm_async/viz/channels.py",
+        "arm_async/viz/feed.py",
         "        except RenderError as exc:  # only the images end",
         "        except ZeroDivisionError as exc:  # only the images end",
         ("tests/test_viz_live.py::test_a_render_process_that_dies_ends_only_the_images_of_the_view",

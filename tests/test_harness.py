@@ -8,7 +8,7 @@ from arm_async import GoalStatus, Params
 from arm_async.events import Cause, PlanStarted
 from arm_async.params import ParamSet
 from arm_async.testing import ConditionTimeout, SafetyMonitor, SafetyViolation, run_for, sim_arm, wait_for
-from trajectories import PlanKind, State
+from trajectories import JointLimits, PlanKind, SafeZone, State
 
 
 @pytest.mark.asyncio
@@ -44,6 +44,9 @@ async def test_wait_for_and_run_for_read_naturally(arm) -> None:
 # -- the monitor as an oracle: fed by hand, it must refuse what the rules forbid ----------------
 
 DT = 0.001
+#: What a hand-made event says is in force: deliberately wrong, since the oracle must never read it
+#: (it recomputes the limits and the zone in force from the event's public facts).
+TOLD = (JointLimits.uniform(2, 99.0, 99.0, 99.0), SafeZone.unbounded(2))
 
 
 def params(**values) -> ParamSet:
@@ -57,7 +60,7 @@ def monitor_at(position=(0.0, 0.0), **values) -> SafetyMonitor:
 
 
 def goal(monitor: SafetyMonitor, tick: int, speed: float = 1.0, **values) -> None:
-    monitor.on_event(PlanStarted(tick, Cause.GOAL, PlanKind.MOVE, 1, params(**values), speed, (0.0, 0.0)))
+    monitor.on_event(PlanStarted(tick, Cause.GOAL, PlanKind.MOVE, 1, params(**values), speed, (0.0, 0.0), *TOLD))
 
 
 def run(monitor: SafetyMonitor, samples, first_tick: int = 1) -> None:
@@ -129,7 +132,7 @@ def test_a_brake_keeps_the_limits_and_zone_in_force() -> None:
     monitor = monitor_at()
     goal(monitor, 0, max_joint_1_angle=1.0, max_velocity=0.8)
     before = (monitor.limits, monitor.zone)
-    monitor.on_event(PlanStarted(3, Cause.BRAKE, PlanKind.BRAKE, 1, None, 1.0, (0.0, 0.0), "canceled"))
+    monitor.on_event(PlanStarted(3, Cause.BRAKE, PlanKind.BRAKE, 1, None, 1.0, (0.0, 0.0), *TOLD, "canceled"))
     assert (monitor.limits, monitor.zone) == before
 
 

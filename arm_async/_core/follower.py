@@ -161,5 +161,6 @@ class Follower:
             )
             log.error("%s", self._error, extra={"sim_time": tick * self._dt})
             plan = envelope.brake()
-            return PlanStarted(tick, Cause.BRAKE, plan.kind, None, None, 1.0, plan.target, "command failed")
-        return PlanStarted(tick, cause, plan.kind, None, ps, 1.0, plan.target)
+            return PlanStarted(tick, Cause.BRAKE, plan.kind, None, None, 1.0, plan.target, envelope.limits,
+                               envelope.allowed, "command failed")
+        return PlanStarted(tick, cause, plan.kind, None, ps, 1.0, plan.target, envelope.limits, envelope.allowed)

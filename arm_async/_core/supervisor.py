@@ -170,7 +170,8 @@ class Supervisor:
         if self._active is not None:
             self.preempt(f"preempted by goal #{request.id}")
         plan = self._envelope.start(motion)
-        self._emit(PlanStarted(clock.tick, Cause.GOAL, plan.kind, request.id, ps, request.speed, plan.target))
+        self._emit(PlanStarted(clock.tick, Cause.GOAL, plan.kind, request.id, ps, request.speed, plan.target,
+                               self._envelope.limits, self._envelope.allowed))
         self._active = _Active(handle, ps, clock.tick + self._envelope.stepper.ticks_remaining)
         q, _ = self._measure()
         if max([abs(a - b) for a, b in zip(q, handle.target)]) <= LESSON_TOLERANCE:
@@ -189,7 +190,8 @@ class Supervisor:
         plan = self._envelope.brake()
         active.phase = Phase.BRAKING
         active.end_tick = self._clock.tick + stepper.ticks_remaining
-        self._emit(PlanStarted(self._clock.tick, Cause.BRAKE, plan.kind, active.handle.id, None, 1.0, plan.target, why))
+        self._emit(PlanStarted(self._clock.tick, Cause.BRAKE, plan.kind, active.handle.id, None, 1.0, plan.target,
+                               self._envelope.limits, self._envelope.allowed, why))
 
     def preempt(self, message: str) -> None:
         """End the active goal because something else takes over the arm: PREEMPTED, or

@@ -50,7 +50,8 @@ need("foxglove", "the Foxglove live view")
 from foxglove.websocket import ServerListener
 
 from ..remote._zenoh import InsecureListenWarning  # the class only: no Zenoh is imported
-from .channels import JPEG_QUALITY, TOPICS, Bridge, ns
+from .channels import JPEG_QUALITY, TOPICS, ns
+from .feed import Bridge
 from .gate import DEFAULT_ORIGINS, Gate, normalize_origin
 from .recorder import recording
 

@@ -18,7 +18,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ._deps import need
-from .channels import JPEG_QUALITY, Bridge, bridge
+from .channels import JPEG_QUALITY
+from .feed import Bridge, bridge
 
 if TYPE_CHECKING:
     from ..arm import Arm

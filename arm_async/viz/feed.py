@@ -1,0 +1,423 @@
+"""The bridge that feeds the shared channels (``arm_async.viz.channels``) from an arm.
+
+One ``Bridge`` per arm feeds one ``foxglove.Context``; its sinks (a WebSocket server, an MCAP
+writer, or both) receive the same channels. Every message is logged with its sim time stamp as
+the log time [ns of sim time], so a recording and the live view's clock (``broadcast_time``) read
+in sim time. The limits and the zone in force (``/arm_mover/limits``) are the ones the stepping
+task's ``PlanStarted`` events carry: the motion envelope decides them once, nothing here again.
+
+Where the work happens: the stepping task only runs the bridge's observer, which appends the
+public events and, every 20th tick, the reference to bounded queues. Everything else runs in the
+bridge's own tasks on the event loop (building and logging messages, forward kinematics on its
+own ``MjData``), JPEG encoding included: no thread of the bridge's runs Python beside the physics.
+The camera renders for the bridge only while an image channel has a sink.
+"""
+
+from __future__ import annotations
+
+import io
+import logging
+import math
+from collections import deque
+from collections.abc import AsyncIterator, Callable
+from contextlib import asynccontextmanager
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import anyio
+import numpy as np
+
+from ..errors import RenderError
+from ..events import Cause, GoalChanged, PlanStarted
+from ..goals import GoalStatus
+from ._deps import need
+from .channels import IMAGE_FORMATS, JPEG_QUALITY, SCHEMAS, TOPICS, image_topic, ns
+from .geometry import Kinematics, scene_entities
+
+if TYPE_CHECKING:
+    import foxglove
+
+    from trajectories import JointLimits, SafeZone, State
+
+    from ..arm import Arm
+    from ..goals import Feedback
+    from ..messages import Frame, JointState
+    from ..params import ParamSet
+    from ..topics import Subscription
+
+__all__ = ("Bridge", "BridgeStats", "bridge")
+
+log = logging.getLogger("arm_async.viz")
+
+#: How often the joints that are not the arm's (free objects) are read from the arm [Hz of sim].
+OTHERS_RATE = 5.0
+
+
+@dataclass
+class BridgeStats:
+    """What a bridge logged.
+
+    Attributes:
+        messages: Messages logged per topic.
+    """
+
+    messages: dict[str, int] = field(default_factory=dict)
+
+    def count(self, topic: str) -> None:
+        self.messages[topic] = self.messages.get(topic, 0) + 1
+
+
+class _Tap:
+    """The bridge's observer: the stepping task calls it; it only appends to bounded queues."""
+
+    def __init__(self, arm: Arm, every: int) -> None:
+        self._arm = arm
+        self._every = every
+        self.events: deque[tuple[ParamSet, int] | PlanStarted | GoalChanged] = deque(maxlen=100_000)
+        self.samples: deque[tuple[int, tuple[list[float], list[float], list[float]], list[float] | None]] = deque(
+            maxlen=100_000
+        )
+        self.feedback: list[tuple[int, Subscription[Feedback]]] = []
+        self._last: tuple[list[float], list[float], list[float]] | None = None
+
+    def on_attach(self, tick: int, reference: State, params: ParamSet) -> None:
+        self.events.append((params, tick))
+
+    def on_event(self, event: PlanStarted | GoalChanged) -> None:
+        self.events.append(event)
+        if isinstance(event, GoalChanged) and event.status is GoalStatus.EXECUTING:
+            handle = self._arm.active_goal  # the goal being accepted right now
+            if handle is not None and handle.id == event.goal_id:
+                self.feedback.append((handle.id, handle.feedback(queue_size=256)))
+
+    def on_tick(self, tick: int, reference: tuple[list[float], list[float], list[float]], position: list[float],
+                velocity: list[float], effort: list[float]) -> None:
+        if tick % self._every == 0:
+            last = self._last
+            self.samples.append((tick, reference, None if last is None else last[2]))
+        self._last = reference
+
+
+class _Jpeg:
+    """JPEG encoding of camera frames with Pillow, in the caller's thread (the bridge's task).
+
+    Not on a thread of its own: measured (``arm-async bench``, figure 9), an encoder thread beside
+    the physics made the stepping task 10 times later (GIL hand-offs on every ``mj_step``).
+    """
+
+    def __init__(self, quality: int) -> None:
+        self._image = need("PIL.Image", "the compressed image channel")
+        self._quality = quality
+
+    def encode(self, frame: Frame) -> bytes:
+        buf = io.BytesIO()
+        self._image.fromarray(frame.image).save(buf, "JPEG", quality=self._quality)
+        return buf.getvalue()
+
+
+def _limits_json(limits: JointLimits) -> dict[str, list[float]]:
+    return {"max_velocity": list(limits.max_velocity), "max_acceleration": list(limits.max_acceleration),
+            "max_jerk": list(limits.max_jerk)}
+
+
+def _value(v: Any) -> Any:
+    return list(v) if isinstance(v, tuple) else v
+
+
+class Bridge:
+    """Feeds the shared channels of one ``foxglove.Context`` from one arm (see the module doc).
+
+    Created and run by ``bridge()``; the live view and the recording use it.
+    """
+
+    def __init__(self, arm: Arm, context: Any, image: str = "raw", jpeg_quality: int = JPEG_QUALITY) -> None:
+        fg = need("foxglove", "the Foxglove live view and the MCAP recording")
+        from foxglove import channels as ch
+
+        if image not in IMAGE_FORMATS:
+            raise ValueError(f"image must be one of {', '.join(map(repr, IMAGE_FORMATS))}, got {image!r}")
+        if not (isinstance(jpeg_quality, int) and 1 <= jpeg_quality <= 95):
+            raise ValueError(f"jpeg_quality must be an int in [1, 95], got {jpeg_quality!r}")
+        self.arm = arm
+        self.context = context
+        self.image = image
+        self.jpeg_quality = jpeg_quality
+        self.stats = BridgeStats()
+        self.joints = arm.joint_names
+        self.dt = arm.dt
+        model = arm.model
+        from .._mujoco import mujoco
+
+        self.kinematics = Kinematics(model, self.joints, int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home")))
+
+        def json_channel(key: str) -> foxglove.Channel:
+            channel: foxglove.Channel = fg.Channel(TOPICS[key], schema=SCHEMAS[key], context=context)
+            return channel
+
+        self.channels: dict[str, Any] = {
+            "joint_states": ch.JointStatesChannel(TOPICS["joint_states"], context=context),
+            "tf": ch.FrameTransformsChannel(TOPICS["tf"], context=context),
+            "scene": ch.SceneUpdateChannel(TOPICS["scene"], context=context),
+            **{key: json_channel(key) for key in SCHEMAS},
+        }
+        self.topics = dict(TOPICS)
+        """Topic of each channel, by key."""
+        self.camera = arm.camera
+        if self.camera is not None:
+            name = self.camera.name
+            self.topics["image"] = image_topic(name, image)
+            self.topics["camera_info"] = f"/{name}/camera_info"
+            kind = ch.RawImageChannel if image == "raw" else ch.CompressedImageChannel
+            self.channels["image"] = kind(self.topics["image"], context=context)
+            self.channels["camera_info"] = ch.CameraCalibrationChannel(self.topics["camera_info"], context=context)
+        self._m = need("foxglove.messages", "the Foxglove live view and the MCAP recording")
+        self._scene: Any = None
+        self._states: Subscription[JointState] | None = None
+        self._frames: Subscription[Frame] | None = None
+        self._tap = _Tap(arm, round(0.02 / arm.dt))
+        self._detach: Callable[[], None] | None = None
+        self._jpeg = _Jpeg(jpeg_quality) if image == "jpeg" else None
+        self._tg: anyio.abc.TaskGroup | None = None
+        self._targets: dict[int, list[float]] = {}
+        self._params: Any = None
+        self.last_stamp = 0.0
+        self.camera_error: RenderError | None = None
+        """Why the images ended early (the camera's renderer failed), or None."""
+        self.on_state: Callable[[float], None] = lambda stamp: None
+        """Called after each joint state is logged, with its stamp [s] (the live view broadcasts time)."""
+
+    # -- lifetime (driven by ``bridge()``) -----------------------------------------------------
+
+    def open(self, tg: anyio.abc.TaskGroup) -> None:
+        """Subscribe, attach the observer and log what every sink needs first (the geometry)."""
+        self._tg = tg
+        arm = self.arm
+        self._states = arm.joint_states(queue_size=100)
+        self._detach = arm.add_observer(self._tap)
+        self.publish_scene()
+        self._log_parameters(arm.time)
+        self._watch_images()
+        tg.start_soon(self._run_states)
+        if self.kinematics.others.size:
+            tg.start_soon(self._run_others)
+
+    def close(self) -> None:
+        """Log what is still queued (every joint state and frame published so far), detach.
+
+        A state the task was woken with is logged by the task itself (anyio and trio cancel only
+        blocked tasks); what this drains is what was published after the task was cancelled,
+        while the block's exit awaited (in fast mode the physics may advance then)."""
+        if self._detach is not None:
+            self._detach()
+            self._detach = None
+        states, self._states = self._states, None
+        if states is not None:
+            while (state := states.receive_nowait()) is not None:
+                self._on_state(state)
+            states.close()
+        frames, self._frames = self._frames, None
+        if frames is not None:
+            while (frame := frames.receive_nowait()) is not None:
+                self._on_frame(frame)
+            frames.close()
+        self._drain_tap()
+        self._drain_feedback()
+
+    # -- the tasks --------------------------------------------------------------------------
+
+    async def _run_states(self) -> None:
+        assert self._states is not None
+        async for state in self._states:
+            self._on_state(state)
+
+    async def _run_frames(self, frames: Subscription[Frame]) -> None:
+        try:
+            async for frame in frames:
+                self._on_frame(frame)
+        except RenderError as exc:  # only the images end: the view and the arm go on
+            self._camera_failed(exc)
+            if self._frames is frames:
+                self._frames = None
+
+    def _camera_failed(self, exc: RenderError) -> None:
+        if self.camera_error is None:
+            log.error("the camera failed; the view goes on without images: %s", exc)
+        self.camera_error = exc
+
+    async def _run_others(self) -> None:
+        """Keep the joints that are not the arm's (free objects) current at ``OTHERS_RATE``."""
+        from ..errors import ArmError
+
+        try:
+            while True:
+                qpos = await self.arm.call_in_sim(lambda m, d: d.qpos.copy())
+                self.kinematics.set_others(qpos)
+                await self.arm.sleep(1.0 / OTHERS_RATE)
+        except ArmError:
+            return  # the arm closed
+
+    def _watch_images(self) -> None:
+        """Render frames for the bridge only while an image channel has a sink."""
+        image = self.channels.get("image")
+        if image is None or self._tg is None:
+            return
+        wanted = image.has_sinks()
+        if wanted and self._frames is None and self.camera_error is None:
+            try:
+                self._frames = self.arm.frames(queue_size=4)
+            except RenderError as exc:
+                self._camera_failed(exc)
+                return
+            self._tg.start_soon(self._run_frames, self._frames)
+        elif not wanted and self._frames is not None:
+            frames, self._frames = self._frames, None
+            frames.close()
+
+    # -- messages ------------------------------------------------------------------------------
+
+    def _log(self, key: str, message: Any, log_time: int) -> None:
+        channel = self.channels[key]
+        if channel.has_sinks():  # JSON channels encode before they look: skip that work too
+            channel.log(message, log_time=log_time)
+            self.stats.count(self.topics[key])
+
+    def _stamp(self, log_time: int) -> Any:
+        sec, nsec = divmod(log_time, 1_000_000_000)
+        return self._m.Timestamp(sec, nsec)
+
+    def publish_scene(self) -> None:
+        """Log the geometry (again: the live view does it for each new subscriber)."""
+        if self._scene is None:
+            self._scene = self._m.SceneUpdate(entities=scene_entities(self.arm.model))
+        self._log("scene", self._scene, ns(self.arm.time))
+
+    def _on_state(self, state: JointState) -> None:
+        self._drain_tap()
+        m, t = self._m, ns(state.stamp)
+        self.last_stamp = state.stamp
+        chans = self.channels
+        if chans["joint_states"].has_sinks():
+            joints = [m.JointState(name=n, position=p, velocity=v, effort=e)
+                      for n, p, v, e in zip(state.name, state.position, state.velocity, state.effort)]
+            self._log("joint_states", m.JointStates(timestamp=self._stamp(t), joints=joints), t)
+        if chans["tf"].has_sinks():
+            kin = self.kinematics
+            kin.update(state.position)
+            stamp = self._stamp(t)
+            transforms = [
+                m.FrameTransform(timestamp=stamp, parent_frame_id=parent, child_frame_id=child,
+                                 translation=m.Vector3(x=p[0], y=p[1], z=p[2]),
+                                 rotation=m.Quaternion(w=q[0], x=q[1], y=q[2], z=q[3]))
+                for parent, child, p, q in kin.frames()
+            ]
+            self._log("tf", m.FrameTransforms(transforms=transforms), t)
+        self._drain_feedback()
+        if self.arm.params.snapshot() is not self._params:
+            self._log_parameters(state.stamp)
+        self._watch_images()
+        self.on_state(state.stamp)
+
+    def _log_parameters(self, stamp: float) -> None:
+        snapshot = self.arm.params.snapshot()
+        self._params = snapshot
+        values = {k: _value(v) for k, v in snapshot.values.items()}
+        self._log("parameters", {"stamp": stamp, "values": values}, ns(stamp))
+
+    def _drain_tap(self) -> None:
+        tap, dt = self._tap, self.dt
+        while tap.events:
+            event = tap.events.popleft()
+            if isinstance(event, PlanStarted):
+                self._on_plan(event)
+            elif isinstance(event, GoalChanged):
+                self._on_goal(event)
+            else:  # attached: the parameters' limits and zone
+                params, tick = event
+                self._log_limits(tick * dt, "attach", None, params.limits, params.zone)
+        names = list(self.joints)
+        while tap.samples:
+            tick, (p, v, a), previous = tap.samples.popleft()
+            jerk = [0.0] * len(a) if previous is None else [(x - y) / dt for x, y in zip(a, previous)]
+            t = tick * dt
+            self._log("reference", {"stamp": t, "name": names, "position": list(p), "velocity": list(v),
+                                    "acceleration": list(a), "jerk": jerk}, ns(t))
+
+    def _on_plan(self, event: PlanStarted) -> None:
+        t = event.tick * self.dt
+        self._log("plans", {"stamp": t, "cause": event.cause.value, "kind": event.kind.name.lower(),
+                            "goal_id": event.goal_id, "speed": event.speed, "target": list(event.target),
+                            "message": event.message}, ns(t))
+        if event.goal_id is not None and event.cause is Cause.GOAL:
+            self._targets[event.goal_id] = list(event.target)
+        if event.cause is not Cause.BRAKE:  # a brake keeps the limits and the zone in force
+            self._log_limits(t, event.cause.value, event.goal_id, event.limits, event.zone)
+
+    def _log_limits(self, t: float, cause: str, goal_id: int | None, limits: JointLimits, zone: SafeZone) -> None:
+        self._log("limits", {"stamp": t, "cause": cause, "goal_id": goal_id, **_limits_json(limits),
+                             "zone_min": list(zone.lower), "zone_max": list(zone.upper)}, ns(t))
+
+    def _on_goal(self, event: GoalChanged) -> None:
+        t = event.tick * self.dt
+        message = {"stamp": t, "goal_id": event.goal_id, "status": event.status.name,
+                   "terminal": event.status.terminal, "message": event.message}
+        target = self._targets.get(event.goal_id)
+        if target is not None:
+            message["target"] = target
+        if event.status.terminal:
+            self._targets.pop(event.goal_id, None)
+        self._log("status", message, ns(t))
+
+    def _drain_feedback(self) -> None:
+        subs = self._tap.feedback
+        for goal_id, sub in list(subs):
+            while (fb := sub.receive_nowait()) is not None:
+                self._log("feedback", {
+                    "stamp": fb.stamp, "goal_id": goal_id, "status": fb.status.name, "position": list(fb.position),
+                    "velocity": list(fb.velocity), "desired": list(fb.desired), "tracking_error": fb.tracking_error,
+                    "progress": fb.progress, "time_remaining": fb.time_remaining}, ns(fb.stamp))
+            if sub.closed:
+                subs.remove((goal_id, sub))
+
+    def _calibration(self, frame: Frame, stamp: Any) -> Any:
+        cam = self.camera
+        assert cam is not None
+        w, h = frame.width, frame.height
+        f = (w / 2) / math.tan(cam.fov / 2)
+        return self._m.CameraCalibration(
+            timestamp=stamp, frame_id=f"{cam.name}_optical", width=w, height=h, distortion_model="plumb_bob",
+            D=[0.0] * 5, K=[f, 0.0, w / 2, 0.0, f, h / 2, 0.0, 0.0, 1.0], R=[1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0],
+            P=[f, 0.0, w / 2, 0.0, 0.0, f, h / 2, 0.0, 0.0, 0.0, 1.0, 0.0],
+        )
+
+    def _on_frame(self, frame: Frame) -> None:
+        t = ns(frame.stamp)
+        stamp = self._stamp(t)
+        assert self.camera is not None
+        frame_id = f"{self.camera.name}_optical"
+        if self._jpeg is not None:
+            image = self._m.CompressedImage(timestamp=stamp, frame_id=frame_id, data=self._jpeg.encode(frame),
+                                            format="jpeg")
+        else:
+            image = self._m.RawImage(timestamp=stamp, frame_id=frame_id, width=frame.width, height=frame.height,
+                                     encoding="rgb8", step=3 * frame.width,
+                                     data=np.ascontiguousarray(frame.image).tobytes())
+        self._log("image", image, t)
+        self._log("camera_info", self._calibration(frame, stamp), t)
+
+
+@asynccontextmanager
+async def bridge(arm: Arm, context: Any, *, image: str = "raw", jpeg_quality: int = JPEG_QUALITY,
+                 ) -> AsyncIterator[Bridge]:
+    """Run a ``Bridge`` from ``arm`` into ``context`` for the block; on leaving it, log every joint
+    state and frame published until then, and stop."""
+    b = Bridge(arm, context, image=image, jpeg_quality=jpeg_quality)
+    try:
+        async with anyio.create_task_group() as tg:
+            b.open(tg)
+            try:
+                yield b
+            finally:
+                tg.cancel_scope.cancel()
+    finally:
+        b.close()
+

@@ -37,6 +37,7 @@ if TYPE_CHECKING:
         SimulationError,
     )
     from .goals import Feedback, GoalHandle, GoalStatus, MoveResult
+    from .interface import ArmLike, LocalArmLike
     from .messages import Frame, JointState
     from .nodes import look_away, simple_mover
     from .params import PARAMS, Params
@@ -50,6 +51,7 @@ __all__ = (
     "Arm",
     "ArmClosed",
     "ArmError",
+    "ArmLike",
     "CameraConfig",
     "ConfigError",
     "ConnectionLost",
@@ -62,6 +64,7 @@ __all__ = (
     "InvalidInput",
     "JointState",
     "LaunchConfig",
+    "LocalArmLike",
     "MoveAborted",
     "MoveCanceled",
     "MoveError",
@@ -96,6 +99,7 @@ _MODULES: dict[str, str] = {
     "LaunchConfig": ".config",
     **{name: ".errors" for name in _ERRORS},
     "Feedback": ".goals", "GoalHandle": ".goals", "GoalStatus": ".goals", "MoveResult": ".goals",
+    "ArmLike": ".interface", "LocalArmLike": ".interface",
     "Frame": ".messages", "JointState": ".messages",
     "look_away": ".nodes", "simple_mover": ".nodes",
     "PARAMS": ".params", "Params": ".params",

@@ -186,6 +186,12 @@ class Arm:
         return self._core.scene.joints
 
     @property
+    def scene_name(self) -> str:
+        """The scene's name (the MJCF's model name or the file it came from): what ``serve`` tells
+        its clients (``RemoteArm.info.scene``)."""
+        return self._core.scene.name
+
+    @property
     def home(self) -> tuple[float, ...]:
         """The scene's ``home`` keyframe for the arm's joints, or zeros when it has none [rad or m]."""
         return self._core.scene.home()

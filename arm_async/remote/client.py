@@ -19,7 +19,7 @@ import os
 import uuid
 from collections.abc import AsyncIterator, Callable, Iterable, Mapping
 from contextlib import asynccontextmanager
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import anyio
 
@@ -45,6 +45,9 @@ from ..params import Params, ParamSet, ParamSpec, Value
 from ..topics import Subscription, Topic
 from . import _zenoh, wire
 from .errors import Busy, ConnectionLost, ProtocolError, UnknownGoal, require_zenoh
+
+if TYPE_CHECKING:
+    from ..camera import CameraConfig
 
 __all__ = ("RemoteArm", "RemoteCancelScope", "RemoteGoalHandle", "RemoteParams", "connect")
 
@@ -579,7 +582,7 @@ class RemoteArm:
         return self._latest
 
     @property
-    def camera(self) -> Any:
+    def camera(self) -> CameraConfig | None:
         """The served camera's ``CameraConfig``, or None when it is off."""
         cam = self.info.camera
         if cam is None:

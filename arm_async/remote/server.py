@@ -24,7 +24,7 @@ from collections import OrderedDict, deque
 from collections.abc import AsyncIterator, Iterable, Mapping
 from contextlib import asynccontextmanager
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import anyio
 import anyio.abc
@@ -34,6 +34,9 @@ from ..errors import ArmError, GoalRejected, RenderError
 from ..goals import GoalHandle
 from . import _zenoh, wire
 from .errors import Busy, ProtocolError, ServeError, require_zenoh
+
+if TYPE_CHECKING:
+    from ..arm import Arm
 
 __all__ = ("Server", "ServerStatistics", "serve")
 
@@ -116,7 +119,7 @@ class _Goal:
 
 @asynccontextmanager
 async def serve(
-    arm: Any,
+    arm: Arm,
     *,
     prefix: str = "simple_arm",
     listen: str | Iterable[str] = "tcp/127.0.0.1:7447",
@@ -170,7 +173,7 @@ async def serve(
 class Server:
     """A served arm (yielded by ``serve``): its prefix, endpoints, clients and statistics."""
 
-    def __init__(self, arm: Any, session: Any, keys: wire.Keys, endpoints: list[str]) -> None:
+    def __init__(self, arm: Arm, session: Any, keys: wire.Keys, endpoints: list[str]) -> None:
         self.arm = arm
         self.keys = keys
         self.endpoints = tuple(endpoints)
@@ -219,9 +222,8 @@ class Server:
         cam = arm.camera
         camera = None if cam is None else {"width": cam.width, "height": cam.height, "rate": cam.rate,
                                            "fov": cam.fov, "shadows": cam.shadows, "name": cam.name}
-        core = arm._core
         return wire.Info(
-            wire=wire.WIRE_VERSION, version=__version__, prefix=self.keys.prefix, scene=core.scene.name,
+            wire=wire.WIRE_VERSION, version=__version__, prefix=self.keys.prefix, scene=arm.scene_name,
             joints=arm.joint_names, home=arm.home, dt=arm.dt, realtime=arm.realtime, camera=camera,
             specs=dict(arm.params.specs), keys=self.keys.table(), stamp=0.0,
         )

@@ -39,8 +39,8 @@ if TYPE_CHECKING:
 
     from trajectories import JointLimits, SafeZone, State
 
-    from ..arm import Arm
     from ..goals import Feedback
+    from ..interface import LocalArmLike
     from ..messages import Frame, JointState
     from ..params import ParamSet
     from ..topics import Subscription
@@ -70,7 +70,7 @@ class BridgeStats:
 class _Tap:
     """The bridge's observer: the stepping task calls it; it only appends to bounded queues."""
 
-    def __init__(self, arm: Arm, every: int) -> None:
+    def __init__(self, arm: LocalArmLike, every: int) -> None:
         self._arm = arm
         self._every = every
         self.events: deque[tuple[ParamSet, int] | PlanStarted | GoalChanged] = deque(maxlen=100_000)
@@ -130,7 +130,7 @@ class Bridge:
     Created and run by ``bridge()``; the live view and the recording use it.
     """
 
-    def __init__(self, arm: Arm, context: Any, image: str = "raw", jpeg_quality: int = JPEG_QUALITY) -> None:
+    def __init__(self, arm: LocalArmLike, context: Any, image: str = "raw", jpeg_quality: int = JPEG_QUALITY) -> None:
         fg = need("foxglove", "the Foxglove live view and the MCAP recording")
         from foxglove import channels as ch
 
@@ -406,7 +406,7 @@ class Bridge:
 
 
 @asynccontextmanager
-async def bridge(arm: Arm, context: Any, *, image: str = "raw", jpeg_quality: int = JPEG_QUALITY,
+async def bridge(arm: LocalArmLike, context: Any, *, image: str = "raw", jpeg_quality: int = JPEG_QUALITY,
                  ) -> AsyncIterator[Bridge]:
     """Run a ``Bridge`` from ``arm`` into ``context`` for the block; on leaving it, log every joint
     state and frame published until then, and stop."""

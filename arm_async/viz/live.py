@@ -56,8 +56,8 @@ from .gate import DEFAULT_ORIGINS, Gate, normalize_origin
 from .recorder import recording
 
 if TYPE_CHECKING:
-    from ..arm import Arm
     from ..goals import GoalHandle, MoveResult
+    from ..interface import LocalArmLike
 
 __all__ = ("DEFAULT_HOST", "DEFAULT_ORIGINS", "DEFAULT_PORT", "SERVICES", "InsecureListenWarning", "LiveView",
            "foxglove", "is_loopback")
@@ -186,7 +186,7 @@ class LiveView:
 class _Calls(ServerListener):
     """The services and the parameters, on both sides of the thread boundary."""
 
-    def __init__(self, arm: Arm, portal: _Portal, send: Any, *, control: bool = False) -> None:
+    def __init__(self, arm: LocalArmLike, portal: _Portal, send: Any, *, control: bool = False) -> None:
         self.arm = arm
         self.control = control
         """Whether clients may call the services and set parameters at all."""
@@ -482,7 +482,7 @@ def _services(calls: _Calls) -> list[Any]:
 
 @asynccontextmanager
 async def foxglove(
-    arm: Arm,
+    arm: LocalArmLike,
     *,
     host: str = DEFAULT_HOST,
     port: int = DEFAULT_PORT,

@@ -22,7 +22,7 @@ from .channels import JPEG_QUALITY
 from .feed import Bridge, bridge
 
 if TYPE_CHECKING:
-    from ..arm import Arm
+    from ..interface import LocalArmLike
 
 __all__ = ("COMPRESSIONS", "METADATA", "Recording", "open_writer", "read_metadata", "record")
 
@@ -50,7 +50,7 @@ class Recording:
         return dict(self.bridge.stats.messages)
 
 
-def metadata(arm: Arm, image: str) -> dict[str, str]:
+def metadata(arm: LocalArmLike, image: str) -> dict[str, str]:
     """The ``arm_async`` metadata record for ``arm`` (every value a string, as MCAP wants)."""
     from .. import __version__
     from .channels import TOPICS, image_topic
@@ -98,7 +98,7 @@ def open_writer(context: Any, path: str | os.PathLike[str], *, compression: str 
 
 @asynccontextmanager
 async def record(
-    arm: Arm,
+    arm: LocalArmLike,
     path: str | os.PathLike[str],
     *,
     image: str = "raw",
@@ -128,8 +128,8 @@ async def record(
 
 
 @asynccontextmanager
-async def recording(arm: Arm, context: Any, path: str | os.PathLike[str] | None, *, image: str, compression: str,
-                    overwrite: bool, jpeg_quality: int) -> AsyncIterator[Recording]:
+async def recording(arm: LocalArmLike, context: Any, path: str | os.PathLike[str] | None, *, image: str,
+                    compression: str, overwrite: bool, jpeg_quality: int) -> AsyncIterator[Recording]:
     """A bridge into ``context``, with an MCAP writer on it when ``path`` is given (the live view
     passes its server's context, so both sinks share the channels and their encoding)."""
     writer = None

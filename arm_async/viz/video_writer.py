@@ -24,7 +24,7 @@ from ..errors import RenderError
 from ._deps import need
 
 if TYPE_CHECKING:
-    from ..arm import Arm
+    from ..interface import LocalArmLike
     from ..messages import Frame
 
 __all__ = ("QUEUE", "Video", "video")
@@ -108,7 +108,7 @@ class _Writer:
 
 
 @asynccontextmanager
-async def video(arm: Arm, path: str | os.PathLike[str], *, quality: float = 7.0) -> AsyncIterator[Video]:
+async def video(arm: LocalArmLike, path: str | os.PathLike[str], *, quality: float = 7.0) -> AsyncIterator[Video]:
     """Write the camera frames published while the block runs to the video file ``path``.
 
     Args:

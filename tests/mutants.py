@@ -547,7 +547,7 @@ MUTANTS = [
     ),
     Mutant(
         "viz-render-error-tears-down",
-        "a render failure escapes the bridge's frames task and ends the live view and the recording",
+        "a render failure escapes the channel feed's frames task and ends the live view and the recording",
         "arm_async/viz/feed.py",
         "        except RenderError as exc:  # only the images end",
         "        except ZeroDivisionError as exc:  # only the images end",

@@ -27,7 +27,7 @@ def test_payloads_round_trip() -> None:
     r = MoveResult(3, GoalStatus.PREEMPTED, (1.0, 2.0), (1.0, 1.57), (False, True), (0.5, 0.6), 0.8, 2.2,
                    "preempted by goal #4", None)
     assert wire.decode_result(wire.encode_result(GOAL, r), 2) == (GOAL, r)
-    assert wire.decode_goal(wire.encode_goal(GOAL, None, {"joint_2": 0.5}, False, 0.5)) == wire.GoalRequest(
+    assert wire.decode_goal(wire.encode_goal(GOAL, None, {"joint_2": 0.5}, False, 0.5)) == wire.SendGoal(
         GOAL, None, {"joint_2": 0.5}, False, 0.5)
     assert wire.decode_parameters(wire.encode_parameters({"x": 1.0, "v": (1.0, 2.0)}, 7, 0.1)) == (
         {"x": 1.0, "v": (1.0, 2.0)}, 7, 0.1)

@@ -76,7 +76,7 @@ async def test_a_render_process_that_dies_ends_only_the_images_of_a_recording_an
                     result = await arm.safe_move(1.0, 1.2)  # the body is not interrupted
                     t_end = arm.time
         assert result.succeeded and isinstance(vid.error, RenderError)
-        assert isinstance(rec.bridge.camera_error, RenderError)
+        assert isinstance(rec.feed.camera_error, RenderError)
         assert "run.mp4" in str(failed.value)
     # The video is a complete file holding the frames before the failure.
     _, _, count = video_frames(mp4)

@@ -281,8 +281,8 @@ async def test_a_render_process_that_dies_ends_only_the_images_of_the_view() -> 
         await client.subscribe("/rgb_camera/image_raw", "/joint_states")
         await client.expect(lambda m: m.get("topic") == "/rgb_camera/image_raw", 10)
         os.kill(arm._core.camera.processes()[0].pid, signal.SIGKILL)  # the renderer dies
-        await wait_until(lambda: live.bridge.camera_error is not None)
-        assert isinstance(live.bridge.camera_error, RenderError)
+        await wait_until(lambda: live.feed.camera_error is not None)
+        assert isinstance(live.feed.camera_error, RenderError)
         reply = payload(await client.call("/arm_mover/safe_move", {"joint_1": 0.5, "joint_2": 0.5}, 1))
         assert reply["status"] == "SUCCEEDED"  # the view serves on, and the arm moves
         client.backlog.clear()

@@ -228,9 +228,9 @@ def slow_to_stop(monkeypatch, cls, name: str, seconds: float = 0.15) -> None:
 
 @pytest.mark.anyio
 async def test_a_recording_keeps_the_states_published_while_its_block_ends(tmp_path, monkeypatch) -> None:
-    from arm_async.viz.feed import Bridge
+    from arm_async.viz.feed import ChannelFeed
 
-    slow_to_stop(monkeypatch, Bridge, "_run_states")
+    slow_to_stop(monkeypatch, ChannelFeed, "_run_states")
     async with open_arm(camera=False, realtime=True) as arm, arm.joint_states(queue_size=1000) as mine:
         await arm.start_move(1.0, 1.0)
         t0 = arm.time

@@ -318,8 +318,9 @@ def decode_frame(payload: bytes) -> Frame:
 
 
 @dataclass(frozen=True)
-class GoalRequest:
-    """A ``send_goal`` request: the client's goal id, its owner, the target and the options."""
+class SendGoal:
+    """A ``send_goal`` request as decoded from the wire: the client's goal id, its owner, the target
+    and the options (the stepping task's own request is ``arm_async._core.GoalRequest``)."""
 
     goal_id: str
     client: str | None
@@ -334,10 +335,10 @@ def encode_goal(goal_id: str, client: str | None, target: tuple[float, ...] | Ma
     return dump({"goal_id": goal_id, "client": client, "target": wire_target, "clamp": clamp, "speed": speed})
 
 
-def decode_goal(payload: bytes) -> GoalRequest:
+def decode_goal(payload: bytes) -> SendGoal:
     obj = load(payload, "send_goal", ("goal_id", "target"), ("client", "clamp", "speed"))
     client = obj.get("client")
-    return GoalRequest(
+    return SendGoal(
         goal_id=ident("goal_id", obj["goal_id"]),
         client=None if client is None else ident("client", client),
         target=_target(obj["target"]),

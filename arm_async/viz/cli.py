@@ -62,7 +62,7 @@ async def views(args: argparse.Namespace, arm: Arm) -> AsyncIterator[None]:
 
                 def live_recorded() -> None:
                     if "live" in seen:
-                        _recorded(Path(args.record), seen["live"].bridge.stats.messages)
+                        _recorded(Path(args.record), seen["live"].feed.stats.messages)
 
                 stack.callback(live_recorded)
             with warnings.catch_warnings(record=True) as caught:  # said on one line, as the remote says it

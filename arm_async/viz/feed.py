@@ -1,16 +1,16 @@
-"""The bridge that feeds the shared channels (``arm_async.viz.channels``) from an arm.
+"""The feed that fills the shared channels (``arm_async.viz.channels``) from an arm.
 
-One ``Bridge`` per arm feeds one ``foxglove.Context``; its sinks (a WebSocket server, an MCAP
+One ``ChannelFeed`` per arm feeds one ``foxglove.Context``; its sinks (a WebSocket server, an MCAP
 writer, or both) receive the same channels. Every message is logged with its sim time stamp as
 the log time [ns of sim time], so a recording and the live view's clock (``broadcast_time``) read
 in sim time. The limits and the zone in force (``/arm_mover/limits``) are the ones the stepping
 task's ``PlanStarted`` events carry: the motion envelope decides them once, nothing here again.
 
-Where the work happens: the stepping task only runs the bridge's observer, which appends the
+Where the work happens: the stepping task only runs the feed's observer, which appends the
 public events and, every 20th tick, the reference to bounded queues. Everything else runs in the
-bridge's own tasks on the event loop (building and logging messages, forward kinematics on its
-own ``MjData``), JPEG encoding included: no thread of the bridge's runs Python beside the physics.
-The camera renders for the bridge only while an image channel has a sink.
+feed's own tasks on the event loop (building and logging messages, forward kinematics on its
+own ``MjData``), JPEG encoding included: no thread of the feed's runs Python beside the physics.
+The camera renders for the feed only while an image channel has a sink.
 """
 
 from __future__ import annotations
@@ -45,7 +45,7 @@ if TYPE_CHECKING:
     from ..params import ParamSet
     from ..topics import Subscription
 
-__all__ = ("Bridge", "BridgeStats", "bridge")
+__all__ = ("ChannelFeed", "FeedStats", "open_feed")
 
 log = logging.getLogger("arm_async.viz")
 
@@ -54,8 +54,8 @@ OTHERS_RATE = 5.0
 
 
 @dataclass
-class BridgeStats:
-    """What a bridge logged.
+class FeedStats:
+    """What a feed logged.
 
     Attributes:
         messages: Messages logged per topic.
@@ -68,7 +68,7 @@ class BridgeStats:
 
 
 class _Tap:
-    """The bridge's observer: the stepping task calls it; it only appends to bounded queues."""
+    """The feed's observer: the stepping task calls it; it only appends to bounded queues."""
 
     def __init__(self, arm: LocalArmLike, every: int) -> None:
         self._arm = arm
@@ -99,7 +99,7 @@ class _Tap:
 
 
 class _Jpeg:
-    """JPEG encoding of camera frames with Pillow, in the caller's thread (the bridge's task).
+    """JPEG encoding of camera frames with Pillow, in the caller's thread (the feed's task).
 
     Not on a thread of its own: measured (``arm-async bench``, figure 9), an encoder thread beside
     the physics made the stepping task 10 times later (GIL hand-offs on every ``mj_step``).
@@ -124,10 +124,10 @@ def _value(v: Any) -> Any:
     return list(v) if isinstance(v, tuple) else v
 
 
-class Bridge:
+class ChannelFeed:
     """Feeds the shared channels of one ``foxglove.Context`` from one arm (see the module doc).
 
-    Created and run by ``bridge()``; the live view and the recording use it.
+    Created and run by ``open_feed()``; the live view and the recording use it.
     """
 
     def __init__(self, arm: LocalArmLike, context: Any, image: str = "raw", jpeg_quality: int = JPEG_QUALITY) -> None:
@@ -142,7 +142,7 @@ class Bridge:
         self.context = context
         self.image = image
         self.jpeg_quality = jpeg_quality
-        self.stats = BridgeStats()
+        self.stats = FeedStats()
         self.joints = arm.joint_names
         self.dt = arm.dt
         model = arm.model
@@ -186,7 +186,7 @@ class Bridge:
         self.on_state: Callable[[float], None] = lambda stamp: None
         """Called after each joint state is logged, with its stamp [s] (the live view broadcasts time)."""
 
-    # -- lifetime (driven by ``bridge()``) -----------------------------------------------------
+    # -- lifetime (driven by ``open_feed()``) -----------------------------------------------------
 
     def open(self, tg: anyio.abc.TaskGroup) -> None:
         """Subscribe, attach the observer and log what every sink needs first (the geometry)."""
@@ -257,7 +257,7 @@ class Bridge:
             return  # the arm closed
 
     def _watch_images(self) -> None:
-        """Render frames for the bridge only while an image channel has a sink."""
+        """Render frames for the feed only while an image channel has a sink."""
         image = self.channels.get("image")
         if image is None or self._tg is None:
             return
@@ -406,11 +406,11 @@ class Bridge:
 
 
 @asynccontextmanager
-async def bridge(arm: LocalArmLike, context: Any, *, image: str = "raw", jpeg_quality: int = JPEG_QUALITY,
-                 ) -> AsyncIterator[Bridge]:
-    """Run a ``Bridge`` from ``arm`` into ``context`` for the block; on leaving it, log every joint
+async def open_feed(arm: LocalArmLike, context: Any, *, image: str = "raw", jpeg_quality: int = JPEG_QUALITY,
+                 ) -> AsyncIterator[ChannelFeed]:
+    """Run a ``ChannelFeed`` from ``arm`` into ``context`` for the block; on leaving it, log every joint
     state and frame published until then, and stop."""
-    b = Bridge(arm, context, image=image, jpeg_quality=jpeg_quality)
+    b = ChannelFeed(arm, context, image=image, jpeg_quality=jpeg_quality)
     try:
         async with anyio.create_task_group() as tg:
             b.open(tg)

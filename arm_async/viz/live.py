@@ -51,7 +51,7 @@ from foxglove.websocket import ServerListener
 
 from ..remote._zenoh import InsecureListenWarning  # the class only: no Zenoh is imported
 from .channels import JPEG_QUALITY, TOPICS, ns
-from .feed import Bridge
+from .feed import ChannelFeed
 from .gate import DEFAULT_ORIGINS, Gate, normalize_origin
 from .recorder import recording
 
@@ -159,13 +159,13 @@ class LiveView:
     Attributes:
         host: The address it listens on.
         port: The port it listens on (the OS's pick when opened with ``port=0``).
-        bridge: What feeds it (``bridge.stats``: messages per topic).
+        feed: What feeds it (``feed.stats``: messages per topic).
         server: The SDK's ``WebSocketServer``.
     """
 
     host: str
     port: int
-    bridge: Bridge
+    feed: ChannelFeed
     server: Any
     control: bool = False
     """Whether clients may move the arm (the services) and set parameters."""
@@ -207,7 +207,7 @@ class _Calls(ServerListener):
         """The SDK's ids of the clients the gate vouched for, and their Origin (None: a native client)."""
         self._vouchers: dict[str, tuple[str | None, anyio.Event]] = {}
         self.publish_scene: Callable[[], None] = lambda: None
-        """Log the geometry again (set to the bridge's, once it runs)."""
+        """Log the geometry again (set to the feed's, once it runs)."""
 
     # -- on the SDK's threads -----------------------------------------------------------------
 
@@ -583,7 +583,7 @@ async def foxglove(
                 InsecureListenWarning, stacklevel=3)
         async with recording(arm, context, record, image=image, compression=compression, overwrite=True,
                              jpeg_quality=jpeg_quality) as rec:
-            b = rec.bridge
+            b = rec.feed
             calls.publish_scene = b.publish_scene
 
             clock = {"sent": -1.0}

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 from ._deps import need
 from .channels import JPEG_QUALITY
-from .feed import Bridge, bridge
+from .feed import ChannelFeed, open_feed
 
 if TYPE_CHECKING:
     from ..interface import LocalArmLike
@@ -38,16 +38,16 @@ class Recording:
 
     Attributes:
         path: The file being written.
-        bridge: What feeds it (``bridge.stats`` counts the messages per topic).
+        feed: What feeds it (``feed.stats`` counts the messages per topic).
     """
 
     path: Path
-    bridge: Bridge
+    feed: ChannelFeed
 
     @property
     def messages(self) -> dict[str, int]:
         """Messages written so far, per topic."""
-        return dict(self.bridge.stats.messages)
+        return dict(self.feed.stats.messages)
 
 
 def metadata(arm: LocalArmLike, image: str) -> dict[str, str]:
@@ -130,14 +130,14 @@ async def record(
 @asynccontextmanager
 async def recording(arm: LocalArmLike, context: Any, path: str | os.PathLike[str] | None, *, image: str,
                     compression: str, overwrite: bool, jpeg_quality: int) -> AsyncIterator[Recording]:
-    """A bridge into ``context``, with an MCAP writer on it when ``path`` is given (the live view
+    """A channel feed into ``context``, with an MCAP writer on it when ``path`` is given (the live view
     passes its server's context, so both sinks share the channels and their encoding)."""
     writer = None
     if path is not None:
         writer = open_writer(context, path, compression=compression, overwrite=overwrite)
         writer.write_metadata(METADATA, metadata(arm, image))
     try:
-        async with bridge(arm, context, image=image, jpeg_quality=jpeg_quality) as b:
+        async with open_feed(arm, context, image=image, jpeg_quality=jpeg_quality) as b:
             yield Recording(Path(path) if path is not None else Path(), b)
     finally:
         if writer is not None:

@@ -103,7 +103,6 @@ class Topic(Generic[T]):
 
 class _Event(Protocol):
     def set(self) -> object: ...
-    def is_set(self) -> bool: ...
     async def wait(self) -> object: ...
 
 
@@ -121,10 +120,6 @@ class _FutureEvent:
         if not self._future.done():  # (a cancelled wait cancelled it)
             self._future.set_result(None)
 
-    def is_set(self) -> bool:
-        future = self._future
-        return future.done() and not future.cancelled()
-
     async def wait(self) -> None:
         await self._future
 
@@ -140,12 +135,16 @@ def _events() -> Callable[[], _Event]:
 
 
 class _Waiter(Generic[T]):
-    __slots__ = ("event", "has_item", "item")
+    __slots__ = ("event", "has_item", "item", "queued")
 
     def __init__(self, event: _Event) -> None:
         self.event = event
         self.has_item = False
         self.item: T | None = None
+        self.queued = True
+        """Whether it is still in its subscription's queue of waiters (nobody has woken it). The
+        event cannot tell: on asyncio a cancelled wait cancels the future, so a waiter woken
+        after that (handed an item, or ended) has an event that never reads as set."""
 
 
 class Subscription(Generic[T]):
@@ -185,7 +184,7 @@ class Subscription(Generic[T]):
 
     def _hand(self, item: T) -> None:
         waiter = self._waiters.popleft()
-        waiter.item, waiter.has_item = item, True
+        waiter.item, waiter.has_item, waiter.queued = item, True, False
         waiter.event.set()
 
     def _end(self, error: BaseException | None = None) -> None:
@@ -194,6 +193,7 @@ class Subscription(Generic[T]):
             self._error = error
         waiters, self._waiters = self._waiters, deque()
         for waiter in waiters:
+            waiter.queued = False
             waiter.event.set()
 
     def receive_nowait(self) -> T | None:
@@ -222,7 +222,7 @@ class Subscription(Generic[T]):
                     self.dropped += 1  # newer items filled the queue meanwhile: this is the oldest
                 else:
                     self._queue.appendleft(waiter.item)  # type: ignore[arg-type]
-            elif not waiter.event.is_set():
+            elif waiter.queued:  # (not when the subscription ended meanwhile: it let go of it)
                 self._waiters.remove(waiter)
             raise
         if waiter.has_item:

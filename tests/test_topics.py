@@ -154,3 +154,57 @@ async def test_an_item_handed_back_by_a_cancelled_receiver_is_the_oldest_and_a_f
         topic.publish(3)
     assert [sub.receive_nowait(), sub.receive_nowait()] == [2, 3]  # drop-oldest: 1 is the one lost
     assert sub.dropped == 1
+
+
+@pytest.mark.parametrize("seed", range(40))
+async def test_receivers_cancelled_at_any_point_end_cleanly_and_lose_no_item(seed: int) -> None:
+    """Many receivers of one subscription, each cancelled at a random point among publishes,
+    closes and scheduling points (cancelled, then handed an item or closed before it runs again:
+    the crash of issue 21's ``serve``): every task ends, no error but the cancel, and each item
+    is received once, still queued, or counted as dropped."""
+    import random
+
+    rng = random.Random(seed)
+    topic: Topic[int] = Topic("t")
+    sub = topic.subscribe(rng.choice((1, 2, 5)))
+    receivers = 8
+    scopes = [anyio.CancelScope() for _ in range(receivers)]
+    got: list[int] = []
+    published = 0
+
+    async def receiver(scope: anyio.CancelScope) -> None:
+        with scope:
+            async for item in sub:
+                got.append(item)
+                if rng.random() < 0.5:
+                    await anyio.lowlevel.checkpoint()
+
+    with anyio.fail_after(5):  # a receiver that never ends would hang here: fail instead
+        async with anyio.create_task_group() as tg:
+            for scope in scopes:
+                tg.start_soon(receiver, scope)
+            await anyio.wait_all_tasks_blocked()
+            live = list(range(receivers))
+            for _ in range(30):
+                op = rng.random()
+                if op < 0.3 and live:
+                    scopes[live.pop(rng.randrange(len(live)))].cancel()  # it runs only later
+                elif op < 0.8:
+                    topic.publish(published)
+                    published += 1
+                elif op < 0.9:
+                    await anyio.lowlevel.checkpoint()
+                else:
+                    await anyio.wait_all_tasks_blocked()
+            for k in live[: rng.randrange(len(live) + 1)]:
+                scopes[k].cancel()  # cancelled right before the end: no scheduling point between
+            if rng.random() < 0.5:
+                sub.close()
+            else:
+                topic.close()
+    left = []
+    while (item := sub.receive_nowait()) is not None:
+        left.append(item)
+    assert sorted(got + left) == sorted(set(got + left))  # nobody got an item twice
+    assert len(got) + len(left) + sub.dropped == published
+    assert not sub._waiters

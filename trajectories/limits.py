@@ -172,9 +172,10 @@ class State(NamedTuple):
         return cls(p, zero, zero)
 
     def validated(self, dofs: int) -> State:
-        """This state checked for ``dofs`` joints and finite values, as float tuples."""
+        """This state checked for ``dofs`` joints and finite values, as float tuples. A position
+        within ``ZONE_TOLERANCE`` past ±``MAX_POSITION`` (a plan's rounding) is clipped onto it."""
         return State(
-            v.position("position", self.position, dofs),
+            v.reference("position", self.position, dofs),
             v.signed("velocity", self.velocity, dofs),
             v.signed("acceleration", self.acceleration, dofs),
         )

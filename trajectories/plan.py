@@ -32,13 +32,12 @@ import ruckig
 from . import validate as v
 from .errors import InvalidInput, PlanningError
 from .limits import JointLimits, SafeZone, State
+from .validate import MAX_POSITION, ZONE_TOLERANCE
 
 __all__ = ("MAX_DURATION", "ZONE_TOLERANCE", "Plan", "PlanKind", "Sample", "plan_brake", "plan_hold", "plan_move", "plan_pass")
 
 #: Longest plan accepted [s]; ruckig's numerics break down somewhere past ~7e3 s.
 MAX_DURATION = 3600.0
-#: Rounding allowance of the zone check [rad]: plans that end exactly on a bound land within it.
-ZONE_TOLERANCE = 1e-10
 #: A plan that arrives within this many relative units of its target [1] holds at the target
 #: itself (a jump of a few ulps); one that arrives further off holds where it arrives.
 ARRIVAL_ROUNDING = 4 * 2.2e-16
@@ -87,7 +86,7 @@ class Plan:
     1e-8 rad at worst, never a jump). Plans are immutable.
     """
 
-    __slots__ = ("_end", "_segments", "_starts", "duration", "end_velocity", "kind", "leaves_zone", "target")
+    __slots__ = ("_clip", "_end", "_segments", "_starts", "duration", "end_velocity", "kind", "leaves_zone", "target")
 
     def __init__(
         self,
@@ -97,6 +96,7 @@ class Plan:
         kind: PlanKind,
         leaves_zone: bool = False,
         end_velocity: tuple[float, ...] | None = None,
+        clip: bool = False,
     ) -> None:
         starts, t = [], 0.0
         for seg in segments:
@@ -124,7 +124,11 @@ class Plan:
         if segments:
             reached = segments[-1].at_time(segments[-1].duration)[0]
             arrival = [g if abs(p - g) <= ARRIVAL_ROUNDING * max(1.0, abs(g)) else p for p, g in zip(reached, target)]
-        self._end = (arrival, list(self.end_velocity), list(zero))
+        # ``clip``: the plan may come within rounding of ±MAX_POSITION (the planners say so from
+        # its start, duration and velocity bound). Its samples are then clipped onto the bound,
+        # where ruckig's rounding would put them an ulp or so past it; other plans skip the cost.
+        self._clip = clip
+        self._end = (_clipped(arrival) if self._clip else arrival, list(self.end_velocity), list(zero))
 
     def __repr__(self) -> str:
         return f"Plan(kind={self.kind.name}, target={self.target}, duration={self.duration:.6f})"
@@ -137,22 +141,26 @@ class Plan:
     def sample(self, t: float) -> tuple[list[float], list[float], list[float]]:
         """Position, velocity and acceleration lists at ``t`` [s] (the fast path: no jerk)."""
         if t >= self.duration:
-            if self.kind is PlanKind.PASS:
+            if self.kind is PlanKind.PASS:  # (going on at its velocity: never past the bound)
                 dt = t - self.duration
-                return [p + v * dt for p, v in zip(self._end[0], self.end_velocity)], self._end[1], self._end[2]
+                return _clipped([p + v * dt for p, v in zip(self._end[0], self.end_velocity)]), self._end[1], self._end[2]
             return self._end
         t = max(0.0, t)
         segs = self._segments
         if len(segs) == 1:
-            return segs[0].at_time(t)
-        k = 1 if t >= self._starts[1] else 0
-        return segs[k].at_time(t - self._starts[k])
+            sample = segs[0].at_time(t)
+        else:
+            k = 1 if t >= self._starts[1] else 0
+            sample = segs[k].at_time(t - self._starts[k])
+        if self._clip:
+            return _clipped(sample[0]), sample[1], sample[2]
+        return sample
 
     def samples(self, times: list[float]) -> list[tuple[list[float], list[float], list[float]]]:
         """``sample`` at each of ``times`` [s] (increasing)."""
         segs = self._segments
-        if len(segs) == 1 and times and 0.0 <= times[0] and times[-1] < self.duration:
-            at_time = segs[0].at_time  # the common case: inside one segment
+        if len(segs) == 1 and times and 0.0 <= times[0] and times[-1] < self.duration and not self._clip:
+            at_time = segs[0].at_time  # the common case: inside one segment, far from the bound
             return [at_time(t) for t in times]
         return [self.sample(t) for t in times]
 
@@ -177,6 +185,19 @@ class Plan:
         k = 1 if len(self._segments) == 2 and t >= self._starts[1] else 0
         profiles = self._segments[k].profiles[0]
         return tuple(_profile_jerk(p, t - self._starts[k]) for p in profiles)
+
+
+def _clipped(position: list[float]) -> list[float]:
+    """``position`` [rad] clipped onto ±``MAX_POSITION``."""
+    return [min(max(x, -MAX_POSITION), MAX_POSITION) for x in position]
+
+
+def _near_bound(start: State, segments: list[ruckig.Trajectory], *limits: JointLimits) -> bool:
+    """Whether the plan of ``segments`` from ``start``, its speed within the largest of
+    ``limits``, could reach ±``MAX_POSITION`` (each joint moves at most duration·max_velocity)."""
+    duration = sum(seg.duration for seg in segments)
+    vmax = [max(vs) for vs in zip(*(lim.max_velocity for lim in limits))]
+    return any(abs(p) + duration * vm >= MAX_POSITION - 1e-6 for p, vm in zip(start.position, vmax))
 
 
 def _profile_jerk(profile: ruckig.Profile, t: float) -> float:
@@ -252,7 +273,7 @@ def plan_brake(start: State, limits: JointLimits) -> Plan:
         return plan_hold(start.position)
     lim = limits if limits.admits(start) else limits.covering(start)
     seg = _brake_segment(start, lim)
-    return Plan([seg], _end_position(seg), kind=PlanKind.BRAKE)
+    return Plan([seg], _end_position(seg), kind=PlanKind.BRAKE, clip=_near_bound(start, [seg], lim))
 
 
 def plan_move(
@@ -298,18 +319,20 @@ def plan_move(
         # The limits were just lowered below the motion: brake within limits that cover the
         # current state (ruckig's own braking into new limits fails on some such inputs), then
         # move from rest within the new limits.
-        brake = _brake_segment(start, (brake_limits or limits).covering(start))
+        covering = (brake_limits or limits).covering(start)
+        brake = _brake_segment(start, covering)
         rest = _move_segment(State.at_rest(_end_position(brake)), goal, lim)
-        plan = Plan([brake, rest], goal, kind=PlanKind.MOVE)
+        plan = Plan([brake, rest], goal, kind=PlanKind.MOVE, clip=_near_bound(start, [brake, rest], covering, lim))
         plan.leaves_zone = not _within(plan, lower, upper)
         return plan
-    direct = Plan([_move_segment(start, goal, lim)], goal, kind=PlanKind.MOVE)
+    segment = _move_segment(start, goal, lim)
+    direct = Plan([segment], goal, kind=PlanKind.MOVE, clip=_near_bound(start, [segment], lim))
     if _within(direct, lower, upper):
         return direct
     brake = _brake_segment(start, lim)
     stop = _end_position(brake)
     rest = _move_segment(State.at_rest(stop), goal, lim)
-    fallback = Plan([brake, rest], goal, kind=PlanKind.MOVE)
+    fallback = Plan([brake, rest], goal, kind=PlanKind.MOVE, clip=_near_bound(start, [brake, rest], lim))
     fallback.leaves_zone = not _within(fallback, lower, upper)
     return fallback
 
@@ -359,7 +382,7 @@ def plan_pass(
     inp.target_velocity = list(vel)
     inp.target_acceleration = [0.0] * n
     seg = _calculate(inp, n, f"pass through {goal} at {vel} from {start} within {lim}")
-    return Plan([seg], goal, kind=PlanKind.PASS, end_velocity=vel)
+    return Plan([seg], goal, kind=PlanKind.PASS, end_velocity=vel, clip=_near_bound(start, [seg], lim))
 
 
 def _within(plan: Plan, lower: tuple[float, ...], upper: tuple[float, ...]) -> bool:
@@ -420,5 +443,6 @@ def _calculate(inp: ruckig.InputParameter, dofs: int, what: str) -> ruckig.Traje
 
 
 def _end_position(seg: ruckig.Trajectory) -> tuple[float, ...]:
+    """Where ``seg`` comes to rest [rad], clipped onto ±``MAX_POSITION`` (as its samples are)."""
     p, _, _ = seg.at_time(seg.duration)
-    return tuple(p)
+    return tuple(_clipped(p))

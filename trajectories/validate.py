@@ -18,10 +18,12 @@ __all__ = (
     "MAX_LIMIT",
     "MAX_POSITION",
     "MIN_LIMIT",
+    "ZONE_TOLERANCE",
     "integer",
     "limit",
     "number",
     "position",
+    "reference",
     "signed",
     "vector",
 )
@@ -29,6 +31,12 @@ __all__ = (
 #: Largest magnitude accepted for a joint position [rad or m]; beyond it ruckig loses precision.
 #: The one definition of the ±1000 rad bound: arm_async's commands, goals and parameters use it.
 MAX_POSITION = 1.0e3
+#: The one rounding allowance of position bounds [rad]: a plan whose exact position extrema pass a
+#: zone's bound by at most this much stays inside it (plans that end exactly on a bound land within
+#: it), the monitor checks the reference against the zone by this much, and a planned state within
+#: this much past ±``MAX_POSITION`` (ruckig's rounding) is clipped onto it, never refused. The
+#: reference itself never passes ±``MAX_POSITION``: the plans clip their samples where they may.
+ZONE_TOLERANCE = 1e-10
 #: Largest accepted kinematic limit (velocity [rad/s], acceleration [rad/s²], jerk [rad/s³]).
 MAX_LIMIT = 1.0e6
 #: Smallest accepted kinematic limit, in the same units.
@@ -108,6 +116,14 @@ def vector(
 def position(name: str, values: object, n: int) -> tuple[float, ...]:
     """Return joint positions [rad], each finite and within ±``MAX_POSITION``."""
     return vector(name, values, n, -MAX_POSITION, MAX_POSITION)
+
+
+def reference(name: str, values: object, n: int) -> tuple[float, ...]:
+    """Return a planned (not user-given) position [rad]: within ±``MAX_POSITION`` widened by
+    ``ZONE_TOLERANCE``, clipped onto ±``MAX_POSITION``. ruckig's samples of a plan that ends on the
+    bound can round an ulp past it; the state a new plan starts from must never be refused for that."""
+    widened = vector(name, values, n, -MAX_POSITION - ZONE_TOLERANCE, MAX_POSITION + ZONE_TOLERANCE)
+    return tuple(min(max(x, -MAX_POSITION), MAX_POSITION) for x in widened)
 
 
 def signed(name: str, values: object, n: int) -> tuple[float, ...]:

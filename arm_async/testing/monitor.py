@@ -6,9 +6,10 @@ parameter snapshot that plan obeys, the goal's speed, and the reference state th
 (the previous tick's). From those and the documented rules it derives the kinematic limits and the
 zone in force, and checks, on every control tick:
 
-* the reference: finite; inside the zone in force (±1e-9 rad); velocity and acceleration within the
-  limits in force; and, by finite differences of the commanded positions alone, the mean velocity,
-  acceleration and jerk over the last ticks within them too (which also proves continuity);
+* the reference: finite; within ±1000 rad exactly; inside the zone in force (±1e-10 rad);
+  velocity and acceleration within the limits in force; and, by finite differences of the
+  commanded positions alone, the mean velocity, acceleration and jerk over the last ticks within
+  them too (which also proves continuity);
 * the measured joints: finite, and inside the zone widened by the motion's ``path_tolerance``.
 
 It never reads the stepping task's own bookkeeping (its limits, zone or plans).
@@ -20,6 +21,8 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from trajectories import MAX_POSITION, ZONE_TOLERANCE
 
 from ..events import Cause, GoalChanged, PlanStarted
 
@@ -33,15 +36,17 @@ __all__ = ("SafetyMonitor", "SafetyViolation")
 
 #: Relative slack on the kinematic limits (floating-point rounding in ruckig and sampling).
 SLACK = 1e-9
-#: Absolute slack on positions [rad].
-POSITION_SLACK = 1e-9
+#: Absolute slack on the zone [rad]: the one rounding allowance the planner uses too
+#: (``trajectories.ZONE_TOLERANCE``). The ±1000 rad bound itself has none.
+POSITION_SLACK = ZONE_TOLERANCE
 #: Rounding room of the finite differences [ulps of the positions' magnitude]: each commanded
 #: position carries a few ulps of ruckig's polynomial evaluation (and a plan's last few-ulp step
 #: onto its target), and a third difference sums eight of them (1 + 3 + 3 + 1). Found by the soak
 #: fuzzer: 24 ulps on the UR5e (2 ms ticks, so 1 ulp of 1.5 rad reads as 4e-8 rad/s³ of jerk).
 ROUNDING_ULPS = 64
-#: The ±1000 rad bound every motion obeys (the README's Safety rules).
-BOUND = 1000.0
+#: The ±1000 rad bound every motion obeys, exactly: the reference never passes it by even an ulp
+#: (the README's Safety rules; ``trajectories.MAX_POSITION``).
+BOUND = MAX_POSITION
 #: Smallest kinematic limit a goal's speed scaling may give (the README's Safety rules).
 FLOOR = 1e-3
 #: Relative band around the "admits" rule in which the monitor accepts either reading.
@@ -207,6 +212,8 @@ class SafetyMonitor:
             name = self.joints[i]
             self._bound(t, name, "velocity", v[i], vmax[i])
             self._bound(t, name, "acceleration", a[i], amax[i])
+            if not -BOUND <= p[i] <= BOUND:
+                raise SafetyViolation(f"t={t:.3f} s: commanded {name} = {p[i]!r} rad is past the ±{BOUND:g} rad bound")
             if not lo[i] - POSITION_SLACK <= p[i] <= hi[i] + POSITION_SLACK:
                 raise SafetyViolation(
                     f"t={t:.3f} s: commanded {name} = {p[i]:.9f} rad is outside the safe zone in force "

@@ -79,7 +79,9 @@ async def look_away(
     As in the lesson, the watcher starts as "not moving", and the arm is moving while a joint
     state differs by more than ``STILL_THRESHOLD`` from the last joint state taken while moving;
     unlike the lesson, a joint measured faster than ``STILL_VELOCITY`` also counts as moving, so
-    a slow jerk-limited start is not mistaken for stillness. When the arm is still and a frame is
+    a slow jerk-limited start is not mistaken for stillness, and while any goal is active
+    (``arm.active_goal``, whoever sent it) the arm is moving: look_away never preempts a goal, and
+    after one ends it waits for a joint state that is still by the rule. When the arm is still and a frame is
     uniform (``Frame.is_uniform``: every byte equal to the first, within ``tolerance``), one goal
     is sent and awaited: frames arriving meanwhile are dropped, never queued into a burst of goals.
     A failed or preempted move is logged and watching goes on. Runs until cancelled, or returns
@@ -102,7 +104,10 @@ async def look_away(
         async def watch_states() -> None:
             nonlocal last_moving, moving
             async for state in states:
-                moving = _moved(state, last_moving)
+                # While any goal is active (whoever sent it) the arm counts as moving, whatever
+                # the joints say (a jerk-limited start has not moved yet): after it ends, only a
+                # joint state still by the rule since the last one taken during it is still.
+                moving = arm.active_goal is not None or _moved(state, last_moving)
                 if moving:
                     last_moving = state
 
@@ -110,6 +115,8 @@ async def look_away(
             tg.start_soon(watch_states)
             async for frame in frames:
                 if frame.stamp <= seen_after or moving or not frame.is_uniform(tolerance):
+                    continue
+                if arm.active_goal is not None:  # somebody's goal: never preempt it
                     continue
                 try:
                     result = await arm.safe_move(*target)

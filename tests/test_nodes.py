@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import logging
 import math
 
@@ -133,3 +134,36 @@ async def test_simple_mover_validates_its_arguments() -> None:
             await simple_mover(arm, rate=0)
         with pytest.raises(ValueError, match="amplitude must be a finite number"):
             await simple_mover(arm, amplitude=math.nan)
+
+
+async def test_look_away_never_preempts_a_goal_it_did_not_send() -> None:
+    """Issue 21, defect 2: a user goal sent at t = 0.121 s, while look_away watches the sky, was
+    PREEMPTED by look_away's goal 12 ms later (a jerk-limited start has not moved yet). Any
+    active goal holds look_away off; after it ends, look_away waits for a joint state that is
+    still by its rule (recomputed here from the measured joint states)."""
+    from arm_async.nodes import STILL_THRESHOLD, STILL_VELOCITY
+
+    async with sim_arm(camera=SMALL_CAMERA) as arm:
+        states = arm.joint_states(queue_size=10_000)
+        results = []
+        async with anyio.create_task_group() as tg:
+            tg.start_soon(lambda: look_away(arm, on_result=results.append, max_moves=1))
+            await arm.wait_until(0.121)
+            mine = await arm.start_move(0.5, 0.5)
+            result = await mine.wait()
+            await arm.sleep(5.0)
+            tg.cancel_scope.cancel()
+        assert result.status is GoalStatus.SUCCEEDED, result
+        ended = mine.accepted_at + result.time_elapsed
+        theirs = [e for e in arm.monitor.plans if e.cause is Cause.GOAL and e.goal_id != mine.id]
+        assert results and theirs  # look_away did move, later
+        sent = theirs[0].tick * arm.dt
+        assert sent > ended
+        log = [s for s in iter(states.receive_nowait, None) if s.stamp <= sent]
+        still = [
+            b for a, b in itertools.pairwise(log)
+            if b.stamp > ended and max(abs(v) for v in b.velocity) <= STILL_VELOCITY
+            and max(abs(x - y) for x, y in zip(a.position, b.position)) <= STILL_THRESHOLD
+        ]
+        assert still  # a still joint state between the end of the user's goal and look_away's
+        states.close()

@@ -32,7 +32,7 @@ from .errors import (
     MovePreempted,
     RenderError,
 )
-from .events import Observer
+from .events import GoalRequested, Observer
 from .goals import GoalHandle, GoalStatus, MoveResult
 from .messages import Frame, JointState
 from .params import Params, specs_for
@@ -322,6 +322,8 @@ class Arm:
         requested = self._targets(target, "start_move", GoalRejected)
         clamp, speed = goal_options(clamp, speed, GoalRejected)
         params = core.params.snapshot()
+        goal_id = core.next_goal_id()
+        core.notify_request(GoalRequested(goal_id, requested, clamp, speed, params, core.time))
         stamp = {"sim_time": core.time}
         listed = ", ".join(f"j{i + 1}:{x}" for i, x in enumerate(requested))
         log.info("GoToPositionRequest Received - %s", listed, extra=stamp)
@@ -337,7 +339,7 @@ class Arm:
                     f"[{lo:g}, {hi:g}] rad (clamp=False)"
                 )
             log.warning("j%d is out of bounds, valid range (%g,%g), clamping to: %g", j + 1, lo, hi, goal[j], extra=stamp)
-        request = GoalRequest(core.next_goal_id(), requested, goal, clamped, speed, params)
+        request = GoalRequest(goal_id, requested, goal, clamped, speed, params)
         core.submit_goal(request)
         try:
             await request.decided.wait()

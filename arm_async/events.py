@@ -20,7 +20,7 @@ if TYPE_CHECKING:
     from .goals import GoalStatus
     from .params import ParamSet
 
-__all__ = ("Cause", "GoalChanged", "Observer", "PlanStarted")
+__all__ = ("Cause", "GoalChanged", "GoalRequested", "Observer", "PlanStarted")
 
 
 class Cause(enum.Enum):
@@ -71,8 +71,35 @@ class GoalChanged:
     message: str
 
 
+@dataclass(frozen=True, slots=True)
+class GoalRequested:
+    """``start_move`` was called: what the caller asked for, told at the call itself (from the
+    caller's task, before the tick that decides the goal), to observers that have ``on_request``.
+
+    Attributes:
+        goal_id: The id the goal has if it is accepted (``GoalHandle.id``, ``PlanStarted.goal_id``).
+        requested: The target as asked [rad] (before clamping).
+        clamp: The call's ``clamp``.
+        speed: The call's ``speed``: fraction of the kinematic limits.
+        params: The snapshot the goal took (``GoalHandle.params``): the parameters set at the call.
+        time: Sim time of the call [s].
+    """
+
+    goal_id: int
+    requested: tuple[float, ...]
+    clamp: bool
+    speed: float
+    params: ParamSet
+    time: float
+
+
 class Observer(Protocol):
-    """What ``Arm.add_observer`` takes. All three are called from the stepping task."""
+    """What ``Arm.add_observer`` takes. All three are called from the stepping task.
+
+    An observer may also define ``on_request(request: GoalRequested)``: it is called at each
+    ``start_move`` call, from the caller's task, before the goal is decided. An exception it
+    raises propagates from that ``start_move`` (the goal is not sent).
+    """
 
     def on_attach(self, tick: int, reference: State, params: ParamSet) -> None:
         """Once, when attached: the current tick, reference and live parameters."""

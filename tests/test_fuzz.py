@@ -8,8 +8,6 @@ deterministic and shrinks) and checks the invariants during and after it. ``pyte
 
 from __future__ import annotations
 
-import contextlib
-import logging
 import math
 import os
 import threading
@@ -19,6 +17,7 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, initialize, rule, run_state_machine_as_test
+from window_helpers import params_inside_the_window
 
 from arm_async import (
     ArmClosed,
@@ -378,29 +377,6 @@ bound_ops = st.one_of(
     st.tuples(st.just("run"), st.floats(0.001, 2.0)),
     st.tuples(st.just("plan_end"), st.integers(-3, 3)),  # a tick near the active goal's planned end
 )
-
-
-@contextlib.contextmanager
-def params_inside_the_window(arm, values: dict[str, object]):
-    """Set ``values`` on ``arm.params`` inside the next ``start_move``'s window: after it took its
-    parameters (it logs the request then), before the tick that plans the goal (it has not yet
-    returned). The goal must obey the parameters of the call, never these."""
-    logger = logging.getLogger("arm_async.arm_mover")
-
-    class Setter(logging.Handler):
-        def emit(self, record: logging.LogRecord) -> None:
-            if record.getMessage().startswith("GoToPositionRequest"):
-                logger.removeHandler(self)
-                arm.params.update(values)
-
-    setter, level = Setter(), logger.level
-    logger.setLevel(logging.INFO)
-    logger.addHandler(setter)
-    try:
-        yield
-    finally:
-        logger.removeHandler(setter)
-        logger.setLevel(level)
 
 
 class Bounded:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from arm_async import GoalStatus, Params
-from arm_async.events import Cause, PlanStarted
+from arm_async.events import Cause, GoalRequested, PlanStarted
 from arm_async.params import ParamSet
 from arm_async.testing import ConditionTimeout, SafetyMonitor, SafetyViolation, run_for, sim_arm, wait_for
 from trajectories import PlanKind, State
@@ -57,7 +57,11 @@ def monitor_at(position=(0.0, 0.0), **values) -> SafetyMonitor:
 
 
 def goal(monitor: SafetyMonitor, tick: int, speed: float = 1.0, **values) -> None:
-    monitor.on_event(PlanStarted(tick, Cause.GOAL, PlanKind.MOVE, 1, params(**values), speed, (0.0, 0.0)))
+    """A start_move call with ``values`` set and ``speed``, then its plan starting at ``tick``.
+    The plan's event says it was planned with the defaults at full speed: the oracle must not
+    believe it (it takes what the call asked for)."""
+    monitor.on_request(GoalRequested(1, (0.0, 0.0), True, speed, params(**values), tick * DT))
+    monitor.on_event(PlanStarted(tick, Cause.GOAL, PlanKind.MOVE, 1, params(), 1.0, (0.0, 0.0)))
 
 
 def run(monitor: SafetyMonitor, samples, first_tick: int = 1) -> None:
@@ -131,6 +135,12 @@ def test_a_brake_keeps_the_limits_and_zone_in_force() -> None:
     before = (monitor.limits, monitor.zone)
     monitor.on_event(PlanStarted(3, Cause.BRAKE, PlanKind.BRAKE, 1, None, 1.0, (0.0, 0.0), "canceled"))
     assert (monitor.limits, monitor.zone) == before
+
+
+def test_the_oracle_refuses_a_goal_whose_call_it_never_saw() -> None:
+    monitor = monitor_at()
+    with pytest.raises(SafetyViolation, match="goal #7 started, but its start_move call was never seen"):
+        monitor.on_event(PlanStarted(0, Cause.GOAL, PlanKind.MOVE, 7, params(), 1.0, (0.0, 0.0)))
 
 
 @pytest.mark.anyio

@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from window_helpers import params_inside_the_window
 
 from arm_async import GoalStatus, InvalidCommand, PlanningError
 from arm_async.events import Cause
-from arm_async.testing import sim_arm
+from arm_async.testing import SafetyViolation, sim_arm
 
 pytestmark = pytest.mark.anyio
 
@@ -159,3 +160,43 @@ async def test_a_command_stream_that_ends_a_hair_off_its_target_keeps_the_jerk_l
                     await arm.sleep(period)
         await arm.sleep(0.5)
         assert arm.joint_state.position == pytest.approx((0.0, 0.0), abs=1e-3)
+
+
+# -- each goal's parameters are those set at its start_move call (issue 21, defect 4) -----------
+
+
+async def test_a_parameter_set_inside_the_start_move_window_does_not_reach_the_goal() -> None:
+    """Between the call and the tick that plans the goal, the limits are raised and the zone
+    widened: the goal obeys the call's (recomputed here from the commanded positions alone)."""
+    async with sim_arm(params={"max_velocity": 0.2, "max_joint_1_angle": 1.0}) as arm:
+        with params_inside_the_window(arm, {"max_velocity": 1.0, "max_joint_1_angle": 6.0}):
+            handle = await arm.start_move(3.0, 0.0)  # clamped to the call's zone: 1.0
+        assert arm.params["max_velocity"] == 1.0 and arm.params["max_joint_1_angle"] == 6.0  # set meanwhile
+        result = await handle.wait()
+        assert result.succeeded and handle.target == (1.0, 0.0)
+        ref = commanded(arm)
+        speed = np.abs(np.diff(ref[:, 1])) / arm.dt
+        assert 0.19 < speed.max() <= 0.2 * (1 + 1e-9) + 1e-9  # cruised at the call's 0.2 rad/s
+        assert ref[:, 1].max() <= 1.0 + 1e-10
+        assert arm.joint_state.position[0] == pytest.approx(1.0, abs=0.01)
+
+
+async def test_the_monitor_catches_a_core_that_plans_with_the_live_parameters(monkeypatch) -> None:
+    """The issue's mutant: the supervisor plans each goal with the parameters live when it decides
+    instead of the goal's snapshot (snapshot max_velocity 0.2, planned with 1.0). A monitor that
+    took the limits from the core's own events passed it; it must fail the arm."""
+    from arm_async._core.supervisor import Supervisor
+
+    real = Supervisor._decide
+
+    def live(self, request) -> None:
+        request.params = core.params.snapshot()  # the mutant: what is set now, not at the call
+        real(self, request)
+
+    monkeypatch.setattr(Supervisor, "_decide", live)
+    with pytest.raises(SafetyViolation, match="exceeds the limit in force 0.2"):
+        async with sim_arm(params={"max_velocity": 0.2}) as arm:
+            core = arm._core
+            with params_inside_the_window(arm, {"max_velocity": 1.0}):
+                handle = await arm.start_move(3.0, 0.0)
+            await handle.wait()

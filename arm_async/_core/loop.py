@@ -30,7 +30,7 @@ import numpy as np
 from .._mujoco import mujoco
 from ..camera import CameraConfig
 from ..errors import ArmClosed, SimulationError
-from ..events import Cause, GoalChanged, Observer, PlanStarted
+from ..events import Cause, GoalChanged, GoalRequested, Observer, PlanStarted
 from ..params import Params
 from ..scene import Scene
 from .clock import SimClock
@@ -239,6 +239,13 @@ class Core:
                 self.observers.remove(observer)
 
         return remove
+
+    def notify_request(self, request: GoalRequested) -> None:
+        """Tell observers with ``on_request`` about a ``start_move`` call, from the caller's task."""
+        for observer in list(self.observers):
+            on_request = getattr(observer, "on_request", None)
+            if on_request is not None:
+                on_request(request)
 
     def _emit(self, event: PlanStarted | GoalChanged) -> None:
         for observer in self.observers:

@@ -1,10 +1,14 @@
 """The safety monitor: an oracle of the README's "Safety rules" that does not trust the core.
 
-It recomputes what is allowed from public inputs only, as an outside observer would: the live
-parameters when it is attached, then, for each plan the arm starts (``arm_async.events``), the
-parameter snapshot that plan obeys, the goal's speed, and the reference state the plan starts from
-(the previous tick's). From those and the documented rules it derives the kinematic limits and the
-zone in force, and checks, on every control tick:
+It recomputes what is allowed from public inputs only, as an outside observer would, never from
+what the core says it planned with: the parameters as set (it reads ``arm.params`` itself) when it
+is attached; for each goal, the ``start_move`` call (its speed, and ``arm.params`` as set at the
+call: ``events.GoalRequested``, told at the call itself); for each command and stream end, the
+parameters set at the tick it applies; and the reference state each plan starts from (the
+previous tick's). The core's events say only *when* a plan starts and for which goal or command
+(``PlanStarted``'s tick, cause and goal id); the parameter snapshot and speed they carry are
+ignored. From those and the documented rules it derives the kinematic limits and the zone in
+force, and checks, on every control tick:
 
 * the reference: finite; within ±1000 rad exactly; inside the zone in force (±1e-10 rad);
   velocity and acceleration within the limits in force; and, by finite differences of the
@@ -12,19 +16,21 @@ zone in force, and checks, on every control tick:
   them too (which also proves continuity);
 * the measured joints: finite, and inside the zone widened by the motion's ``path_tolerance``.
 
-It never reads the stepping task's own bookkeeping (its limits, zone or plans).
+It never reads the stepping task's own bookkeeping (its limits, zone or plans). At each call it
+also checks that the goal's snapshot (``GoalHandle.params``) is the parameters set at the call.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from trajectories import MAX_POSITION, ZONE_TOLERANCE
 
-from ..events import Cause, GoalChanged, PlanStarted
+from ..events import Cause, GoalChanged, GoalRequested, PlanStarted
 
 if TYPE_CHECKING:
     from trajectories import State
@@ -71,19 +77,17 @@ def _number(value: Value) -> float:
     return float(value)
 
 
-def limits_of(params: ParamSet, n: int, speed: float = 1.0) -> Limits:
-    """Velocity, acceleration and jerk limits per joint from a parameter snapshot and a speed
+def limits_of(values: Mapping[str, Value], n: int, speed: float = 1.0) -> Limits:
+    """Velocity, acceleration and jerk limits per joint from parameter values and a speed
     fraction (each limit times ``speed``, never below ``FLOOR``)."""
-    values = params.values
     return tuple(  # type: ignore[return-value]
         tuple(max(x * speed, FLOOR) if speed != 1.0 else x for x in _per_joint(values[key], n))
         for key in ("max_velocity", "max_acceleration", "max_jerk")
     )
 
 
-def zone_of(params: ParamSet, n: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """The safe zone [rad] of a parameter snapshot: ``min/max_joint_N_angle``."""
-    values = params.values
+def zone_of(values: Mapping[str, Value], n: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """The safe zone [rad] of parameter values: ``min/max_joint_N_angle``."""
     return (
         tuple(_number(values[f"min_joint_{i + 1}_angle"]) for i in range(n)),
         tuple(_number(values[f"max_joint_{i + 1}_angle"]) for i in range(n)),
@@ -113,7 +117,9 @@ class SafetyMonitor:
     before the arm moves (arm_async's pytest fixtures do it for you).
     """
 
-    def __init__(self, dt: float, joints: tuple[str, ...], record: bool = True) -> None:
+    def __init__(
+        self, dt: float, joints: tuple[str, ...], record: bool = True, params: Mapping[str, Value] | None = None
+    ) -> None:
         self.dt = dt
         self.joints = joints
         self.record = record
@@ -135,11 +141,16 @@ class SafetyMonitor:
         self._state: State | None = None
         # The last commanded positions with the limits in force at their ticks, newest last.
         self._history: list[tuple[list[float], Limits]] = []
+        self._live = params
+        """The arm's parameters as set (``arm.params``), read here, never the core's snapshots; None:
+        a monitor fed by hand, which takes the values of the events it is given."""
+        self._calls: dict[int, tuple[Mapping[str, Value], float]] = {}
+        """Per goal id: the parameters set at its ``start_move`` call, and the call's speed."""
 
     @classmethod
     def attach(cls, arm: Arm, record: bool = True) -> SafetyMonitor:
-        """A new monitor watching ``arm`` from its next tick."""
-        monitor = cls(arm.dt, arm.joint_names, record)
+        """A new monitor watching ``arm`` from its next tick (attach it before sending goals)."""
+        monitor = cls(arm.dt, arm.joint_names, record, arm.params)
         arm.add_observer(monitor)
         return monitor
 
@@ -155,11 +166,30 @@ class SafetyMonitor:
         """The zone in force, as the monitor computed it [rad]."""
         return self._zone
 
+    def _as_set(self, given: ParamSet | None) -> Mapping[str, Value]:
+        """The parameters as set now: read from ``arm.params`` (``given`` only when fed by hand)."""
+        live = self._live
+        if live is not None:
+            return {name: live[name] for name in live}
+        assert given is not None, "a monitor fed by hand needs the parameters in each event"
+        return given.values
+
     def on_attach(self, tick: int, reference: State, params: ParamSet) -> None:
+        values = self._as_set(params)
         self._state = reference
-        self._limits = limits_of(params, self._n)
-        self._tolerance = _number(params.values["path_tolerance"])
+        self._limits = limits_of(values, self._n)
+        self._tolerance = _number(values["path_tolerance"])
         self._history = [(list(reference.position), self._limits)]
+
+    def on_request(self, request: GoalRequested) -> None:
+        """A ``start_move`` call: what its goal may do is fixed now, by the parameters set now."""
+        values = self._as_set(request.params)
+        if dict(request.params.values) != dict(values):
+            raise SafetyViolation(
+                f"t={request.time:.3f} s: goal #{request.goal_id}'s parameter snapshot (handle.params) "
+                f"{dict(request.params.values)} is not the parameters set at its start_move call {dict(values)}"
+            )
+        self._calls[request.goal_id] = (values, request.speed)
 
     def on_event(self, event: PlanStarted | GoalChanged) -> None:
         if not isinstance(event, PlanStarted):
@@ -167,19 +197,30 @@ class SafetyMonitor:
         self.plans.append(event)
         if event.cause is Cause.BRAKE:
             return  # a brake keeps the limits and the zone in force
-        assert event.params is not None and self._state is not None
+        assert self._state is not None
+        if event.cause is Cause.GOAL:
+            assert event.goal_id is not None
+            call = self._calls.pop(event.goal_id, None)
+            if call is None:
+                raise SafetyViolation(
+                    f"t={event.tick * self.dt:.3f} s: goal #{event.goal_id} started, but its start_move call "
+                    "was never seen: attach the monitor before sending goals"
+                )
+            values, speed = call
+        else:  # a command or a stream end: the parameters set at this tick
+            values, speed = self._as_set(event.params), 1.0
         start = self._state
-        new = limits_of(event.params, self._n, event.speed)
+        new = limits_of(values, self._n, speed)
         if not admits(start, new, ADMIT_BAND):
             new = tuple(tuple(map(max, a, b)) for a, b in zip(new, self._limits))  # type: ignore[assignment]
         self._limits = new
         if event.cause is Cause.GOAL:
-            lower, upper = zone_of(event.params, self._n)
+            lower, upper = zone_of(values, self._n)
             p = start.position
             self._zone = (tuple(map(min, lower, p)), tuple(map(max, upper, p)))
         else:
             self._zone = ((-BOUND,) * self._n, (BOUND,) * self._n)
-        self._tolerance = _number(event.params.values["path_tolerance"])
+        self._tolerance = _number(values["path_tolerance"])
 
     # -- the checks ------------------------------------------------------------------------------
 

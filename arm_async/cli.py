@@ -415,13 +415,21 @@ def _params(args: argparse.Namespace) -> int:
         return f"{v:.6g}" if isinstance(v, float) else _listed(v, ".6g")
 
     width = max(len(spec.doc) for spec in specs.values())
-    print(f"  {'name':<22} {'value':>10} {'default':>10}  {'unit':<8} {'meaning':<{width}}  from")
+    span = max(len(spec.range_text()) for spec in specs.values())
+    print(f"  {'name':<22} {'value':>10} {'default':>10}  {'valid range':<{span}}  {'unit':<8} "
+          f"{'meaning':<{width}}  from")
     for name, spec in specs.items():
         mark, source = ("*", cfg.source) if name in values else (" ", "default")
-        print(f" {mark}{name:<22} {show(current[name]):>10} {show(spec.default):>10}  {spec.unit:<8} "
-              f"{spec.doc:<{width}}  {source}")
+        print(f" {mark}{name:<22} {show(current[name]):>10} {show(spec.default):>10}  {spec.range_text():<{span}}  "
+              f"{spec.unit:<8} {spec.doc:<{width}}  {source}")
     if values:
         print("  (* set by the config file)")
+    by_source: dict[str, list[str]] = {}
+    for name, spec in specs.items():
+        by_source.setdefault(spec.source, []).append(name)
+    print("  defaults and ranges come from:")
+    for origin, names in by_source.items():
+        print(f"    {', '.join(names)}: {origin}")
     return 0
 
 

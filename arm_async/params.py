@@ -9,8 +9,10 @@ The parameters follow the arm (``specs_for``): ``min_joint_N_angle`` / ``max_joi
 each joint N = 1, 2, ... (defaults: the joint's MJCF ``range`` when it is limited, else the
 lesson's 0 and 2π on simple_arm and [-2π, 2π] elsewhere), and ``max_velocity``,
 ``max_acceleration`` and ``max_jerk``, each one number for every joint or a list of one per joint
-(``max_velocity`` defaults to a joint's velocity-servo ``ctrlrange`` where MJCF has one, else to the
-lesson's 1 rad/s; acceleration 2, jerk 10). ``PARAMS`` is simple_arm's table.
+(``max_velocity`` defaults to, and is bounded by, the joints' velocity-servo ``ctrlrange`` where
+MJCF has one, else it defaults to the lesson's 1 rad/s and the caller owns it up to 1000;
+acceleration 2, jerk 10, the caller's). ``PARAMS`` is simple_arm's table. ``Params.spec(name)``
+gives each parameter's default, unit, valid range and where they come from.
 """
 
 from __future__ import annotations
@@ -37,8 +39,14 @@ Value: TypeAlias = float | tuple[float, ...]
 
 
 class ParamSpec(NamedTuple):
-    """One parameter: its default, unit, valid range and meaning; ``per_joint`` parameters take one
-    number for every joint or a list of one per joint."""
+    """One parameter: its default, unit, valid range ``[low, high]`` and meaning; ``per_joint``
+    parameters take one number for every joint or a list of one per joint.
+
+    ``highs``, when not None, is each joint's own upper bound (``high`` is then the largest): one
+    number for every joint must be within the smallest. ``source`` says where the default and the
+    range come from: the model (an MJCF ``range``, a velocity servo's ``ctrlrange``), the lesson,
+    or nowhere but arm_async's own bounds, in which case the caller owns the value.
+    """
 
     default: Value
     unit: str
@@ -46,6 +54,14 @@ class ParamSpec(NamedTuple):
     high: float
     doc: str
     per_joint: bool = False
+    source: str = ""
+    highs: tuple[float, ...] | None = None
+
+    def range_text(self) -> str:
+        """The valid range as text, e.g. ``[0.01, 1]`` or ``[0.001, 3.14 / 3.14 / 6.28]`` per joint."""
+        if self.highs is not None and len(set(self.highs)) > 1:
+            return f"[{self.low:g}, {' / '.join(f'{h:g}' for h in self.highs)}]"
+        return f"[{self.low:g}, {self.high:g}]"
 
 
 _ANGLE = (-MAX_POSITION, MAX_POSITION)
@@ -55,29 +71,41 @@ DEFAULT_ACCELERATION = 2.0
 DEFAULT_JERK = 10.0
 
 
+#: The source of a value the model does not give: the caller owns it.
+CALLER_OWNS = "arm_async's default and bounds; the model states none: the caller owns it"
+
+
 def _tolerances(unit: str) -> dict[str, ParamSpec]:
+    own = "arm_async's default and bounds"
     return {
-        "goal_tolerance": ParamSpec(0.01, unit, 1e-4, 1.0, "success: every joint this close to the target"),
-        "stopped_velocity": ParamSpec(0.01, f"{unit}/s", 1e-4, 1.0, "success/cancel: every joint slower than this"),
-        "path_tolerance": ParamSpec(0.1, unit, 1e-3, 10.0, "abort when tracking error exceeds this"),
-        "goal_time_tolerance": ParamSpec(1.0, "s", 0.0, 60.0, "abort when not at the goal this long after the plan"),
+        "goal_tolerance": ParamSpec(0.01, unit, 1e-4, 1.0, "success: every joint this close to the target",
+                                    source=own),
+        "stopped_velocity": ParamSpec(0.01, f"{unit}/s", 1e-4, 1.0, "success/cancel: every joint slower than this",
+                                      source=own),
+        "path_tolerance": ParamSpec(0.1, unit, 1e-3, 10.0, "abort when tracking error exceeds this", source=own),
+        "goal_time_tolerance": ParamSpec(1.0, "s", 0.0, 60.0, "abort when not at the goal this long after the plan",
+                                         source=own),
     }
 
 
-def _zone(n: int, unit: str, lows: list[float], highs: list[float]) -> dict[str, ParamSpec]:
+def _zone(n: int, unit: str, lows: list[float], highs: list[float], sources: list[str]) -> dict[str, ParamSpec]:
     specs = {}
+    bound = f"; bounds: arm_async's ±{MAX_POSITION:g}"
     for j in range(n):
-        specs[f"min_joint_{j + 1}_angle"] = ParamSpec(lows[j], unit, *_ANGLE, f"lower bound of joint {j + 1}'s safe zone")
-        specs[f"max_joint_{j + 1}_angle"] = ParamSpec(highs[j], unit, *_ANGLE, f"upper bound of joint {j + 1}'s safe zone")
+        specs[f"min_joint_{j + 1}_angle"] = ParamSpec(lows[j], unit, *_ANGLE, f"lower bound of joint {j + 1}'s safe zone",
+                                                      source=sources[j] + bound)
+        specs[f"max_joint_{j + 1}_angle"] = ParamSpec(highs[j], unit, *_ANGLE, f"upper bound of joint {j + 1}'s safe zone",
+                                                      source=sources[j] + bound)
     return specs
 
 
 #: simple_arm's parameters, in display order (the lesson's rosparams and their defaults).
 PARAMS: Mapping[str, ParamSpec] = {
-    **_zone(2, "rad", [0.0, 0.0], [2 * math.pi, 2 * math.pi]),
-    "max_velocity": ParamSpec(1.0, "rad/s", 0.01, 1.0, "joint speed limit (the URDF's 1.0 rad/s at most)", True),
-    "max_acceleration": ParamSpec(2.0, "rad/s^2", 0.01, 100.0, "joint acceleration limit", True),
-    "max_jerk": ParamSpec(10.0, "rad/s^3", 0.01, 10000.0, "joint jerk limit", True),
+    **_zone(2, "rad", [0.0, 0.0], [2 * math.pi, 2 * math.pi], ["default: the lesson's [0, 2π]"] * 2),
+    "max_velocity": ParamSpec(1.0, "rad/s", 0.01, 1.0, "joint speed limit (the URDF's 1.0 rad/s at most)", True,
+                              "the lesson's URDF joint limit, 1.0 rad/s (the MJCF's velocity servos have no ctrlrange)"),
+    "max_acceleration": ParamSpec(2.0, "rad/s^2", 0.01, 100.0, "joint acceleration limit", True, CALLER_OWNS),
+    "max_jerk": ParamSpec(10.0, "rad/s^3", 0.01, 10000.0, "joint jerk limit", True, CALLER_OWNS),
     **_tolerances("rad"),
 }
 
@@ -90,15 +118,40 @@ def specs_for(scene: Scene) -> Mapping[str, ParamSpec]:
     unit = "m" if all(scene.slide) else "rad" if not any(scene.slide) else "rad or m"
     lows = [r[0] if r else -2 * math.pi for r in scene.ranges]
     highs = [r[1] if r else 2 * math.pi for r in scene.ranges]
-    vmax = tuple(v if v else DEFAULT_VELOCITY for v in scene.velocity_limits)
-    velocity = vmax[0] if len(set(vmax)) == 1 else vmax
+    sources = ["default: the joint's MJCF range" if r else "default: arm_async's [-2π, 2π] (the joint is unlimited)"
+               for r in scene.ranges]
     return {
-        **_zone(n, unit, lows, highs),
-        "max_velocity": ParamSpec(velocity, f"{unit}/s", 0.001, 1000.0, "joint speed limit", True),
-        "max_acceleration": ParamSpec(DEFAULT_ACCELERATION, f"{unit}/s^2", 0.001, 1e5, "joint acceleration limit", True),
-        "max_jerk": ParamSpec(DEFAULT_JERK, f"{unit}/s^3", 0.001, 1e6, "joint jerk limit", True),
+        **_zone(n, unit, lows, highs, sources),
+        "max_velocity": _velocity(scene.velocity_limits, f"{unit}/s"),
+        "max_acceleration": ParamSpec(DEFAULT_ACCELERATION, f"{unit}/s^2", 0.001, 1e5, "joint acceleration limit", True,
+                                      CALLER_OWNS),
+        "max_jerk": ParamSpec(DEFAULT_JERK, f"{unit}/s^3", 0.001, 1e6, "joint jerk limit", True, CALLER_OWNS),
         **_tolerances(unit),
     }
+
+
+#: Upper bound of ``max_velocity`` where the model states no velocity limit [rad/s or m/s].
+MAX_VELOCITY = 1000.0
+
+
+def _velocity(limits: tuple[float | None, ...], unit: str) -> ParamSpec:
+    """``max_velocity``: default and upper bound from the velocity servos' ``ctrlrange`` where the
+    model has one on every joint (a joint's ``actuatorfrcrange`` limits force, not speed: it does
+    not count), else the lesson's 1 and arm_async's bound, and the caller owns it."""
+    if any(limits):
+        highs = tuple(MAX_VELOCITY if v is None else float(v) for v in limits)
+        defaults = tuple(DEFAULT_VELOCITY if v is None else float(v) for v in limits)
+        default: Value = defaults[0] if len(set(defaults)) == 1 else defaults
+        owned = [str(j + 1) for j, v in enumerate(limits) if v is None]
+        source = "the model: each joint's velocity servo ctrlrange"
+        if owned:
+            source += (f"; joint {', '.join(owned)} states none: the lesson's default 1, and the caller owns it "
+                       f"up to arm_async's {MAX_VELOCITY:g}")
+        return ParamSpec(default, unit, 0.001, max(highs), "joint speed limit (the velocity servos' ctrlrange at most)",
+                         True, source, highs)
+    return ParamSpec(DEFAULT_VELOCITY, unit, 0.001, MAX_VELOCITY, "joint speed limit", True,
+                     f"the lesson's default 1; the model states no velocity limit (no velocity servo ctrlrange): "
+                     f"the caller owns it, up to arm_async's {MAX_VELOCITY:g}")
 
 
 def _joints(specs: Mapping[str, ParamSpec]) -> int:
@@ -180,15 +233,19 @@ def _check(specs: Mapping[str, ParamSpec], name: str, value: object) -> Value:
     spec = specs.get(name)
     if spec is None:
         raise ParameterError(f"unknown parameter {name!r}; valid names: {', '.join(specs)}")
+    highs = spec.highs
     if spec.per_joint and not isinstance(value, (str, bytes)) and hasattr(value, "__len__"):
         items = list(value)  # type: ignore[call-overload]
         n = _joints(specs)
         if len(items) != n:
             raise ParameterError(f"{name} must be one number or a list of {n} (one per joint), got {len(items)} values")
         return tuple(
-            number(f"{name}[{i}]", x, spec.low, spec.high, unit=spec.unit, error=ParameterError) for i, x in enumerate(items)
+            number(f"{name}[{i}]", x, spec.low, spec.high if highs is None else highs[i], unit=spec.unit,
+                   error=ParameterError)
+            for i, x in enumerate(items)
         )
-    return number(name, value, spec.low, spec.high, unit=spec.unit, error=ParameterError)
+    high = spec.high if highs is None else min(highs)  # one number for every joint: within each one's bound
+    return number(name, value, spec.low, high, unit=spec.unit, error=ParameterError)
 
 
 def _check_all(values: Mapping[str, Value], n: int) -> None:
@@ -225,6 +282,13 @@ class Params(Mapping[str, Value]):
 
     def __contains__(self, name: object) -> bool:
         return name in self._values
+
+    def spec(self, name: str) -> ParamSpec:
+        """The default, unit, valid range, meaning and source of the parameter ``name``."""
+        spec = self.specs.get(name)
+        if spec is None:
+            raise ParameterError(f"unknown parameter {name!r}; valid names: {', '.join(self.specs)}")
+        return spec
 
     def get(self, name: str, default: Any = None) -> Any:
         """The value of ``name``, or ``default`` when there is no such parameter."""

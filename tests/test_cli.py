@@ -248,6 +248,35 @@ def test_params_shows_what_move_and_demo_apply_and_where_it_came_from(capsys, tm
     assert rows["max_joint_1_angle"].split()[1] == "6.28319" and rows["max_joint_1_angle"].endswith("  default")
 
 
+def test_params_shows_each_valid_range_and_where_it_comes_from(capsys) -> None:
+    """Issue 21, defect 5: the ranges were hidden (only an error message told them)."""
+    from arm_async.params import PARAMS
+
+    assert main(["params"]) == 0
+    out = capsys.readouterr().out
+    rows = {line.split()[0].lstrip("*"): line for line in out.splitlines()[3:] if line.startswith(("  ", " *"))}
+    for name, spec in PARAMS.items():  # each row shows the range the parameter accepts
+        assert f"[{spec.low:g}, {spec.high:g}]" in rows[name], name
+    assert "[0.01, 1]" in rows["max_velocity"] and "[0.01, 100]" in rows["max_acceleration"]
+    assert "[0.01, 10000]" in rows["max_jerk"] and "[-1000, 1000]" in rows["max_joint_1_angle"]
+    sources = out.split("defaults and ranges come from:")[1]
+    assert "max_velocity: the lesson's URDF joint limit, 1.0 rad/s" in sources
+    assert "max_acceleration, max_jerk: arm_async's default and bounds; the model states none: the caller owns it" in sources
+
+
+def test_the_readme_tables_every_parameters_range() -> None:
+    from pathlib import Path
+
+    from arm_async.params import PARAMS
+
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    for name in ("max_velocity", "max_acceleration", "max_jerk", "goal_tolerance", "stopped_velocity",
+                 "path_tolerance", "goal_time_tolerance"):
+        spec = PARAMS[name]
+        assert f"| `{name}` | {spec.default:g} | [{spec.low:g}, {spec.high:g}] |" in readme, name
+    assert "| `min_joint_N_angle`, `max_joint_N_angle` | 0, 2π | [-1000, 1000], min ≤ max |" in readme
+
+
 def test_mover_print_rate_is_a_rate_in_hz() -> None:
     line = one_line(run("mover", "--print-rate", "0"))
     assert "--print-rate must be a positive rate in Hz" in line and "seconds" not in line

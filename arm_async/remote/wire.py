@@ -588,7 +588,8 @@ def decode_empty(payload: bytes, what: str) -> None:
 
 def encode_specs(specs: Mapping[str, ParamSpec]) -> dict[str, Any]:
     return {k: {"default": list(s.default) if isinstance(s.default, tuple) else s.default, "unit": s.unit,
-                "low": s.low, "high": s.high, "doc": s.doc, "per_joint": s.per_joint} for k, s in specs.items()}
+                "low": s.low, "high": s.high, "doc": s.doc, "per_joint": s.per_joint, "source": s.source,
+                "highs": None if s.highs is None else list(s.highs)} for k, s in specs.items()}
 
 
 def decode_specs(obj: object) -> dict[str, ParamSpec]:
@@ -596,13 +597,16 @@ def decode_specs(obj: object) -> dict[str, ParamSpec]:
         raise ProtocolError("params must be an object of parameter specs")
     out = {}
     for k, s in obj.items():
-        if not isinstance(s, dict) or set(s) != {"default", "unit", "low", "high", "doc", "per_joint"}:
-            raise ProtocolError(f"the spec of {k!r} must have default, unit, low, high, doc, per_joint")
-        default = s["default"]
+        required = {"default", "unit", "low", "high", "doc", "per_joint"}
+        if not isinstance(s, dict) or not required <= set(s) <= required | {"source", "highs"}:
+            raise ProtocolError(f"the spec of {k!r} must have default, unit, low, high, doc, per_joint "
+                                "(and may have source, highs)")
+        default, highs = s["default"], s.get("highs")
         out[text("parameter name", k, 256)] = ParamSpec(
             numbers("default", default) if isinstance(default, list) else number("default", default),
             text("unit", s["unit"], 64), number("low", s["low"]), number("high", s["high"]), text("doc", s["doc"]),
-            flag("per_joint", s["per_joint"]),
+            flag("per_joint", s["per_joint"]), text("source", s.get("source", ""), 1024),
+            None if highs is None else numbers("highs", highs),
         )
     return out
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from window_helpers import params_inside_the_window
 
-from arm_async import GoalStatus, InvalidCommand, PlanningError
+from arm_async import GoalRejected, GoalStatus, InvalidCommand, PlanningError
 from arm_async.events import Cause
 from arm_async.testing import SafetyViolation, sim_arm
 
@@ -200,3 +200,46 @@ async def test_the_monitor_catches_a_core_that_plans_with_the_live_parameters(mo
             with params_inside_the_window(arm, {"max_velocity": 1.0}):
                 handle = await arm.start_move(3.0, 0.0)
             await handle.wait()
+
+
+# -- the zone of a goal, widened only to where the reference started (Safety rule 3) ------------
+
+
+async def test_a_goal_from_outside_its_zone_goes_toward_it_never_further_out(caplog) -> None:
+    """At rest outside the new zone: the goal is accepted, its motion stays within the zone widened
+    to where it started (recomputed from the commanded positions), and a cancel on the way brakes
+    inside that widened zone, with no complaint from the envelope."""
+    import logging
+
+    caplog.set_level(logging.ERROR, logger="arm_async")
+    async with sim_arm(start=(2.0, 0.5)) as arm:
+        arm.params.update(max_joint_1_angle=1.0, max_joint_2_angle=1.0)
+        handle = await arm.start_move(0.5, 0.6)
+        await arm.sleep(0.8)
+        assert handle.cancel()
+        assert (await handle.wait()).status is GoalStatus.CANCELED
+        result = await arm.safe_move(0.5, 0.6)
+        assert result.succeeded
+        ref = commanded(arm)
+        assert ref[:, 1].max() <= 2.0 + 1e-10 and ref[:, 1].min() >= 0.0 - 1e-10  # joint_1: [0, 1] ∪ [1, 2]
+        assert ref[:, 2].max() <= 1.0 + 1e-10 and ref[:, 2].min() >= 0.0 - 1e-10  # joint_2: inside [0, 1]
+    assert not [r for r in caplog.records if "leaves the zone in force" in r.getMessage()]
+
+
+async def test_a_goal_that_would_carry_the_arm_further_out_of_its_zone_is_rejected() -> None:
+    """Moving away from the new zone (a command stream past it): stopping takes the arm further
+    out than where it is, so a goal there would leave its zone widened to the start: rejected,
+    and the motion before it goes on (then it is accepted once the arm is at rest)."""
+    async with sim_arm() as arm:
+        for k in range(30):  # a stream at about 1 rad/s toward +3
+            arm.command(0.1 * k, 0.0)
+            await arm.sleep(0.1)
+        assert arm.joint_state.velocity[0] > 0.5
+        arm.params.update(max_joint_1_angle=1.0)
+        with pytest.raises(GoalRejected, match="too fast toward a bound"):
+            await arm.start_move(0.5, 0.0)
+        assert arm.joint_state.velocity[0] > 0.5  # the motion before it went on
+        await arm.sleep(3.0)
+        assert arm.joint_state.position[0] == pytest.approx(2.9, abs=1e-3)  # the stream's last sample
+        result = await arm.safe_move(0.5, 0.0)
+        assert result.succeeded and commanded(arm)[-1, 1] == pytest.approx(0.5, abs=1e-6)

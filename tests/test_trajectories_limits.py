@@ -79,3 +79,21 @@ def test_state_validation() -> None:
         State((0.0,), (math.nan,), (0.0,)).validated(1)
     with pytest.raises(InvalidInput, match="position must have 2 values"):
         State((0.0,), (0.0,), (0.0,)).validated(2)
+
+
+def test_a_planned_state_an_ulp_past_the_bound_is_clipped_onto_it_never_refused() -> None:
+    """ruckig's samples of a plan ending on ±1000 rad can round an ulp past it (issue 21, defect 1):
+    a state within ZONE_TOLERANCE past the bound is clipped onto it, and a brake plans from it.
+    User input keeps the exact bound, and a state further out is still refused."""
+    from trajectories import MAX_POSITION, ZONE_TOLERANCE, plan_brake
+    from trajectories.validate import position
+
+    over = math.nextafter(MAX_POSITION, math.inf)
+    state = State((over, -over), (0.1, -0.1), (0.0, 0.0))
+    assert state.validated(2).position == (MAX_POSITION, -MAX_POSITION)
+    brake = plan_brake(state, JointLimits.uniform(2, 1.0, 2.0, 10.0))
+    assert brake.at(0.0).position == (MAX_POSITION, -MAX_POSITION)
+    with pytest.raises(InvalidInput, match=r"must be finite and in \[-1000, 1000\]"):
+        position("target", (over, 0.0), 2)
+    with pytest.raises(InvalidInput):
+        State((MAX_POSITION + 2 * ZONE_TOLERANCE, 0.0), (0.0, 0.0), (0.0, 0.0)).validated(2)

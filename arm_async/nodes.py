@@ -100,23 +100,27 @@ async def look_away(
         await frames.receive()  # the first frame may predate the first state: judge a fresh one
         moving = False
         seen_after = arm.time
+        busy_at = -math.inf  # sim time [s] a goal was last seen active
 
         async def watch_states() -> None:
-            nonlocal last_moving, moving
+            nonlocal last_moving, moving, busy_at
             async for state in states:
                 # While any goal is active (whoever sent it) the arm counts as moving, whatever
                 # the joints say (a jerk-limited start has not moved yet): after it ends, only a
-                # joint state still by the rule since the last one taken during it is still.
-                moving = arm.active_goal is not None or _moved(state, last_moving)
+                # joint state taken later, and still by the rule, says still.
+                if arm.active_goal is not None:
+                    busy_at = arm.time
+                moving = state.stamp <= busy_at or _moved(state, last_moving)
                 if moving:
                     last_moving = state
 
         async with anyio.create_task_group() as tg:
             tg.start_soon(watch_states)
             async for frame in frames:
-                if frame.stamp <= seen_after or moving or not frame.is_uniform(tolerance):
-                    continue
                 if arm.active_goal is not None:  # somebody's goal: never preempt it
+                    busy_at, moving = arm.time, True
+                    continue
+                if frame.stamp <= seen_after or moving or not frame.is_uniform(tolerance):
                     continue
                 try:
                     result = await arm.safe_move(*target)

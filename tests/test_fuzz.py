@@ -42,6 +42,11 @@ ROS2 = {
     (C, GoalStatus.SUCCEEDED), (C, GoalStatus.ABORTED), (C, GoalStatus.CANCELED), (C, GoalStatus.PREEMPTED),
 }
 
+#: Kinematic limits, each varied over its whole simple_arm range.
+limits = st.fixed_dictionaries({
+    "max_velocity": st.floats(0.01, 1.0), "max_acceleration": st.floats(0.01, 100.0),
+    "max_jerk": st.floats(0.01, 10000.0),
+})
 offsets = st.floats(-1.0, 3.0)
 vectors = st.lists(offsets, min_size=7, max_size=7)  # one offset per joint; an arm uses its first N
 BAD = [math.nan, math.inf, -math.inf, 1e300, 1000.5, "1", None, True, [1.0]]
@@ -86,9 +91,11 @@ class ArmMachine(RuleBasedStateMachine):
     def q(self, offsets: list[float]) -> tuple[float, ...]:
         return tuple(self.at(x, j) for j, x in enumerate(offsets[: len(self.home)]))
 
-    @rule(q=vectors, speed=st.sampled_from([1.0, 0.5, 0.1, 0.02]), clamp=st.booleans(), watch=st.booleans())
-    def goal(self, q: list[float], speed: float, clamp: bool, watch: bool) -> None:
-        self.ops.append(("goal", self.q(q), speed, clamp, watch))
+    @rule(q=vectors, speed=st.sampled_from([1.0, 0.5, 0.1, 0.02]), clamp=st.booleans(), watch=st.booleans(),
+          window=st.one_of(st.none(), limits))
+    def goal(self, q: list[float], speed: float, clamp: bool, watch: bool, window: dict | None) -> None:
+        """A goal; with ``window``, limits set inside its start_move window (they must not reach it)."""
+        self.ops.append(("goal", self.q(q), speed, clamp, watch, window))
 
     @rule(index=st.integers(0, 50), twice=st.booleans())
     def cancel(self, index: int, twice: bool) -> None:
@@ -174,9 +181,10 @@ class ArmMachine(RuleBasedStateMachine):
     async def apply(self, arm, op, tasks, handles, feedback) -> None:
         kind, args = op[0], op[1:]
         if kind == "goal":
-            q, speed, clamp, watch = args
+            q, speed, clamp, watch, window = args
             try:
-                handle = await arm.start_move(*q, speed=speed, clamp=clamp)
+                with params_inside_the_window(arm, window or {}):
+                    handle = await arm.start_move(*q, speed=speed, clamp=clamp)
             except GoalRejected:
                 return  # out of the zone with clamp=False, too long, or too fast toward a bound
             handles.append(handle)
@@ -365,10 +373,6 @@ def test_soak_example_ur5e_trio_jerk_rounding() -> None:
 BOUND_EXAMPLES = 2000 if SOAK else 30
 #: How far inside the bound [rad]: on it, a hair inside, or anywhere within 10 rad.
 near = st.one_of(st.just(0.0), st.floats(0.0, 1e-6), st.floats(0.0, 1e-2), st.floats(0.0, 10.0))
-limits = st.fixed_dictionaries({
-    "max_velocity": st.floats(0.01, 1.0), "max_acceleration": st.floats(0.01, 100.0),
-    "max_jerk": st.floats(0.01, 10000.0),
-})
 bound_ops = st.one_of(
     st.tuples(st.just("goal"), near, st.sampled_from([1.0, 0.5, 0.1]), st.one_of(st.none(), limits)),
     st.tuples(st.just("stream"), near, st.integers(1, 8), st.sampled_from([0.001, 0.01, 0.05, 0.1, 0.3])),

@@ -6,6 +6,8 @@ import asyncio
 import io
 import json
 import struct
+import subprocess
+import sys
 import threading
 
 import numpy as np
@@ -37,17 +39,19 @@ def payload(m: dict) -> dict:
     return json.loads(m["payload"])
 
 
-async def open_client(ws) -> Client:
+async def open_client(ws, control: bool = True) -> Client:
     client = Client(ws)
     info = await client.expect(op_is("serverInfo"))
-    assert {"services", "parameters", "time"} <= set(info["capabilities"])
-    await client.expect(op_is("advertiseServices"))
+    assert {"parameters", "time"} <= set(info["capabilities"])
+    if control:
+        assert "services" in info["capabilities"]
+        await client.expect(op_is("advertiseServices"))
     return client
 
 
 @pytest.mark.anyio
 async def test_subscribe_call_safe_move_and_set_a_parameter() -> None:
-    async with open_arm(camera=True, params=PARAMS) as arm, foxglove(arm, port=0) as live:
+    async with open_arm(camera=True, params=PARAMS) as arm, foxglove(arm, port=0, control=True) as live:
         assert live.url.startswith("ws://127.0.0.1:") and live.port > 0
         async with connect(live.url) as ws:
             client = await open_client(ws)
@@ -107,7 +111,7 @@ async def wait_until(condition, seconds: float = 5.0) -> None:
 async def test_cancel_from_the_app_stops_a_goal_sent_by_code() -> None:
     async with (
         open_arm(camera=False, realtime=True, params=PARAMS) as arm,
-        foxglove(arm, port=0) as live,
+        foxglove(arm, port=0, control=True) as live,
         connect(live.url) as ws,
     ):
         client = await open_client(ws)
@@ -168,7 +172,7 @@ BAD_PARAMETERS = [
 
 @pytest.mark.anyio
 async def test_malformed_messages_are_refused_and_change_nothing() -> None:
-    async with open_arm(camera=False, params=PARAMS) as arm, foxglove(arm, port=0) as live:
+    async with open_arm(camera=False, params=PARAMS) as arm, foxglove(arm, port=0, control=True) as live:
         await arm.sleep(0.1)
         before_params = dict(arm.params)
         before = arm.joint_state.position
@@ -212,7 +216,7 @@ async def test_malformed_messages_are_refused_and_change_nothing() -> None:
 async def test_the_live_view_serves_calls_on_trio(anyio_backend) -> None:
     """On trio the view hands calls to the loop through its TrioToken; the client runs on its own
     thread (websockets needs asyncio), waiting on its socket, not spinning."""
-    async with open_arm(camera=False, params=PARAMS) as arm, foxglove(arm, port=0) as live:
+    async with open_arm(camera=False, params=PARAMS) as arm, foxglove(arm, port=0, control=True) as live:
         out: dict = {}
 
         async def drive() -> None:
@@ -246,16 +250,21 @@ async def test_the_camera_renders_for_the_view_only_while_a_client_watches_it() 
         await arm.sleep(0.3)
         assert arm.statistics().frames_rendered == 0  # nobody watches: no render in the stepping task
         async with connect(live.url) as ws:
-            client = await open_client(ws)
+            client = await open_client(ws, control=False)
             subs = await client.subscribe("/rgb_camera/image_raw")
             raw = await client.expect(lambda m: m.get("topic") == "/rgb_camera/image_raw", 10)
             image = client.decoder("/rgb_camera/image_raw")(raw["payload"])
             pixels = np.frombuffer(image.data, np.uint8).reshape(image.height, image.width, 3)
             assert pixels.shape == (480, 640, 3) and (pixels == pixels.flat[0]).all()  # lossless: the grey sky
             await client.send({"op": "unsubscribe", "subscriptionIds": list(subs.values())})
-            await arm.sleep(0.2)  # the view notices at the next joint state
-            rendered = arm.statistics().frames_rendered
-            await arm.sleep(0.3)
+            # The view notices at the next joint state; the SDK hands it the unsubscribe from its own
+            # thread, which a loaded machine may run late: allow a few tries, each of 0.3 s of
+            # sim time (9 camera periods) that must see no new frame.
+            for _ in range(10):
+                rendered = arm.statistics().frames_rendered
+                await arm.sleep(0.3)
+                if arm.statistics().frames_rendered == rendered:
+                    break
             assert rendered > 0 and arm.statistics().frames_rendered == rendered
 
 
@@ -266,7 +275,7 @@ async def test_a_render_process_that_dies_ends_only_the_images_of_the_view() -> 
 
     from arm_async import RenderError
 
-    async with open_arm(camera=True, realtime=True) as arm, foxglove(arm, port=0, image="raw") as live, \
+    async with open_arm(camera=True, realtime=True) as arm, foxglove(arm, port=0, control=True, image="raw") as live, \
             connect(live.url) as ws:
         client = await open_client(ws)
         await client.subscribe("/rgb_camera/image_raw", "/joint_states")
@@ -289,7 +298,7 @@ async def test_a_fast_arm_broadcasts_its_clock_at_most_time_rate_a_second() -> N
     from arm_async.viz.live import TIME_RATE
 
     async with open_arm(camera=False) as arm, foxglove(arm, port=0) as live, connect(live.url) as ws:
-        client = await open_client(ws)
+        client = await open_client(ws, control=False)
         client.backlog.clear()
         # While the test waits on the network, the fast arm runs on: thousands of joint states a
         # second of wall time. Listen for one second.
@@ -305,3 +314,115 @@ async def test_a_fast_arm_broadcasts_its_clock_at_most_time_rate_a_second() -> N
         assert 5 <= len(stamps) <= TIME_RATE * wall + 5, (len(stamps), wall)  # a flood would be thousands
         assert stamps == sorted(stamps)
         assert (stamps[-1] - stamps[0]) / 1e9 > 1.0  # sim time ran ahead of the wall clock meanwhile
+
+
+@pytest.mark.anyio
+async def test_a_cancel_never_waits_behind_queued_safe_moves() -> None:
+    """Issue 21, defect 3: 150 safe_move calls (from 6 connections: a client's control queue is
+    BACKLOG long), then a cancel, all reach the view while its event loop is held; the cancel is
+    answered (not refused busy) and cancels the goal that was active when it arrived, before any of
+    the queued safe_moves starts (else that goal ends PREEMPTED)."""
+    import time
+    from contextlib import AsyncExitStack
+
+    async with (
+        open_arm(camera=False, realtime=True, params=PARAMS) as arm,
+        foxglove(arm, port=0, control=True) as live,
+        AsyncExitStack() as stack,
+    ):
+        sockets = [await stack.enter_async_context(connect(live.url)) for _ in range(6)]
+        clients = [await open_client(ws) for ws in sockets]
+        handle = await arm.start_move(1.57, 1.57)
+        await arm.sleep(0.2)
+        move, cancel = clients[0].services["/arm_mover/safe_move"]["id"], clients[0].services["/arm_mover/cancel"]["id"]
+        for k in range(150):
+            await sockets[k % 6].send(struct.pack("<BIII", 2, move, k, 4) + b"json"
+                                      + b'{"target": [0.0, 0.0], "wait": false}')
+        await sockets[0].send(struct.pack("<BIII", 2, cancel, 999, 4) + b"json" + b"{}")
+        time.sleep(0.5)  # noqa: ASYNC251 -- hold the loop: every call is handed over before it runs again
+        reply = await clients[0].expect(lambda m: m.get("callId") == 999, 10)
+        assert payload(reply) == {"canceled": True, "goal_id": handle.id, "status": "CANCELING",
+                                  "message": "cancel requested"}
+        assert (await handle.wait()).status.name == "CANCELED"
+
+
+@pytest.mark.anyio
+async def test_a_waiting_safe_move_holds_an_sdk_thread_a_bounded_time(monkeypatch) -> None:
+    """Issue 21, defect 6: a wait=true safe_move longer than WAIT_BOUND is answered at the bound
+    with the goal still running (its end comes on the status channel); the goal goes on."""
+    from arm_async.viz import live as live_module
+
+    monkeypatch.setattr(live_module, "WAIT_BOUND", 0.5)
+    async with (
+        open_arm(camera=False, realtime=True, params={**PARAMS, "max_velocity": 0.2}) as arm,
+        foxglove(arm, port=0, control=True) as live,
+        connect(live.url) as ws,
+    ):
+        client = await open_client(ws)
+        reply = payload(await client.call("/arm_mover/safe_move", {"joint_1": 1.5}, 1, timeout=3.0))  # 7.5 s
+        assert reply["status"] == "EXECUTING" and "still running" in reply["message"]
+        goal = arm.active_goal
+        assert goal is not None and goal.id == reply["goal_id"]
+        moved = arm.joint_state.position[0]
+        await arm.sleep(0.3)
+        assert arm.joint_state.position[0] > moved + 0.03  # the goal goes on
+        assert payload(await client.call("/arm_mover/cancel", {"goal_id": goal.id}, 2))["canceled"] is True
+
+
+@pytest.mark.anyio
+async def test_status_messages_are_published_from_the_event_loop(monkeypatch) -> None:
+    """Issue 21, defect 6: the SDK warns against publishing from its callbacks; a refused
+    parameter set's status is published on the event loop's thread, not the callback's."""
+    from arm_async.viz import live as live_module
+
+    threads: list[threading.Thread] = []
+    status = live_module._Calls._status
+
+    def watched(self, message: str, level: str) -> None:
+        threads.append(threading.current_thread())
+        status(self, message, level)
+
+    monkeypatch.setattr(live_module._Calls, "_status", watched)
+    async with open_arm(camera=False, params=PARAMS) as arm, foxglove(arm, port=0, control=True) as live, \
+            connect(live.url) as ws:
+        client = await open_client(ws)
+        await client.send({"op": "setParameters", "id": "bad", "parameters": [{"name": "max_velocity", "value": 5.0}]})
+        await client.expect(lambda m: m.get("op") == "status" and m.get("id") == "arm_async/parameters")
+        assert threads == [threading.current_thread()]
+
+
+#: Run first in a subprocess: ``import sniffio`` fails there, as on a fresh ``[viz]`` install
+#: (anyio does not depend on sniffio; only trio, of the test extra, brings it).
+NO_SNIFFIO = '''
+import importlib.abc, sys
+class NoSniffio(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name.partition(".")[0] == "sniffio":
+            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+sys.meta_path.insert(0, NoSniffio())
+'''
+
+
+def test_the_live_view_needs_no_sniffio() -> None:
+    """``foxglove(arm)`` serves a joint state and a service call with sniffio unimportable."""
+    code = NO_SNIFFIO + (
+        "import json, anyio\n"
+        "from arm_async import open_arm\n"
+        "from arm_async.viz import foxglove\n"
+        "from arm_async.viz.wsclient import Client, connect, op_is\n"
+        "async def main():\n"
+        "    async with open_arm(camera=False) as arm, foxglove(arm, port=0, control=True) as live, connect(live.url) as ws:\n"
+        "        client = Client(ws)\n"
+        "        await client.expect(op_is('advertiseServices'))\n"
+        "        await client.subscribe('/joint_states')\n"
+        "        state = await client.expect(lambda m: m.get('topic') == '/joint_states', 10)\n"
+        "        names = [j.name for j in client.decoder('/joint_states')(state['payload']).joints]\n"
+        "        answer = await client.call('/arm_mover/safe_move', {'joint_1': 0.5}, 1)\n"
+        "        print(*names, json.loads(answer['payload'])['status'], round(arm.joint_state.position[0], 2))\n"
+        "    print('sniffio' in sys.modules)\n"
+        "import sys\n"
+        "anyio.run(main)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=False)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["joint_1", "joint_2", "SUCCEEDED", "0.5", "False"]

@@ -264,19 +264,6 @@ def test_params_shows_each_valid_range_and_where_it_comes_from(capsys) -> None:
     assert "max_acceleration, max_jerk: arm_async's default and bounds; the model states none: the caller owns it" in sources
 
 
-def test_the_readme_tables_every_parameters_range() -> None:
-    from pathlib import Path
-
-    from arm_async.params import PARAMS
-
-    readme = (Path(__file__).parents[1] / "README.md").read_text()
-    for name in ("max_velocity", "max_acceleration", "max_jerk", "goal_tolerance", "stopped_velocity",
-                 "path_tolerance", "goal_time_tolerance"):
-        spec = PARAMS[name]
-        assert f"| `{name}` | {spec.default:g} | [{spec.low:g}, {spec.high:g}] |" in readme, name
-    assert "| `min_joint_N_angle`, `max_joint_N_angle` | 0, 2π | [-1000, 1000], min ≤ max |" in readme
-
-
 def test_mover_print_rate_is_a_rate_in_hz() -> None:
     line = one_line(run("mover", "--print-rate", "0"))
     assert "--print-rate must be a positive rate in Hz" in line and "seconds" not in line

@@ -41,3 +41,11 @@ def _restore_arm_async_logging():
             logger.removeHandler(handler)
             handler.close()
     logger.propagate, logger.level = propagate, level
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Soak runs (``-m soak``) take as long as they take: no per-test wall-clock bound for them
+    (every other test fails after ``timeout`` seconds, pyproject.toml)."""
+    for item in items:
+        if item.get_closest_marker("soak") is not None and item.get_closest_marker("timeout") is None:
+            item.add_marker(pytest.mark.timeout(0))

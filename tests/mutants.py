@@ -7,23 +7,36 @@ Not part of the default run (pytest does not collect it). Run it from the reposi
 
 For each mutant the tree is copied to a temporary folder, one piece of source is replaced by its
 broken version (the script checks that the original text occurs exactly once, so a mutant can
-never silently apply nothing), and the tests that guard that piece run against the copy. A mutant
-is *killed* when those tests fail. The script prints a table and exits 1 if any mutant survives.
+never silently apply nothing), and the tests that guard that piece run against the copy. Each
+mutant gets one verdict, read from pytest's exit code and its JUnit XML report:
+
+- KILLED: pytest exited 1 and at least one test failed (an assertion or an exception in the
+  test's own call), other than by its wall-clock bound.
+- SURVIVED: every test passed.
+- TIMEOUT: the only failures were tests that ran out of their wall-clock bound (pytest-timeout,
+  ``timeout`` in pyproject.toml), or the whole run outlived ``TIMEOUT``: a hang is not a kill.
+- ERROR: anything else: a collection error, an error in a fixture's setup or teardown, no test
+  ran, pytest exit 2-5, a crash (a signal), no report. The tests did not say the mutant is wrong.
+
+The script prints a table and the counts, and exits 1 unless every mutant is KILLED.
 """
 
 from __future__ import annotations
 
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
 import time
+import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import NamedTuple
 
 ROOT = Path(__file__).resolve().parent.parent
-TIMEOUT = 600  # [s] per mutant; a hang counts as killed, and is reported as such
+TIMEOUT = 1800  # [s] per mutant, a backstop: each test is bounded by pyproject's `timeout` first
+VERDICTS = ("KILLED", "SURVIVED", "TIMEOUT", "ERROR")
 
 
 class Mutant(NamedTuple):
@@ -668,8 +681,8 @@ MUTANTS = [
         "topic-cancelled-waiter-kept",
         "a receiver cancelled while it waits (asyncio) stays in the queue of waiters and swallows the next item",
         "arm_async/topics.py",
-        "        return future.done() and not future.cancelled()",
-        "        return True",
+        "            elif waiter.queued:  # (not when the subscription ended meanwhile: it let go of it)",
+        "            elif False:",
         ("tests/test_topics.py::test_a_cancelled_receiver_leaves_the_queue_of_waiters",),
     ),
     Mutant(
@@ -793,6 +806,101 @@ MUTANTS = [
         "    if bias[1] == 0 and bias[0] == 0 and math.isclose(bias[2], -kp, rel_tol=_REL):\n        return \"position\"",
         ("tests/test_any_arm.py",),
     ),
+    # -- issue 21: Safety rules no mutant touched ----------------------------------------------
+    Mutant(
+        "zone-not-widened",
+        "a goal's zone is not widened to where the reference started (a goal from outside is refused)",
+        "trajectories/plan.py",
+        "    lower = tuple(min(lo, p) for lo, p in zip(zone.lower, start.position))\n"
+        "    upper = tuple(max(hi, p) for hi, p in zip(zone.upper, start.position))",
+        "    lower, upper = zone.lower, zone.upper",
+        ("tests/test_safety.py::test_a_goal_from_outside_its_zone_goes_toward_it_never_further_out",
+         "tests/test_safety.py"),
+    ),
+    Mutant(
+        "zone-widened-past-the-start",
+        "a goal's zone is widened half a radian past where the reference started",
+        "trajectories/plan.py",
+        "    lower = tuple(min(lo, p) for lo, p in zip(zone.lower, start.position))\n"
+        "    upper = tuple(max(hi, p) for hi, p in zip(zone.upper, start.position))",
+        "    lower = tuple(min(lo, p) - 0.5 for lo, p in zip(zone.lower, start.position))\n"
+        "    upper = tuple(max(hi, p) + 0.5 for hi, p in zip(zone.upper, start.position))",
+        ("tests/test_safety.py::test_a_goal_that_would_carry_the_arm_further_out_of_its_zone_is_rejected",
+         "tests/test_safety.py"),
+    ),
+    Mutant(
+        "leaving-goal-accepted",
+        "a goal that would leave its zone (too fast toward a bound to stop inside) is accepted",
+        "arm_async/_core/supervisor.py",
+        "            if motion.plan.leaves_zone:",
+        "            if False:",
+        ("tests/test_safety.py::test_a_goal_that_would_carry_the_arm_further_out_of_its_zone_is_rejected",
+         "tests/test_safety.py"),
+    ),
+    Mutant(
+        "command-runs-past-the-bound",
+        "the command follower passes through a sample whatever its run-out past ±1000 rad",
+        "arm_async/_core/follower.py",
+        "            if any(abs(x) + _runout(v, limits, i, coast) > MAX_POSITION",
+        "            if False and any(abs(x) + _runout(v, limits, i, coast) > MAX_POSITION",
+        ("tests/test_safety.py::test_commands_at_the_bound_never_end_the_arm",
+         "tests/test_fuzz.py::test_the_bound_is_never_passed_by_an_ulp", "tests/test_fuzz.py::test_fuzz_at_the_bound"),
+    ),
+    Mutant(
+        "command-runout-without-coast",
+        "the run-out near ±1000 rad forgets the coast until the stream counts as stopped",
+        "arm_async/_core/follower.py",
+        "    return abs(v) * (seconds + abs(v) / a + a / j)",
+        "    return abs(v) * (abs(v) / a + a / j)",
+        ("tests/test_safety.py::test_commands_at_the_bound_never_end_the_arm",
+         "tests/test_fuzz.py::test_the_bound_is_never_passed_by_an_ulp", "tests/test_fuzz.py::test_fuzz_at_the_bound"),
+    ),
+    Mutant(
+        "path-tolerance-ignored",
+        "a goal whose tracking error exceeds path_tolerance is not aborted",
+        "arm_async/_core/supervisor.py",
+        "                if error > active.path_tolerance:",
+        "                if False:",
+        ("tests/test_action.py::test_an_obstructed_arm_aborts_with_the_path_tolerance_reason",
+         "tests/test_cli.py::test_demo_fails_when_the_move_does_not_succeed"),
+    ),
+    Mutant(
+        "path-tolerance-loose",
+        "the path_tolerance abort allows ten times the tolerance",
+        "arm_async/_core/supervisor.py",
+        "                if error > active.path_tolerance:",
+        "                if error > 10 * active.path_tolerance:",
+        ("tests/test_action.py::test_an_obstructed_arm_aborts_with_the_path_tolerance_reason",
+         "tests/test_cli.py::test_demo_fails_when_the_move_does_not_succeed"),
+    ),
+    Mutant(
+        "goal-snapshot-at-decide",
+        "a goal is planned with the parameters live at the tick that decides it, not those of its call",
+        "arm_async/_core/loop.py",
+        "            if kind is RequestKind.GOAL:\n                supervisor.submit(payload)\n"
+        "                woke = supervisor.apply() or woke",
+        "            if kind is RequestKind.GOAL:\n                payload.params = self.params.snapshot()\n"
+        "                supervisor.submit(payload)\n                woke = supervisor.apply() or woke",
+        ("tests/test_safety.py::test_a_parameter_set_inside_the_start_move_window_does_not_reach_the_goal",
+         "tests/test_safety.py"),
+    ),
+    Mutant(
+        "look-away-preempts",
+        "look_away sends its goal while another goal is active (it preempts a goal it did not send)",
+        "arm_async/nodes.py",
+        "                if arm.active_goal is not None:  # somebody's goal: never preempt it\n"
+        "                    busy_at, moving = arm.time, True\n                    continue\n",
+        "",
+        ("tests/test_nodes.py::test_look_away_never_preempts_a_goal_it_did_not_send", "tests/test_nodes.py"),
+    ),
+    Mutant(
+        "look-away-still-right-after-a-goal",
+        "look_away's joint-state watcher forgets the goals it saw active (a state from the goal says still)",
+        "arm_async/nodes.py",
+        "                if arm.active_goal is not None:\n                    busy_at = arm.time\n",
+        "",
+        ("tests/test_nodes.py::test_look_away_never_preempts_a_goal_it_did_not_send", "tests/test_nodes.py"),
+    ),
 ]
 
 
@@ -805,7 +913,35 @@ def copy_tree(dest: Path) -> None:
             shutil.copy2(src, dest / name)
 
 
-def run(mutant: Mutant) -> tuple[str, float]:
+def verdict_of(returncode: int, report: Path, output: str) -> tuple[str, str]:
+    """The verdict (one of ``VERDICTS``) of a pytest run and a detail: the first failed test's id,
+    or why it is not a kill. ``report`` is the run's JUnit XML file, ``output`` its stdout+stderr."""
+    if returncode == 0:
+        return "SURVIVED", ""
+    if returncode != 1:
+        reason = f"killed by signal {-returncode}" if returncode < 0 else f"pytest exit {returncode}"
+        return "ERROR", reason
+    if not report.is_file():  # pytest-timeout's thread method ends the process without a report
+        if "+ Timeout +" in output:
+            return "TIMEOUT", "a test ran out of its wall-clock bound (no report)"
+        return "ERROR", "pytest exit 1 and no report"
+    failed, timed_out, errors = [], [], []
+    for case in ET.parse(report).iter("testcase"):
+        test = f"{case.get('classname', '')}::{case.get('name', '')}"
+        for failure in case.iter("failure"):
+            message = failure.get("message", "")
+            (timed_out if message.startswith("Failed: Timeout") else failed).append(test)
+        for error in case.iter("error"):
+            errors.append(f"{test}: {error.get('message', '')[:120]}")
+    if failed:
+        return "KILLED", failed[0]
+    if timed_out:
+        return "TIMEOUT", f"{timed_out[0]} ran out of its wall-clock bound"
+    return "ERROR", errors[0] if errors else "pytest exit 1 and no failed test"
+
+
+def run(mutant: Mutant) -> tuple[str, str, float]:
+    """Apply ``mutant`` to a copy of the tree, run its tests there: (verdict, detail, seconds)."""
     with tempfile.TemporaryDirectory(prefix=f"mutant-{mutant.name}-") as tmp:
         work = Path(tmp)
         copy_tree(work)
@@ -813,44 +949,54 @@ def run(mutant: Mutant) -> tuple[str, float]:
         text = target.read_text()
         count = text.count(mutant.old)
         if count != 1:
-            return f"BROKEN (the original text occurs {count} times)", 0.0
+            return "ERROR", f"the original text occurs {count} times in {mutant.path}", 0.0
         target.write_text(text.replace(mutant.old, mutant.new))
         env = dict(os.environ, PYTHONPATH=str(work), HYPOTHESIS_PROFILE="default")
         check = subprocess.run([sys.executable, "-c", "import arm_async; print(arm_async.__file__)"],
                                cwd=work, env=env, capture_output=True, text=True, check=True)
         assert check.stdout.startswith(str(work)), check.stdout  # the copy, not the installed tree
+        report = work / "junit.xml"
         start = time.perf_counter()
+        # Its own process group, so that a run outliving TIMEOUT is ended with every child it started.
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
+             f"--junitxml={report}", *mutant.tests],
+            cwd=work, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+            start_new_session=True,
+        )
         try:
-            out = subprocess.run(
-                [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *mutant.tests],
-                cwd=work, env=env, capture_output=True, text=True, timeout=TIMEOUT, check=False,
-            )
+            output, _ = proc.communicate(timeout=TIMEOUT)
         except subprocess.TimeoutExpired:
-            return "killed (hang)", time.perf_counter() - start
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
+            return "TIMEOUT", f"the run outlived {TIMEOUT} s", time.perf_counter() - start
         took = time.perf_counter() - start
-        if out.returncode == 0:
-            return "SURVIVED", took
-        if out.returncode in (1,):
-            failed = next((ln for ln in out.stdout.splitlines() if ln.startswith(("FAILED ", "ERROR tests"))), "")
-            return f"killed: {failed.split(' - ')[0].removeprefix('FAILED ').removeprefix('ERROR ')}", took
-        return f"killed (pytest exit {out.returncode})", took
+        verdict, detail = verdict_of(proc.returncode, report, output)
+        return verdict, detail, took
 
 
 def main(names: list[str]) -> int:
+    unknown = [n for n in names if n not in {m.name for m in MUTANTS}]
+    if unknown:
+        print(f"no mutant named {', '.join(unknown)}; the mutants are: {', '.join(m.name for m in MUTANTS)}")
+        return 2
     chosen = [m for m in MUTANTS if not names or m.name in names]
-    rows, survived = [], 0
+    rows = []
+    start = time.perf_counter()
     for mutant in chosen:
-        verdict, took = run(mutant)
-        survived += not verdict.startswith("killed")
-        rows.append((mutant.name, mutant.what, verdict, took))
-        print(f"{mutant.name:<30} {verdict} ({took:.1f} s)", flush=True)
+        verdict, detail, took = run(mutant)
+        rows.append((mutant.name, mutant.what, verdict, detail, took))
+        print(f"{mutant.name:<34} {verdict:<8} {detail} ({took:.1f} s)", flush=True)
     print()
     print("| mutant | what is broken | verdict | s |")
     print("|---|---|---|---|")
-    for name, what, verdict, took in rows:
-        print(f"| {name} | {what} | {verdict} | {took:.0f} |")
-    print(f"\n{len(rows) - survived} of {len(rows)} mutants killed")
-    return 1 if survived else 0
+    for name, what, verdict, detail, took in rows:
+        shown = f"{verdict}: {detail}" if detail else verdict
+        print(f"| {name} | {what} | {shown} | {took:.0f} |")
+    counts = {v: sum(row[2] == v for row in rows) for v in VERDICTS}
+    print("\n" + ", ".join(f"{counts[v]} {v}" for v in VERDICTS)
+          + f" of {len(rows)} mutants in {time.perf_counter() - start:.0f} s")
+    return 0 if counts["KILLED"] == len(rows) else 1
 
 
 if __name__ == "__main__":

@@ -852,7 +852,8 @@ MUTANTS = [
         "arm_async/_core/follower.py",
         "    return abs(v) * (seconds + abs(v) / a + a / j)",
         "    return abs(v) * (abs(v) / a + a / j)",
-        ("tests/test_safety.py::test_commands_at_the_bound_never_end_the_arm",
+        ("tests/test_safety.py::test_a_sparse_stream_near_the_bound_counts_the_coast_in_its_run_out",
+         "tests/test_safety.py::test_commands_at_the_bound_never_end_the_arm",
          "tests/test_fuzz.py::test_the_bound_is_never_passed_by_an_ulp", "tests/test_fuzz.py::test_fuzz_at_the_bound"),
     ),
     Mutant(
@@ -891,7 +892,8 @@ MUTANTS = [
         "                if arm.active_goal is not None:  # somebody's goal: never preempt it\n"
         "                    busy_at, moving = arm.time, True\n                    continue\n",
         "",
-        ("tests/test_nodes.py::test_look_away_never_preempts_a_goal_it_did_not_send", "tests/test_nodes.py"),
+        ("tests/test_nodes.py::test_look_away_takes_no_joint_state_from_during_a_goal_as_still",
+         "tests/test_nodes.py::test_look_away_never_preempts_a_goal_it_did_not_send", "tests/test_nodes.py"),
     ),
     Mutant(
         "look-away-still-right-after-a-goal",
@@ -899,7 +901,7 @@ MUTANTS = [
         "arm_async/nodes.py",
         "                if arm.active_goal is not None:\n                    busy_at = arm.time\n",
         "",
-        ("tests/test_nodes.py::test_look_away_never_preempts_a_goal_it_did_not_send", "tests/test_nodes.py"),
+        ("tests/test_nodes.py::test_look_away_takes_no_joint_state_from_during_a_goal_as_still", "tests/test_nodes.py"),
     ),
 ]
 

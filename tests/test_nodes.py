@@ -167,3 +167,88 @@ async def test_look_away_never_preempts_a_goal_it_did_not_send() -> None:
         ]
         assert still  # a still joint state between the end of the user's goal and look_away's
         states.close()
+
+
+class _ScriptedArm:
+    """What look_away reads of an arm, stepped by the test: joint states and frames published by
+    hand, ``time`` and ``active_goal`` set by hand, and ``safe_move`` recording the sim time of
+    each call (it then waits forever: the test ends look_away)."""
+
+    joint_names = ("joint_1", "joint_2")
+    camera = CameraConfig(width=16, height=16)
+
+    def __init__(self) -> None:
+        from arm_async.topics import Topic
+
+        self.states: Topic = Topic("joint_states")
+        self.images: Topic = Topic("frames")
+        self.time = 0.0
+        self.active_goal: object | None = None
+        self.sent: list[float] = []
+
+    def joint_states(self, queue_size: int = 10):
+        return self.states.subscribe(queue_size)
+
+    def frames(self, queue_size: int = 1):
+        return self.images.subscribe(queue_size)
+
+    async def safe_move(self, *target: float) -> None:
+        self.sent.append(self.time)
+        await anyio.sleep_forever()
+
+    async def state(self, t: float, q: float, v: float) -> None:
+        from arm_async import JointState
+
+        self.time = t
+        self.states.publish(JointState(t, self.joint_names, (q, 0.0), (v, 0.0), (0.0, 0.0)))
+        await anyio.wait_all_tasks_blocked()
+
+    async def frame(self, t: float) -> None:
+        self.time = t
+        self.images.publish(Frame(t, round(t * 30), np.zeros((2, 2, 3), np.uint8)))  # the sky: uniform
+        await anyio.wait_all_tasks_blocked()
+
+
+async def test_look_away_takes_no_joint_state_from_during_a_goal_as_still() -> None:
+    """Issue 21, defect 2, at the edges, scripted state by state: (a) a joint state that is still
+    by the rule but taken while somebody's goal was active does not make the arm still once the
+    goal ends: a uniform frame then sends nothing, until a joint state taken after the goal says
+    still; (b) a goal seen only by a frame (it started and ended between two joint states) holds
+    look_away off just the same."""
+    from arm_async.nodes import STILL_THRESHOLD, STILL_VELOCITY
+
+    arm = _ScriptedArm()
+    async with anyio.create_task_group() as tg:
+        tg.start_soon(look_away, arm)  # type: ignore[arg-type]
+        await anyio.wait_all_tasks_blocked()
+        await arm.state(0.00, 1.0, 0.0)  # the first state and frame: look_away's start-up
+        await arm.frame(0.00)
+        # (a) somebody's goal moves the arm, then creeps: a state still by the rule, mid-goal.
+        arm.active_goal = object()
+        await arm.state(0.02, 1.1, 0.5)
+        await arm.state(0.04, 1.1 + STILL_THRESHOLD / 2, STILL_VELOCITY / 2)
+        arm.active_goal = None
+        await arm.frame(0.05)
+        assert arm.sent == []  # no joint state since the goal ended: not still yet
+        await arm.state(0.06, 1.1 + STILL_THRESHOLD / 2, 0.0)
+        await arm.frame(0.07)
+        assert arm.sent == [0.07]
+        tg.cancel_scope.cancel()
+
+    arm = _ScriptedArm()
+    async with anyio.create_task_group() as tg:
+        tg.start_soon(look_away, arm)  # type: ignore[arg-type]
+        await anyio.wait_all_tasks_blocked()
+        await arm.state(0.00, 1.0, 0.0)
+        await arm.frame(0.00)
+        await arm.state(0.02, 1.0, 0.0)
+        # (b) a goal between two joint states, seen by a frame only.
+        arm.active_goal = object()
+        await arm.frame(0.03)
+        arm.active_goal = None
+        await arm.frame(0.035)
+        assert arm.sent == []
+        await arm.state(0.04, 1.0, 0.0)
+        await arm.frame(0.045)
+        assert arm.sent == [0.045]
+        tg.cancel_scope.cancel()

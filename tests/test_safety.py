@@ -95,6 +95,22 @@ async def test_commands_at_the_bound_never_end_the_arm() -> None:
         assert (await arm.safe_move(999.0, 0.0)).succeeded  # the arm is alive and controllable
 
 
+async def test_a_sparse_stream_near_the_bound_counts_the_coast_in_its_run_out() -> None:
+    """Samples 0.5 s apart at 0.5 rad/s, ending 0.5 rad short of +1000: between two samples a pass
+    coasts on until the stream counts as stopped (1.5 periods), then brakes. The follower must count
+    that coast when it decides whether a sample is too close to the bound to pass through; a
+    run-out without it passes through 999.5 rad and is clipped at +1000, braking far beyond the
+    limits (the sim_arm monitor fails the arm)."""
+    async with sim_arm(start=(996.5, 0.0)) as arm:
+        for k in range(1, 13):  # 996.75 ... 999.5
+            arm.command(996.5 + 0.25 * k, 0.0)
+            await arm.sleep(0.5)
+        await arm.sleep(3.0)
+        assert arm.statistics().command_errors == 0
+        assert commanded(arm)[:, 1].max() < 1000.0
+        assert arm.joint_state.position[0] == pytest.approx(999.5, abs=1e-3)
+
+
 async def test_a_command_that_cannot_be_followed_is_rejected_at_call_time_changing_nothing() -> None:
     async with sim_arm() as arm:
         arm.command(0.3, 0.3)

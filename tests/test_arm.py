@@ -37,11 +37,12 @@ def test_mujoco_gl_defaults_to_egl_before_mujoco_is_imported() -> None:
 async def test_joint_states_stream_at_50_hz_of_sim_time() -> None:
     async with open_arm(camera=False) as arm:
         stamps = []
-        async with arm.joint_states() as states:
-            async for state in states:
-                stamps.append(state.stamp)
-                if len(stamps) == 5:
-                    break
+        with arm.fail_after(1.0):  # five states at 50 Hz: a stream that never delivers fails here
+            async with arm.joint_states() as states:
+                async for state in states:
+                    stamps.append(state.stamp)
+                    if len(stamps) == 5:
+                        break
         assert np.diff(stamps) == pytest.approx([0.02] * 4)
         assert state.name == ("joint_1", "joint_2")
         assert state.position == pytest.approx((0.0, 0.0), abs=1e-6)
@@ -51,11 +52,12 @@ async def test_joint_states_stream_at_50_hz_of_sim_time() -> None:
 async def test_frames_stream_at_the_camera_rate_with_read_only_images() -> None:
     async with open_arm(camera=CameraConfig(width=160, height=120, rate=10.0)) as arm:
         frames = []
-        async with arm.frames(queue_size=5) as sub:
-            async for frame in sub:
-                frames.append(frame)
-                if len(frames) == 3:
-                    break
+        with arm.fail_after(2.0):  # three periods of 0.1 s: a camera that never delivers fails here
+            async with arm.frames(queue_size=5) as sub:
+                async for frame in sub:
+                    frames.append(frame)
+                    if len(frames) == 3:
+                        break
         assert [f.seq for f in frames] == [frames[0].seq + k for k in range(3)]
         assert np.diff([f.stamp for f in frames]) == pytest.approx([0.1, 0.1])
         image = frames[0].image

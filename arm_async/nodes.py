@@ -79,7 +79,9 @@ async def look_away(
     As in the lesson, the watcher starts as "not moving", and the arm is moving while a joint
     state differs by more than ``STILL_THRESHOLD`` from the last joint state taken while moving;
     unlike the lesson, a joint measured faster than ``STILL_VELOCITY`` also counts as moving, so
-    a slow jerk-limited start is not mistaken for stillness. When the arm is still and a frame is
+    a slow jerk-limited start is not mistaken for stillness, and while any goal is active
+    (``arm.active_goal``, whoever sent it) the arm is moving: look_away never preempts a goal, and
+    after one ends it waits for a joint state that is still by the rule. When the arm is still and a frame is
     uniform (``Frame.is_uniform``: every byte equal to the first, within ``tolerance``), one goal
     is sent and awaited: frames arriving meanwhile are dropped, never queued into a burst of goals.
     A failed or preempted move is logged and watching goes on. Runs until cancelled, or returns
@@ -98,17 +100,26 @@ async def look_away(
         await frames.receive()  # the first frame may predate the first state: judge a fresh one
         moving = False
         seen_after = arm.time
+        busy_at = -math.inf  # sim time [s] a goal was last seen active
 
         async def watch_states() -> None:
-            nonlocal last_moving, moving
+            nonlocal last_moving, moving, busy_at
             async for state in states:
-                moving = _moved(state, last_moving)
+                # While any goal is active (whoever sent it) the arm counts as moving, whatever
+                # the joints say (a jerk-limited start has not moved yet): after it ends, only a
+                # joint state taken later, and still by the rule, says still.
+                if arm.active_goal is not None:
+                    busy_at = arm.time
+                moving = state.stamp <= busy_at or _moved(state, last_moving)
                 if moving:
                     last_moving = state
 
         async with anyio.create_task_group() as tg:
             tg.start_soon(watch_states)
             async for frame in frames:
+                if arm.active_goal is not None:  # somebody's goal: never preempt it
+                    busy_at, moving = arm.time, True
+                    continue
                 if frame.stamp <= seen_after or moving or not frame.is_uniform(tolerance):
                     continue
                 try:

@@ -317,6 +317,25 @@ class Arm:
                 (too long, or the arm moves too fast toward a bound of the zone to stop inside it).
                 Nothing running is disturbed.
         """
+        return await self._decided(self._submit_move(target, clamp, speed))
+
+    async def _decided(self, request: GoalRequest) -> GoalHandle:
+        """``start_move``'s waiting half: the handle once the stepping task accepted the goal."""
+        try:
+            await request.decided.wait()
+        except BaseException:
+            request.withdrawn = True
+            if request.handle is not None:  # accepted while this task was being cancelled
+                request.handle.cancel()
+            raise
+        if request.error is not None:
+            raise request.error
+        assert request.handle is not None
+        return request.handle
+
+    def _submit_move(self, target: tuple[float | Mapping[str, float], ...], clamp: object, speed: object) -> GoalRequest:
+        """``start_move``'s synchronous half: validate, clamp, snapshot the parameters and queue the
+        goal (the remote server keeps the request, to withdraw it when a cancel overtakes it)."""
         core = self._core
         core.check_open()
         requested = self._targets(target, "start_move", GoalRejected)
@@ -339,17 +358,7 @@ class Arm:
             log.warning("j%d is out of bounds, valid range (%g,%g), clamping to: %g", j + 1, lo, hi, goal[j], extra=stamp)
         request = GoalRequest(core.next_goal_id(), requested, goal, clamped, speed, params)
         core.submit_goal(request)
-        try:
-            await request.decided.wait()
-        except BaseException:
-            request.withdrawn = True
-            if request.handle is not None:  # accepted while this task was being cancelled
-                request.handle.cancel()
-            raise
-        if request.error is not None:
-            raise request.error
-        assert request.handle is not None
-        return request.handle
+        return request
 
     async def safe_move(
         self, *target: float | Mapping[str, float], clamp: bool = True, speed: float = 1.0

@@ -62,6 +62,18 @@ class GoalRequest:
         self.withdrawn = False
         """Set by the sender when it stopped waiting before the decision: never start it."""
 
+    def withdraw(self, error: Exception) -> bool:
+        """Never start this goal: decide it as ``error`` now, unless the stepping task has decided
+        it already (then cancel it, when it was accepted). Returns whether it was withdrawn."""
+        if self.decided.is_set():
+            if self.handle is not None:
+                self.handle.cancel()
+            return False
+        self.withdrawn = True
+        self.error = error
+        self.decided.set()
+        return True
+
 
 class Phase(enum.Enum):
     """What the active goal's reference is doing."""

@@ -2,14 +2,19 @@
 
 Everything runs in the tasks of the ``serve`` block's own task group, on the arm's event loop:
 
-* one dispatcher handles every request in the order it arrived (a parameter change sent before a
-  goal applies before that goal reads the parameters); a ``send_goal`` is answered once the arm has
-  accepted the goal and it executes, or with the arm's ``GoalRejected``;
+* one dispatcher handles every request but cancels in the order it arrived (a parameter change sent
+  before a goal applies before that goal reads the parameters); a ``send_goal`` is answered once the
+  arm has accepted the goal and it executes, or with the arm's ``GoalRejected``;
+* cancels take a path of their own: each is handled, and answered, on arrival, however many requests
+  wait for the dispatcher (the brake starts at the arm's next control tick, and ``Busy`` never
+  refuses a cancel). A cancel of every goal also refuses (``GoalRejected``) the goals that arrived
+  before it and still wait for the dispatcher, so none of them starts the arm again;
 * one task per accepted goal publishes its feedback, then answers its ``get_result`` queries;
 * publishers of joint states (every one the arm publishes) and camera frames (only while a remote
   subscriber exists, so the camera renders only then);
 * a liveliness subscriber: a client whose token lapses (its process died, its network went away) has
-  its goals canceled, so the arm brakes.
+  its goals canceled on the spot, so the arm brakes; its goals still waiting for the dispatcher are
+  refused.
 
 A bad request (too large, not JSON, another wire version, a wrong field) gets an error reply
 ``ProtocolError`` and changes nothing; an arm error (``GoalRejected``, ``InvalidCommand``,
@@ -29,6 +34,7 @@ from typing import Any
 import anyio
 import anyio.abc
 
+from .._core import GoalRequest
 from .._inputs import seconds
 from ..errors import ArmError, GoalRejected, RenderError
 from ..goals import GoalHandle
@@ -39,7 +45,7 @@ __all__ = ("Server", "ServerStatistics", "serve")
 
 log = logging.getLogger("arm_async.remote")
 
-#: Requests waiting for the dispatcher before new ones get the error reply ``Busy``.
+#: Requests waiting for the dispatcher before new ones get the error reply ``Busy`` (cancels never wait).
 QUEUE = 256
 #: Queries a server keeps open at once (``get_result`` of running goals, sleeps).
 MAX_OPEN = 4096
@@ -181,7 +187,10 @@ class Server:
         self._image_wanted = anyio.Event()
         self._counts = dict.fromkeys(("requests", "bad_requests", "errors", "goals", "orphaned", "joint_states",
                                       "frames"), 0)
-        self._send, self._receive = anyio.create_memory_object_stream[tuple[str, Any]](QUEUE)
+        self._send, self._receive = anyio.create_memory_object_stream[tuple[str, Any, int]](QUEUE)
+        self._arrivals = 0  # requests handed to the dispatcher so far (the number of the next one)
+        self._canceled_below = 0  # goals that arrived before this number were canceled (cancel of all)
+        self._deciding: tuple[int, wire.GoalRequest, GoalRequest] | None = None  # the goal the arm decides now
         self._info = wire.encode_info(self._describe())
 
     def __repr__(self) -> str:
@@ -238,7 +247,10 @@ class Server:
                           ("get_result", k.get_result), ("command", k.command), ("get_parameters", k.get_parameters),
                           ("set_parameters", k.set_parameters), ("sleep", k.sleep)):
             def on_query(q: Any, kind: str = kind, key: str = key) -> None:  # q: a zenoh.Query
-                self._queue(kind, _Query(q, key))
+                if kind == "cancel_goal":
+                    self._cancel_now(_Query(q, key))
+                else:
+                    self._queue(kind, _Query(q, key))
 
             self._decls.append(s.declare_queryable(key, bridge.query_handler(on_query), complete=True))
         self._decls.append(s.liveliness().declare_subscriber(k.client_tokens, bridge.handler(self._on_client),
@@ -277,33 +289,54 @@ class Server:
     def _queue(self, kind: str, q: Any) -> None:
         self._counts["requests"] += 1
         try:
-            self._send.send_nowait((kind, q))
+            self._send.send_nowait((kind, q, self._arrivals))
         except anyio.WouldBlock:
             self._reply_error(q, "Busy", f"the server has {QUEUE} requests waiting; retry later")
+            return
+        self._arrivals += 1
 
     async def _dispatch(self) -> None:
         handlers = {
-            "info": self._on_info, "send_goal": self._on_send_goal, "cancel_goal": self._on_cancel,
-            "get_result": self._on_get_result, "command": self._on_command, "get_parameters": self._on_get_parameters,
+            "info": self._on_info, "get_result": self._on_get_result,
+            "command": self._on_command, "get_parameters": self._on_get_parameters,
             "set_parameters": self._on_set_parameters, "sleep": self._on_sleep,
         }
-        async for kind, q in self._receive:
+        async for kind, q, number in self._receive:
             keep = False
             try:
                 payload = q.payload.to_bytes() if q.payload is not None else b""
-                keep = bool(await handlers[kind](q, payload))
-            except ProtocolError as exc:
-                self._counts["bad_requests"] += 1
-                log.debug("bad %s request: %s", kind, exc)
-                self._reply_error(q, "ProtocolError", str(exc))
-            except (ArmError, ValueError) as exc:
-                self._reply_error(q, wire.error_name(exc), str(exc))
-            except Exception as exc:
-                log.exception("the %s handler failed", kind)
-                self._reply_error(q, "ArmError", f"the server failed to handle {kind}: {exc!r}")
+                if kind == "send_goal":
+                    await self._on_send_goal(q, payload, number)
+                else:
+                    keep = bool(await handlers[kind](q, payload))
+            except Exception as exc:  # noqa: BLE001 - every failure becomes the query's error reply
+                self._refuse(q, kind, exc)
             finally:
                 if not keep:
                     q.drop()
+
+    def _refuse(self, q: Any, kind: str, exc: Exception) -> None:
+        """Answer ``q`` with the error reply for ``exc``."""
+        if isinstance(exc, ProtocolError):
+            self._counts["bad_requests"] += 1
+            log.debug("bad %s request: %s", kind, exc)
+            self._reply_error(q, "ProtocolError", str(exc))
+        elif isinstance(exc, (ArmError, ValueError)):
+            self._reply_error(q, wire.error_name(exc), str(exc))
+        else:
+            log.error("the %s handler failed", kind, exc_info=exc)
+            self._reply_error(q, "ArmError", f"the server failed to handle {kind}: {exc!r}")
+
+    def _cancel_now(self, q: Any) -> None:
+        """A ``cancel_goal``, on arrival (on the loop's thread, synchronously): never queued."""
+        self._counts["requests"] += 1
+        try:
+            payload = q.payload.to_bytes() if q.payload is not None else b""
+            self._on_cancel(q, payload)
+        except Exception as exc:  # noqa: BLE001 - every failure becomes the query's error reply
+            self._refuse(q, "cancel_goal", exc)
+        finally:
+            q.drop()
 
     def _reply(self, q: Any, payload: bytes) -> None:
         try:
@@ -322,21 +355,30 @@ class Server:
     async def _on_info(self, q: Any, payload: bytes) -> None:
         self._reply(q, self._info)  # any payload: a client of another wire version learns ours
 
-    async def _on_send_goal(self, q: Any, payload: bytes) -> None:
+    async def _on_send_goal(self, q: Any, payload: bytes, number: int) -> None:
         req = wire.decode_goal(payload)
         if req.goal_id in self._goals:
             raise ProtocolError(f"goal_id {req.goal_id} is already used by goal #{self._goals[req.goal_id].handle.id}")
         if req.goal_id in self._early_cancels:
             raise GoalRejected(f"goal {req.goal_id} was canceled before it arrived")
+        if number < self._canceled_below:
+            raise GoalRejected(f"goal {req.goal_id} was canceled (a cancel of every goal) before it was accepted")
+        if req.client is not None and req.client in self._departed:
+            raise GoalRejected(f"goal {req.goal_id}: its client {req.client} disappeared before it was accepted")
         target = (req.target,) if isinstance(req.target, dict) else req.target
-        handle = await self.arm.start_move(*target, clamp=req.clamp, speed=req.speed)
+        request = self.arm._submit_move(target, req.clamp, req.speed)
+        self._deciding = (number, req, request)  # for a cancel that overtakes it
+        try:
+            handle = await self.arm._decided(request)
+        finally:
+            self._deciding = None
         goal = _Goal(req.goal_id, req.client, handle)
         self._goals[req.goal_id] = goal
         self._counts["goals"] += 1
         self._reply(q, wire.encode_accepted(req.goal_id, handle, self.arm.time))
         assert self._tg is not None
         self._tg.start_soon(self._watch, goal)
-        if req.client is not None and req.client in self._departed:
+        if req.client is not None and req.client in self._departed:  # it went while the arm decided
             self._orphan(goal)
         self._publish_status()
         self._forget_old()
@@ -374,14 +416,21 @@ class Server:
             raise Busy(f"the server keeps {MAX_OPEN} queries open already; retry later")
         self._open += 1
 
-    async def _on_cancel(self, q: Any, payload: bytes) -> None:
+    def _on_cancel(self, q: Any, payload: bytes) -> None:
         uuid = wire.decode_goal_ref(payload, "cancel_goal", allow_all=True)
+        deciding = self._deciding
         if uuid is None:
+            self._canceled_below = self._arrivals  # and the goals waiting for the dispatcher
+            if deciding is not None:
+                deciding[2].withdraw(GoalRejected(f"goal {deciding[1].goal_id} was canceled (a cancel of every "
+                                                  "goal) before it was accepted"))
             goals = [g for g in self._goals.values() if not g.handle.done]
         elif uuid in self._goals:
             goals = [self._goals[uuid]]
         else:
             self._early_cancels.append(uuid)
+            if deciding is not None and deciding[1].goal_id == uuid:
+                deciding[2].withdraw(GoalRejected(f"goal {uuid} was canceled before it was accepted"))
             self._reply(q, wire.encode_cancel_reply(wire.CANCEL_UNKNOWN_GOAL, [], self.arm.time))
             return
         if uuid is not None and goals[0].handle.done:
@@ -453,6 +502,10 @@ class Server:
             return
         self._clients.discard(client)
         self._departed.append(client)
+        deciding = self._deciding
+        if deciding is not None and deciding[1].client == client:
+            deciding[2].withdraw(GoalRejected(f"goal {deciding[1].goal_id}: its client {client} disappeared "
+                                              "before it was accepted"))
         for goal in self._goals.values():
             if goal.client == client and not goal.handle.done:
                 self._orphan(goal)

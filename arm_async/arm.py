@@ -19,6 +19,7 @@ from trajectories import MAX_DURATION
 
 from ._core import Core, GoalRequest, Statistics
 from ._core.clock import SimCancelScope
+from ._core.wake import LiveParams
 from ._inputs import goal_options, targets, vector
 from ._inputs import seconds as _seconds
 from ._mujoco import mujoco
@@ -84,7 +85,7 @@ async def open_arm(
     if cam is not None and not isinstance(cam, CameraConfig):
         raise TypeError(f"camera must be a bool or a CameraConfig, got {camera!r}")
     loaded = load_scene(scene, joints)
-    live = Params(params, specs_for(loaded))
+    live = LiveParams(params, specs_for(loaded))
     first = None if start is None else vector("start", start, loaded.joints, InvalidCommand)
     core = Core(loaded, params=live, realtime=bool(realtime), camera=cam, start=first)
     core.start_camera()

@@ -19,7 +19,7 @@ one: ``cancel()``, which turns the status to CANCELING at once.
 from __future__ import annotations
 
 import enum
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import anyio
@@ -165,6 +165,7 @@ class GoalHandle:
         self._result: MoveResult | None = None
         self._done = anyio.Event()
         self._feedback: Topic[Feedback] = Topic(f"goal {goal_id} feedback")
+        self._on_cancel: Callable[[], None] | None = None  # wakes the stepping task (set by the supervisor)
 
     def __repr__(self) -> str:
         return f"<GoalHandle #{self.id} {self._status.name} target={self.target}>"
@@ -193,6 +194,8 @@ class GoalHandle:
         """
         if self._status in (GoalStatus.ACCEPTED, GoalStatus.EXECUTING):
             self._transition(GoalStatus.CANCELING)
+            if self._on_cancel is not None:
+                self._on_cancel()
             return True
         return False
 

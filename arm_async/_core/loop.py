@@ -7,8 +7,10 @@ cancels), then, after the batch, publishes joint states, feedback and frames, su
 and wakes sim-time sleepers. Other tasks reach it only through synchronous, non-blocking calls
 that queue a request; the request applies at the next tick boundary.
 
-Pacing. In realtime mode each batch waits for the wall clock. In fast mode the physics advances
-only while every other task is blocked (``settle``), which makes fast mode deterministic.
+Pacing. In realtime mode each batch waits for the wall clock; a request that arrives meanwhile
+wakes the stepping task (``wake``), so it applies at once, at the tick boundary reached, before the
+next control tick is stepped; then the wait goes on to the same deadline. In fast mode the physics
+advances only while every other task is blocked (``settle``), which makes fast mode deterministic.
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ from .follower import Follower
 from .publishers import Camera, JointStates
 from .settle import YIELD_EVERY, conductor, runnable_probe
 from .supervisor import GoalRequest, Supervisor
+from .wake import LiveParams, Waker
 
 __all__ = ("FAST_BATCH", "MAX_CATCH_UP", "REALTIME_BATCH", "Core", "Statistics")
 
@@ -125,6 +128,9 @@ class Core:
         self.data = mujoco.MjData(self.model)
         self.params = params
         self.realtime = realtime
+        self._waker = Waker()
+        if isinstance(params, LiveParams):
+            params.on_change = self._waker.wake  # a command follows the new limits from the next tick
         self.clock = SimClock(scene.timestep)
         data = self.data
         if scene.home_key >= 0:  # the whole keyframe: the arm, and anything else the scene holds
@@ -142,7 +148,7 @@ class Core:
         self.joint_states = JointStates(scene, data)
         self.camera = Camera(scene, camera)
         self.observers: list[Observer] = []
-        self.supervisor = Supervisor(self.clock, self.envelope, self._measured, self._emit)
+        self.supervisor = Supervisor(self.clock, self.envelope, self._measured, self._emit, self._waker.wake)
         self.follower = Follower(self.clock.dt)
         self.fault: SimulationError | None = None
         self._requests: deque[tuple[RequestKind, Any]] = deque()
@@ -206,6 +212,7 @@ class Core:
         """Queue a goal; it is decided (and started, preempting any goal) at the next tick."""
         self.check_open()
         self._requests.append((RequestKind.GOAL, request))
+        self._waker.wake()
 
     def submit_command(self, target: tuple[float, ...]) -> None:
         """Queue a streamed position target; it preempts any goal at the next tick. Raises the
@@ -215,12 +222,14 @@ class Core:
         if error is not None:
             raise error
         self._requests.append((RequestKind.COMMAND, target))
+        self._waker.wake()
 
     def submit_call(self, fn: Callable[[mujoco.MjModel, mujoco.MjData], Any]) -> Call:
         """Queue ``fn(model, data)`` to run in the stepping task at the next tick boundary."""
         self.check_open()
         call = Call(fn)
         self._calls.append(call)
+        self._waker.wake()
         return call
 
     async def sleep_until(self, tick: int) -> None:
@@ -253,6 +262,7 @@ class Core:
         self._closing = True
         self.camera.stop()  # the frames end with the block: never wait for a renderer to close
         self._go.set()
+        self._waker.wake()
         if self._running:
             await self._stopped.wait()
 
@@ -323,22 +333,21 @@ class Core:
         wall0, tick0 = clock(), self.clock.tick
         dt = self.clock.dt
         realtime = self.realtime
+        waker = self._waker
         while True:
             if realtime:
                 wait = wall0 + (self.clock.tick - tick0) * dt - clock()
-                if wait > 0:
-                    await anyio.sleep(wait)
-                else:
+                if wait <= 0:
                     await anyio.lowlevel.checkpoint()
+                while wait > 0 and await waker.sleep(wait):  # woken: apply now, then sleep on
+                    await self._rounds()
+                    if self.fault is not None or (self._closing and not self.supervisor.busy
+                                                  and self.envelope.stepper.done):
+                        break
+                    wait = wall0 + (self.clock.tick - tick0) * dt - clock()
             elif not self._still_settled():
                 await self._settle()
-            for _ in range(MAX_ROUNDS):
-                if not self._apply():
-                    break
-                if realtime:
-                    await anyio.lowlevel.checkpoint()
-                elif not self._still_settled():
-                    await self._settle()
+            await self._rounds()
             if self.fault is not None:
                 return
             if self._closing:
@@ -364,6 +373,19 @@ class Core:
                     await camera.wait_owed(self.clock.tick)  # a frame due now is still rendering
                     self._settled = False
             self._after_batch()
+
+    async def _rounds(self) -> None:
+        """Apply the requests at this tick boundary, in rounds: a task woken by one round (a goal
+        accepted, a call done) may ask for more at this same tick, up to ``MAX_ROUNDS``."""
+        realtime = self.realtime
+        for _ in range(MAX_ROUNDS):
+            self._waker.clear()
+            if not self._apply():
+                break
+            if realtime:
+                await anyio.lowlevel.checkpoint()
+            elif not self._still_settled():
+                await self._settle()
 
     def _batch_size(self) -> int:
         tick = self.clock.tick

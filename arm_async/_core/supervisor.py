@@ -103,8 +103,10 @@ class _Active:
 class Supervisor:
     """Goals of one arm; driven by the stepping task between batches."""
 
-    def __init__(self, clock: SimClock, envelope: Envelope, measure: Measure, emit: Emit) -> None:
+    def __init__(self, clock: SimClock, envelope: Envelope, measure: Measure, emit: Emit,
+                 wake: Callable[[], None] = lambda: None) -> None:
         self._clock = clock
+        self._wake = wake  # a goal's cancel() wakes the stepping task: the brake starts at the next tick
         self._envelope = envelope
         self._measure = measure
         self._emit = emit
@@ -179,6 +181,7 @@ class Supervisor:
             request.id, request.requested, request.target, request.clamped, request.speed, ps,
             clock.time, motion.plan.duration,
         )
+        handle._on_cancel = self._wake
         if self._active is not None:
             self.preempt(f"preempted by goal #{request.id}")
         plan = self._envelope.start(motion)

@@ -8,7 +8,9 @@
 * joint states at 50 Hz to 10 remote subscribers (10 sessions in one process): delivered, dropped;
 * 640x480 frames at 30 Hz to 2 remote subscribers: rate delivered, latency p99;
 * the served arm's realtime lateness: with no client, with the 10 joint-state subscribers and the goal
-  client, and with the 2 frame subscribers as well (the camera then renders, in its worker process).
+  client, and with the 2 frame subscribers as well (the camera then renders, in its worker process);
+  beside it, in the same run, a bare event-loop sleep loop at the same 5 ms cadence;
+* local acceptance: ``start_move`` to EXECUTING on the served arm, in this process, in wall ticks.
 
 Each client role runs as ``python -m arm_async.remote.bench --role ROLE --connect EP --seconds S`` and
 prints its figures as JSON.
@@ -142,20 +144,40 @@ def _lateness(arm: Any, since: int) -> dict[str, float]:
             "max_ms": float(late.max())}
 
 
+async def _local_accept(arm: Any, n: int) -> dict[str, float]:
+    """``start_move`` -> EXECUTING on ``arm`` (realtime), at wall instants spread over the batches:
+    p50/p99/max in control ticks of wall time."""
+    import random
+
+    rng = random.Random(9)
+    waits = []
+    for k in range(n):
+        await anyio.sleep(rng.uniform(0.0, 0.02))
+        t = time.perf_counter()
+        handle = await arm.start_move(0.3 + 0.001 * (k % 2), 0.3)
+        waits.append((time.perf_counter() - t) / arm.dt)
+        handle.cancel()
+    await handle.wait()
+    return {"p50_ticks": float(np.percentile(waits, 50)), "p99_ticks": float(np.percentile(waits, 99)),
+            "max_ticks": float(max(waits))}
+
+
 async def _bench(seconds: float, camera: bool) -> dict[str, Any]:
     import socket
 
     from ..arm import open_arm
+    from ..bench import _timer_baseline
     from .server import serve
 
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         ep = f"tcp/127.0.0.1:{s.getsockname()[1]}"
-    out: dict[str, Any] = {}
+    out: dict[str, Any] = {"bare_sleep_lateness": await _timer_baseline(seconds, 0.005)}
     async with open_arm(realtime=True, camera=camera) as arm, serve(arm, listen=ep):
         mark = len(arm._core._lateness)
         await arm.sleep(seconds)
         out["lateness_no_clients"] = _lateness(arm, mark)
+        out["local_accept"] = await _local_accept(arm, 50 if seconds < 5 else 300)
         states, goals = _spawn("states", ep, seconds + 1.5), _spawn("goals", ep, seconds)
         await arm.sleep(1.5)  # the clients' start-up (imports, sessions) is not measured
         mark = len(arm._core._lateness)
@@ -183,7 +205,9 @@ def remote_figures(quick: bool = False, camera: bool = True) -> dict[str, Any]:
         "RGB8 at 30 Hz); latencies from the server's Zenoh timestamp at publication to the handling on the client's "
         "event loop; lateness of the served arm's stepping task (how late each batch starts) with no client, "
         "with the joint-state subscribers and the goal client, and with the frame subscribers as well (the camera "
-        "then renders, in its worker process)")
+        "then renders, in its worker process); beside them, first in the same run, a bare event-loop sleep loop "
+        "at the same 5 ms cadence; local acceptance = start_move -> EXECUTING on the served arm in its own "
+        "process, at random wall instants, in control ticks of wall time")
     return figures
 
 
@@ -191,7 +215,8 @@ def rows(figure: dict[str, Any]) -> list[tuple[str, Any, str]]:
     """(name, value, goal) rows of the bench table."""
     out: list[tuple[str, Any, str]] = []
     g, js = figure["goals"], figure["joint_states"]
-    out += [("goal round trip p50 [ms]", g["rtt_p50_ms"], ""), ("goal round trip p99 [ms]", g["rtt_p99_ms"], ""),
+    out += [("goal round trip p50 [ms]", g["rtt_p50_ms"], "goal <= 2"),
+            ("goal round trip p99 [ms]", g["rtt_p99_ms"], "goal <= 4"),
             ("feedback latency p50 [ms]", g["feedback_p50_ms"], ""),
             ("feedback latency p99 [ms]", g["feedback_p99_ms"], ""),
             ("joint states to 10 subs: received", sum(js["received"]), ""),
@@ -201,10 +226,20 @@ def rows(figure: dict[str, Any]) -> list[tuple[str, Any, str]]:
         f = figure["frames"]
         out += [("frames to 2 subs: rate [Hz]", min(f["rate_hz"]), "goal 30"),
                 ("frames latency p99 [ms]", f["latency_p99_ms"], "")]
+    if "local_accept" in figure:
+        la = figure["local_accept"]
+        out += [("local start_move -> EXECUTING p99 [ticks]", la["p99_ticks"], "goal <= 1"),
+                ("local start_move -> EXECUTING max [ticks]", la["max_ticks"], "")]
+    bare = figure.get("bare_sleep_lateness")
+    if bare is not None:
+        out += [("bare sleep loop lateness p99 [ms]", bare["p99_ms"], "")]
     for key, label in (("lateness_no_clients", "no client"), ("lateness_states_and_goals", "10 subs + goals"),
                        ("lateness_with_frames", "+ 2 frame subs")):
         if key in figure:
             out += [(f"served lateness p99, {label} [ms]", figure[key]["p99_ms"], "")]
+            if bare is not None:
+                out += [("  minus bare sleep p99 [ms]", figure[key]["p99_ms"] - bare["p99_ms"],
+                         "goal <= 0.5" if key == "lateness_states_and_goals" else "")]
     return out
 
 

@@ -86,11 +86,12 @@ class _Query:
     """A query with the key expression of the queryable that took it (a query's own key may be a
     glob such as ``simple_arm/**``: replies go on the queryable's key)."""
 
-    __slots__ = ("_q", "key_expr")
+    __slots__ = ("_dropped", "_q", "key_expr")
 
     def __init__(self, q: Any, key: str) -> None:
         self._q = q
         self.key_expr = key
+        self._dropped = False
 
     @property
     def payload(self) -> Any:
@@ -103,7 +104,10 @@ class _Query:
         self._q.reply_err(*args, **kwargs)
 
     def drop(self) -> None:
-        self._q.drop()
+        """Finalise the query (idempotent): the client's get ends here, after the replies."""
+        if not self._dropped:
+            self._dropped = True
+            self._q.drop()
 
 
 class _Goal:
@@ -376,6 +380,7 @@ class Server:
         self._goals[req.goal_id] = goal
         self._counts["goals"] += 1
         self._reply(q, wire.encode_accepted(req.goal_id, handle, self.arm.time))
+        q.drop()  # now: the client's start_move returns without waiting for the bookkeeping below
         assert self._tg is not None
         self._tg.start_soon(self._watch, goal)
         if req.client is not None and req.client in self._departed:  # it went while the arm decided

@@ -115,8 +115,9 @@ async def open_arm(
         raise BaseExceptionGroup(
             "the open_arm block and the arm's stepping task both failed", [body_error, failure]
         ) from None
-    finally:
-        core.camera.close()  # idempotent; for a block cancelled before its stepping task began
+    finally:  # the render worker ends (bounded) with the block; also for a block cancelled before it began
+        with anyio.CancelScope(shield=True):
+            await core.camera.aclose()
     if body_error is not None:
         raise body_error
 

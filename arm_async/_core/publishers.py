@@ -7,6 +7,7 @@ and off the control path (``arm_async._core.render``).
 
 from __future__ import annotations
 
+import logging
 import subprocess
 import time
 from collections import deque
@@ -23,6 +24,8 @@ from ..topics import Topic
 from .render import STATE, FrameRenderer, make_renderer
 
 __all__ = ("JOINT_STATE_RATE", "RENDERER", "RENDER_TIMEOUT", "Camera", "JointStates")
+
+log = logging.getLogger("arm_async")
 
 #: Joint states per sim second [Hz].
 JOINT_STATE_RATE = 50.0
@@ -95,14 +98,15 @@ class Camera:
     ``RenderError``; the arm runs on.
     """
 
-    __slots__ = ("_due", "_k", "_model", "_ready", "_scene", "_scope", "_sent", "_state", "_stopping", "_worker", "config",
-                 "error", "late", "latency", "next_tick", "rendered", "skipped", "topic")
+    __slots__ = ("_closed", "_due", "_k", "_model", "_ready", "_scene", "_scope", "_sent", "_state", "_stopping", "_worker",
+                 "config", "error", "late", "latency", "next_tick", "rendered", "skipped", "topic")
 
     def __init__(self, scene: Scene, config: CameraConfig | None) -> None:
         self._scene = scene
         self._model = scene.model
         self.config = config
         self._worker: FrameRenderer | None = None
+        self._closed: list[FrameRenderer] = []  # closed workers, not yet ended (aclose)
         self.topic: Topic[Frame] = Topic("rgb_camera/image_raw")
         self._k = 0
         self.next_tick = 0
@@ -208,6 +212,7 @@ class Camera:
             "so it was stopped. The arm runs on without images; open it with camera=False "
             "(CLI: --no-camera) if this machine cannot render"))
         if worker is not None:
+            self._closed.append(worker)
             worker.close(kill=True)
 
     def _collect(self) -> None:
@@ -281,9 +286,21 @@ class Camera:
             self.topic.close()
 
     def close(self) -> None:
-        """Stop the worker and end the topic (idempotent)."""
+        """Stop the worker and end the topic (idempotent; never waits: ``aclose`` does)."""
         self.end()
         worker, self._worker = self._worker, None
         if worker is not None:
+            self._closed.append(worker)
             worker.close()
+
+    async def aclose(self) -> None:
+        """``close``, then wait for every closed worker to end, bounded (a render process that does
+        not exit in time is killed, and logged); the loop goes on meanwhile (idempotent)."""
+        self.close()
+        closed, self._closed = self._closed, []
+        for worker in closed:
+            try:
+                await worker.aclose()
+            except Exception as exc:  # noqa: BLE001 - reported; every worker is ended all the same
+                log.error("closing the camera's renderer failed: %r", exc)
 

@@ -31,6 +31,7 @@ import subprocess
 import sys
 import tempfile
 import threading
+import time
 from collections import deque
 from collections.abc import Callable
 from multiprocessing import shared_memory
@@ -57,6 +58,8 @@ SLOTS = 4
 THREAD_JOIN = 5.0
 #: How long [s] a render process whose socket closed is given to exit, for its exit code.
 DEATH_WAIT = 0.2
+#: Longest wait [wall s] for a render process to exit once its socket is closed, before it is killed.
+EXIT_WAIT = 1.0
 #: Render processes of a fast-mode camera that streams (1: one process, as in realtime).
 FAST_WORKERS = 2
 #: Frames the first fast-mode worker draws before the others start: an arm that looks briefly
@@ -82,8 +85,35 @@ class FrameRenderer(Protocol):
     def collect(self) -> list[tuple[int, np.ndarray]]: ...
     async def wait(self, seq: int) -> None: ...
     def close(self, kill: bool = False) -> None:
-        """Stop the worker; ``kill``: at once, without letting it finish (it stopped answering)."""
+        """Stop the worker, never waiting for it; ``kill``: at once, without letting it finish (it
+        stopped answering)."""
         ...
+    async def aclose(self) -> None:
+        """``close``, then wait (bounded, the loop going on) for the worker to end: a process that
+        does not exit in time is killed, and both are logged."""
+        ...
+
+
+async def _until(done: Callable[[], bool], bound: float) -> bool:
+    """Poll ``done()`` from the event loop for ``bound`` [wall s] at most; returns its last answer."""
+    end = time.monotonic() + bound
+    pause = 0.001
+    while not done():
+        if time.monotonic() >= end:
+            return False
+        await anyio.sleep(pause)
+        pause = min(pause * 2, 0.02)
+    return True
+
+
+async def _reap(proc: subprocess.Popen[bytes]) -> None:
+    """Wait for ``proc`` to exit (``EXIT_WAIT``), kill it if it does not, and reap it."""
+    if await _until(lambda: proc.poll() is not None, EXIT_WAIT):
+        return
+    log.warning("the render process %d did not exit within %g s of its close: killed", proc.pid, EXIT_WAIT)
+    proc.kill()
+    if not await _until(lambda: proc.poll() is not None, EXIT_WAIT):  # stuck in the kernel (a GPU driver)
+        log.warning("the render process %d did not exit after SIGKILL; left behind", proc.pid)
 
 
 def make_renderer(scene: Scene, config: CameraConfig, kind: str = "process", *, realtime: bool) -> FrameRenderer:
@@ -147,6 +177,7 @@ class ThreadRenderer:
         self._signal = _Signal()
         self._busy = 0
         self._thread: threading.Thread | None = None
+        self._ending: threading.Thread | None = None  # closed, maybe still drawing its last frame
         self.error: RenderError | None = None
 
     def start(self) -> None:
@@ -204,12 +235,20 @@ class ThreadRenderer:
     def close(self, kill: bool = False) -> None:
         thread, self._thread = self._thread, None
         if thread is not None:
-            self._jobs.put(None)
-            thread.join(timeout=0 if kill else THREAD_JOIN)  # a hung thread cannot be killed
-            if thread.is_alive() and not kill:
-                log.warning("the render thread did not finish its frame in %g s; left to end", THREAD_JOIN)
-        if thread is None or not thread.is_alive():
+            self._jobs.put(None)  # it ends after its frame (a hung thread cannot be killed)
+            self._ending = thread
+        elif self._ending is None:
             self._signal.close()
+
+    async def aclose(self) -> None:
+        self.close()
+        thread, self._ending = self._ending, None
+        if thread is None:
+            return
+        if await _until(lambda: not thread.is_alive(), THREAD_JOIN):
+            self._signal.close()
+        else:
+            log.warning("the render thread did not finish its frame in %g s; left to end", THREAD_JOIN)
 
 
 # -- the process -----------------------------------------------------------------------------------
@@ -230,6 +269,7 @@ class ProcessRenderer:
         self._shm: shared_memory.SharedMemory | None = None
         self._sock: socket.socket | None = None
         self._proc: subprocess.Popen[bytes] | None = None
+        self._ending: list[subprocess.Popen[bytes]] = []  # closed, not yet reaped
         self._free = list(range(SLOTS))
         self._slot_of: dict[int, int] = {}
         self._buffer = b""
@@ -362,6 +402,12 @@ class ProcessRenderer:
         assert self._sock is not None
         await anyio.wait_readable(self._sock)
 
+    async def aclose(self) -> None:
+        self.close()
+        ending, self._ending = self._ending, []
+        for proc in ending:
+            await _reap(proc)
+
     def close(self, kill: bool = False) -> None:
         sock, self._sock = self._sock, None
         if sock is not None:
@@ -370,14 +416,7 @@ class ProcessRenderer:
         if proc is not None:
             if kill:
                 proc.kill()
-            try:
-                proc.wait(timeout=1)
-            except subprocess.TimeoutExpired:  # it does not answer: it is stopped or hung
-                proc.kill()
-                try:
-                    proc.wait(timeout=1)
-                except subprocess.TimeoutExpired:  # stuck in the kernel (a GPU driver): leave it
-                    log.warning("the render process %d did not exit after SIGKILL; left behind", proc.pid)
+            self._ending.append(proc)  # reaped by aclose (else by subprocess, later)
         path, self._model_path = self._model_path, None
         if path is not None:
             with contextlib.suppress(FileNotFoundError):
@@ -408,6 +447,7 @@ class RendererPool:
         self._size = size
         self._workers: list[ProcessRenderer] = []
         self._holder: dict[int, ProcessRenderer] = {}  # seq -> the worker drawing it
+        self._closed: list[ProcessRenderer] = []  # closed, not yet reaped
         self._drawn = 0
         self.error: RenderError | None = None
 
@@ -466,9 +506,39 @@ class RendererPool:
         await worker.wait(seq)
 
     def close(self, kill: bool = False) -> None:
+        """Close every worker, even when one fails to (the first failure is raised after all)."""
         workers, self._workers = self._workers, []
+        self._closed.extend(workers)
+        errors = []
         for worker in workers:  # one that is still starting has nothing to finish: kill it
-            worker.close(kill or not worker.ready)
+            try:
+                worker.close(kill or not worker.ready)
+            except Exception as exc:  # noqa: BLE001 - the others are closed all the same
+                errors.append(exc)
+        _raise_first(errors, "closing a render process")
+
+    async def aclose(self) -> None:
+        """``close``, then end every worker (bounded each); the first failure is raised after all."""
+        errors = []
+        try:
+            self.close()
+        except Exception as exc:  # noqa: BLE001 - reaped all the same
+            errors.append(exc)
+        closed, self._closed = self._closed, []
+        for worker in closed:
+            try:
+                await worker.aclose()
+            except Exception as exc:  # noqa: BLE001 - the others are reaped all the same
+                errors.append(exc)
+        _raise_first(errors, "closing a render process")
+
+
+def _raise_first(errors: list[Exception], what: str) -> None:
+    """Log every error but the first, then raise the first (if any)."""
+    for exc in errors[1:]:
+        log.error("%s also failed: %r", what, exc)
+    if errors:
+        raise errors[0]
 
 
 def _config_dict(config: CameraConfig) -> dict[str, object]:

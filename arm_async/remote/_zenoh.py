@@ -18,6 +18,8 @@ import logging
 import os
 import re
 import sys
+import threading
+import time
 import warnings
 from collections import deque
 from collections.abc import Callable, Iterable, Mapping
@@ -28,7 +30,8 @@ import anyio
 from ..errors import ConfigError
 from .errors import ConnectionLost, require_zenoh
 
-__all__ = ("DEFAULTS", "Bridge", "InsecureListenWarning", "is_loopback", "session_config")
+__all__ = ("CLOSE_WAIT", "DEFAULTS", "Bridge", "InsecureListenWarning", "aclose_session", "aopen_session", "is_loopback",
+           "session_config")
 
 log = logging.getLogger("arm_async.remote")
 
@@ -114,6 +117,58 @@ def open_session(conf: Any, failure: Callable[[str], BaseException]) -> Any:
         return zenoh.open(conf)
     except zenoh.ZError as exc:
         raise failure(_reason(exc)) from None
+
+
+#: Longest wait [wall s] for a Zenoh session to close; beyond it, the close finishes on its own thread
+#: (a frozen peer with data in flight holds ``Session.close`` for about 10 s).
+CLOSE_WAIT = 3.0
+
+
+async def _off_loop(fn: Callable[[], Any], bound: float | None) -> tuple[bool, Any, BaseException | None]:
+    """Run ``fn()`` on a daemon thread (Zenoh's calls release the GIL while they wait) and poll it
+    from the loop, which goes on meanwhile; returns (finished, result, error). After ``bound``
+    [wall s] the thread is left to finish alone, and ``finished`` is False."""
+    out: list[Any] = [None, None]
+
+    def run() -> None:
+        try:
+            out[0] = fn()
+        except BaseException as exc:  # noqa: BLE001 - handed to the loop
+            out[1] = exc
+
+    thread = threading.Thread(target=run, name="arm_async.remote zenoh", daemon=True)
+    thread.start()
+    end = None if bound is None else time.monotonic() + bound
+    pause = 0.0005
+    while thread.is_alive():
+        if end is not None and time.monotonic() >= end:
+            return False, None, None
+        await anyio.sleep(pause)
+        pause = min(pause * 2, 0.02)
+    return True, out[0], out[1]
+
+
+async def aopen_session(conf: Any, failure: Callable[[str], BaseException]) -> Any:
+    """``open_session`` off the event loop's thread (it may wait ``open_timeout``, 2 s, for a peer
+    that accepts the connection but never answers); the loop goes on meanwhile."""
+    with anyio.CancelScope(shield=True):  # a session opened meanwhile is never left open
+        _, session, error = await _off_loop(lambda: open_session(conf, failure), None)
+    if error is not None:
+        raise error
+    return session
+
+
+async def aclose_session(session: Any) -> bool:
+    """``close_session`` off the event loop's thread, waited for ``CLOSE_WAIT`` at most (shielded);
+    returns whether it finished in time (if not, it is logged, and finishes in the background)."""
+    with anyio.CancelScope(shield=True):
+        done, _, error = await _off_loop(lambda: close_session(session), CLOSE_WAIT)
+    if error is not None:
+        log.warning("closing the Zenoh session: %r", error)
+    if not done:
+        log.warning("the Zenoh session did not close within %g s (a peer does not answer); it finishes closing "
+                    "in the background", CLOSE_WAIT)
+    return done
 
 
 def undeclare_all(decls: list[Any]) -> None:

@@ -99,7 +99,7 @@ async def connect(
     endpoints = [endpoint] if isinstance(endpoint, str) else list(endpoint)
     where = ", ".join(endpoints)
     conf = _zenoh.session_config("client", connect=endpoints, user=zenoh_config)
-    session = _zenoh.open_session(conf, lambda why: ConnectionLost(
+    session = await _zenoh.aopen_session(conf, lambda why: ConnectionLost(
         f"cannot reach {where}: {why} (is `arm-async serve` running there? with TLS or a password, check "
         "the certificate and credentials in --zenoh-config)"))
     arm: RemoteArm | None = None
@@ -112,9 +112,11 @@ async def connect(
             with anyio.CancelScope(shield=True):
                 await arm._leave()
     finally:
-        if arm is not None:
-            arm._close()
-        _zenoh.close_session(session)
+        try:
+            if arm is not None:
+                arm._close()
+        finally:
+            await _zenoh.aclose_session(session)
 
 
 class _LossTopic(Topic[T]):

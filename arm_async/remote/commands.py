@@ -250,7 +250,7 @@ async def _list(args: argparse.Namespace, print_result: Any) -> int:
     from .errors import ConnectionLost
 
     conf = _zenoh.session_config("client", connect=[args.connect], user=args.zenoh_config)
-    session = _zenoh.open_session(conf, lambda why: ConnectionLost(f"cannot reach {args.connect}: {why}"))
+    session = await _zenoh.aopen_session(conf, lambda why: ConnectionLost(f"cannot reach {args.connect}: {why}"))
     try:
         bridge = _zenoh.Bridge()
         tokens = _zenoh.get_liveliness(session, bridge, "**/_alive/server")
@@ -280,7 +280,7 @@ async def _list(args: argparse.Namespace, print_result: Any) -> int:
                 print(f"    {key:<48} {ros}")
             print(f"    parameters: {', '.join(info.specs)}")
     finally:
-        _zenoh.close_session(session)
+        await _zenoh.aclose_session(session)
     return 0
 
 

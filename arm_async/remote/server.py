@@ -153,7 +153,7 @@ async def serve(
     _zenoh.warn_if_exposed(endpoints)
     conf = _zenoh.session_config("peer", listen=endpoints, user=zenoh_config)
     where = ", ".join(endpoints) or "no endpoint"
-    session = _zenoh.open_session(conf, lambda why: ServeError(
+    session = await _zenoh.aopen_session(conf, lambda why: ServeError(
         f"cannot serve {prefix!r} on {where}: {why} (is another arm-async serve running there? pick "
         "another endpoint with --listen)"))
     server = Server(arm, session, keys, endpoints)
@@ -166,7 +166,10 @@ async def serve(
                 server._stop()
                 tg.cancel_scope.cancel()
     finally:
-        server._close()
+        try:
+            server._close()
+        finally:
+            await _zenoh.aclose_session(session)
 
 
 class Server:
@@ -285,8 +288,7 @@ class Server:
             for q in goal.waiters:
                 q.drop()
             goal.waiters.clear()
-        _zenoh.undeclare_all(self._decls)
-        _zenoh.close_session(self._session)
+        _zenoh.undeclare_all(self._decls)  # (serve then closes the session, off the loop's thread)
 
     # -- requests --------------------------------------------------------------------------------
 

@@ -5,13 +5,20 @@ pipe writes release the GIL; ffmpeg encodes in its own process, on the other cor
 runs at the camera rate in sim time: a camera period without a frame (a frame the writer could
 not keep up with, or a skipped period) repeats the frame before it, so the video lasts as long
 as the sim time it shows.
+
+The block's exit never blocks the event loop: the writer is drained and ffmpeg finishes the file on
+a worker thread (one ``anyio.to_thread`` call), bounded by ``CLOSE_WAIT``. An ffmpeg that stops
+taking frames or never finishes is killed after that bound, and the exit raises ``OSError`` (the
+file is then incomplete).
 """
 
 from __future__ import annotations
 
 import os
 import queue
+import subprocess
 import threading
+import time
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from dataclasses import dataclass
@@ -27,10 +34,13 @@ if TYPE_CHECKING:
     from ..arm import Arm
     from ..messages import Frame
 
-__all__ = ("QUEUE", "Video", "video")
+__all__ = ("CLOSE_WAIT", "QUEUE", "Video", "video")
 
 #: Frames waiting for the writer thread at most; beyond, a frame is dropped (and repeated over).
 QUEUE = 32
+#: Longest wait [wall s], at the block's exit, for the writer to hand ffmpeg its queued frames, and
+#: again for ffmpeg to finish the file; beyond either, ffmpeg is killed.
+CLOSE_WAIT = 30.0
 
 
 @dataclass
@@ -58,9 +68,14 @@ class Video:
 class _Writer:
     def __init__(self, path: Path, size: tuple[int, int], fps: float, quality: float, info: Video) -> None:
         ffmpeg = need("imageio_ffmpeg", "the video writer")
+        self._wait = CLOSE_WAIT
+        # ffmpeg_timeout: imageio-ffmpeg kills an ffmpeg that has not finished the file by then.
         self._gen = ffmpeg.write_frames(str(path), size, fps=fps, quality=quality, macro_block_size=2,
-                                        ffmpeg_log_level="error")
+                                        ffmpeg_log_level="error", ffmpeg_timeout=self._wait)
         self._gen.send(None)  # start ffmpeg now: a bad path or codec fails here, in the caller
+        frame = self._gen.gi_frame  # imageio-ffmpeg's Popen, to kill an ffmpeg that stops reading
+        proc = None if frame is None else frame.f_locals.get("p")
+        self._proc: subprocess.Popen[bytes] | None = proc if isinstance(proc, subprocess.Popen) else None
         self._info = info
         self._queue: queue.Queue[Frame | None] = queue.Queue(maxsize=QUEUE)
         self._last: Any = None
@@ -69,9 +84,9 @@ class _Writer:
         self._thread = threading.Thread(target=self._run, name="arm_async.viz video", daemon=True)
         self._thread.start()
 
-    def submit(self, frame: Frame, wait: bool = False) -> None:
+    def submit(self, frame: Frame) -> None:
         try:
-            self._queue.put(frame, block=wait)
+            self._queue.put_nowait(frame)
         except queue.Full:
             self._info.dropped += 1
 
@@ -96,15 +111,37 @@ class _Writer:
             except BaseException as exc:  # noqa: BLE001 - reported by close(), in the caller
                 self.error = exc
 
-    def close(self) -> None:
-        """Write what is queued, let ffmpeg finish the file, stop the thread (blocks until then)."""
-        self._queue.put(None)
-        self._thread.join()
+    def close(self, rest: list[Frame]) -> None:
+        """Queue ``rest``, write what is queued, let ffmpeg finish the file, stop the thread: blocks
+        (run it on a worker thread), ``CLOSE_WAIT`` at most for each; then ffmpeg is killed.
+
+        Raises:
+            OSError: the writer failed, or ffmpeg had to be killed (the file is incomplete).
+        """
+        end = time.monotonic() + self._wait
         try:
-            self._gen.close()
-        finally:
-            if self.error is not None:
-                raise OSError(f"the video writer failed: {self.error}") from self.error
+            for frame in [*rest, None]:
+                self._queue.put(frame, timeout=max(end - time.monotonic(), 0.0))
+        except queue.Full:
+            pass  # the writer is stuck: ffmpeg stopped taking frames
+        self._thread.join(max(end - time.monotonic(), 0.0))
+        if self._thread.is_alive():
+            if self._proc is not None:
+                self._proc.kill()  # the writer's pipe write fails, and it ends
+            self._thread.join(1.0)
+            raise OSError(f"ffmpeg took no frame for {self._wait:g} s: it was killed, and the video is incomplete")
+        self._gen.close()  # (imageio-ffmpeg waits ``ffmpeg_timeout`` at most, then kills it)
+        code = None
+        if self._proc is not None:  # ended, or just killed by imageio-ffmpeg: reap it for its exit code
+            try:
+                code = self._proc.wait(1.0)
+            except subprocess.TimeoutExpired:  # stuck in the kernel: reported below as not finished
+                code = -1
+        if self.error is not None:
+            raise OSError(f"the video writer failed: {self.error}") from self.error
+        if code is not None and code != 0:
+            raise OSError(f"ffmpeg did not finish the video within {self._wait:g} s, or failed (exit code {code}): "
+                          "the video is incomplete")
 
 
 @asynccontextmanager
@@ -152,9 +189,11 @@ async def video(arm: Arm, path: str | os.PathLike[str], *, quality: float = 7.0)
             finally:
                 tg.cancel_scope.cancel()
     finally:
+        rest = []
         while (frame := frames.receive_nowait()) is not None:
-            writer.submit(frame, wait=True)
+            rest.append(frame)
         frames.close()
-        writer.close()
+        with anyio.CancelScope(shield=True):  # bounded: CLOSE_WAIT
+            await anyio.to_thread.run_sync(writer.close, rest)  # once per video
     if info.error is not None:
         raise RenderError(f"the video {str(target)!r} ends after {info.frames} frames: {info.error}") from info.error

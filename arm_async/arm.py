@@ -14,7 +14,6 @@ from typing import TypeVar
 
 import anyio
 
-import scenes
 from trajectories import MAX_DURATION
 
 from ._core import Core, GoalRequest, Statistics
@@ -37,7 +36,7 @@ from .events import Observer
 from .goals import GoalHandle, GoalStatus, MoveResult
 from .messages import Frame, JointState
 from .params import Params, specs_for
-from .scene import load_scene
+from .scene import LESSON, load_scene
 from .topics import Subscription
 
 __all__ = ("Arm", "open_arm")
@@ -55,7 +54,7 @@ _OUTCOME_ERRORS: Mapping[GoalStatus, type[MoveError]] = {
 
 @asynccontextmanager
 async def open_arm(
-    scene: str | os.PathLike[str] | mujoco.MjModel = scenes.DEFAULT,
+    scene: str | os.PathLike[str] | mujoco.MjModel = LESSON,
     *,
     joints: Sequence[str] | None = None,
     realtime: bool = False,

@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import logging
 import math
-from importlib import resources
 
 import anyio
 import numpy as np
 import pytest
 
-import scenes
 from arm_async import (
     GoalRejected,
     GoalStatus,
@@ -19,6 +17,7 @@ from arm_async import (
     ParameterError,
 )
 from arm_async.events import Cause
+from arm_async.scene import scenes_folder
 from arm_async.testing import sim_arm
 
 pytestmark = pytest.mark.anyio
@@ -250,7 +249,7 @@ async def test_speed_scales_the_limits_for_one_goal() -> None:
 
 
 def obstacle_scene(tmp_path) -> str:
-    robot = resources.files(scenes) / "simple_arm" / "simple_arm.xml"
+    robot = scenes_folder() / "simple_arm" / "simple_arm.xml"
     path = tmp_path / "obstacle.xml"
     path.write_text(f"""<mujoco>
   <include file="{robot}"/>
@@ -367,3 +366,12 @@ def test_params_load_from_toml(tmp_path) -> None:
     with pytest.raises(ParameterError, match=r"arm.toml: max_joint_2_angle must be a number"):
         p.load(f)
     assert p["max_joint_2_angle"] == 1.57
+
+
+async def test_a_mapping_that_names_no_joint_is_refused_nothing_to_move() -> None:
+    async with sim_arm() as arm:
+        handle = await arm.start_move(1.0, 1.0)
+        with pytest.raises(GoalRejected, match="names no joint, so there is nothing to move"):
+            await arm.safe_move({})
+        assert handle.status is GoalStatus.EXECUTING  # the running goal is undisturbed
+        assert (await handle.wait()).status is GoalStatus.SUCCEEDED

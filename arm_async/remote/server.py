@@ -67,8 +67,10 @@ class ServerStatistics:
         clients: Clients whose liveliness token is alive now.
         departed: Clients whose token lapsed.
         orphaned: Goals canceled because their client's token lapsed.
-        joint_states: Joint states published.
-        frames: Camera frames published.
+        joint_states: Joint states published (only while somebody subscribes to them).
+        frames: Camera frames published (only while somebody subscribes: the camera renders for
+            them only then).
+        feedback: Goal feedback messages published (only while somebody subscribes to them).
     """
 
     requests: int
@@ -80,6 +82,7 @@ class ServerStatistics:
     orphaned: int
     joint_states: int
     frames: int
+    feedback: int
 
 
 class _Query:
@@ -127,6 +130,7 @@ async def serve(
     *,
     prefix: str = "simple_arm",
     listen: str | Iterable[str] = "tcp/127.0.0.1:7447",
+    connect: str | Iterable[str] = (),
     zenoh_config: str | os.PathLike[str] | Mapping[str, object] | None = None,
 ) -> AsyncIterator[Server]:
     """Serve the open ``arm`` over Zenoh for as long as the block runs.
@@ -136,7 +140,10 @@ async def serve(
         prefix: The first chunks of every key expression (``simple_arm/joint_states``, ...); serve
             several arms under different prefixes (on different endpoints, or through a router).
         listen: The endpoint(s) to listen on. The default stays on this machine; another interface
-            is served only when named here, with an ``InsecureListenWarning``.
+            is served only when named here, with an ``InsecureListenWarning``. ``()`` listens nowhere
+            (with ``connect``: reached through the router only).
+        connect: Zenoh router(s) to join (``arm-async router``): clients that connect to the router
+            reach this arm, and the others that joined it, through it.
         zenoh_config: Zenoh's own configuration: a JSON5 file or a mapping of ``"path/to/key": value``
             (TLS certificates, ``transport/auth/usrpwd``, a router to connect to, ...).
 
@@ -151,8 +158,9 @@ async def serve(
     keys = wire.Keys(prefix)
     endpoints = [listen] if isinstance(listen, str) else list(listen)
     _zenoh.warn_if_exposed(endpoints)
-    conf = _zenoh.session_config("peer", listen=endpoints, user=zenoh_config)
-    where = ", ".join(endpoints) or "no endpoint"
+    routers = [connect] if isinstance(connect, str) else list(connect)
+    conf = _zenoh.session_config("peer", listen=endpoints, connect=routers, user=zenoh_config)
+    where = ", ".join(endpoints + [f"the router at {r}" for r in routers]) or "no endpoint"
     session = await _zenoh.aopen_session(conf, lambda why: ServeError(
         f"cannot serve {prefix!r} on {where}: {why} (is another arm-async serve running there? pick "
         "another endpoint with --listen)"))
@@ -193,7 +201,7 @@ class Server:
         self._params = arm.params.snapshot()
         self._image_wanted = anyio.Event()
         self._counts = dict.fromkeys(("requests", "bad_requests", "errors", "goals", "orphaned", "joint_states",
-                                      "frames"), 0)
+                                      "frames", "feedback"), 0)
         self._send, self._receive = anyio.create_memory_object_stream[tuple[str, Any, int]](QUEUE)
         self._arrivals = 0  # requests handed to the dispatcher so far (the number of the next one)
         self._canceled_below = 0  # goals that arrived before this number were canceled (cancel of all)
@@ -217,7 +225,8 @@ class Server:
         """Counters of requests, goals, clients and publications."""
         c = self._counts
         return ServerStatistics(c["requests"], c["bad_requests"], c["errors"], c["goals"], len(self._clients),
-                                len(self._departed), c["orphaned"], c["joint_states"], c["frames"])
+                                len(self._departed), c["orphaned"], c["joint_states"], c["frames"],
+                                c["feedback"])
 
     def _describe(self) -> wire.Info:
         from .. import __version__
@@ -394,8 +403,9 @@ class Server:
         pub, uuid = self._pubs["feedback"], goal.uuid
         async with goal.handle.feedback(queue_size=64) as feedback:
             async for fb in feedback:
-                if pub.matching_status:
+                if pub.matching_status.matching:  # a MatchingStatus object (always truthy): read its flag
                     pub.put(wire.encode_feedback(uuid, fb), timestamp=self._session.new_timestamp())
+                    self._counts["feedback"] += 1
         result = await goal.handle.wait()
         goal.result = wire.encode_result(uuid, result)
         for q in goal.waiters:
@@ -539,7 +549,7 @@ class Server:
         async with self.arm.joint_states(queue_size=64) as states:
             async for state in states:
                 self._check_params()
-                if pub.matching_status:
+                if pub.matching_status.matching:
                     pub.put(wire.encode_joint_state(state), timestamp=session.new_timestamp())
                     self._counts["joint_states"] += 1
         log.warning("the served arm %s has closed: withdrawing the server", self.keys.prefix)
@@ -559,7 +569,7 @@ class Server:
                 await self._image_wanted.wait()
                 async with self.arm.frames(queue_size=1) as frames:  # the camera renders while this is open
                     async for frame in frames:
-                        if not pub.matching_status:
+                        if not pub.matching_status.matching:  # the last subscriber left: stop rendering
                             break
                         buffer = wire.encode_frame(frame, buffer)
                         pub.put(buffer, timestamp=session.new_timestamp())

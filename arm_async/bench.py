@@ -16,7 +16,7 @@ import random
 import statistics
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -25,6 +25,7 @@ import numpy as np
 import ruckig
 
 from ._bench_args import DESCRIPTION, add_arguments
+from ._cli_args import UsageError
 from ._mujoco import mujoco
 from .arm import Arm, open_arm
 from .camera import CameraConfig, Renderer
@@ -747,9 +748,19 @@ def _planning(n: int, dofs: int) -> dict[str, float]:
 
 # -- running it --------------------------------------------------------------------------------
 
-def run(quick: bool = False, camera: bool = True, progress: Callable[[str], None] = lambda s: None) -> dict[str, Any]:
-    """Measure every figure; returns the report (as written by ``--json``)."""
-    report: dict[str, Any] = {"machine": machine(), "quick": quick, "command": "arm-async bench" + (" --quick" if quick else "")}
+def run(quick: bool = False, camera: bool = True, progress: Callable[[str], None] = lambda s: None,
+        only: Sequence[str] = ()) -> dict[str, Any]:
+    """Measure every figure (``only``: just these keys of ``FIGURES``); returns the report (as
+    written by ``--json``).
+
+    Raises:
+        UsageError: a key of ``only`` is not one of ``FIGURES``.
+    """
+    unknown = sorted(set(only) - set(FIGURES))
+    if unknown:
+        raise UsageError(f"no bench figure named {', '.join(unknown)}: pick from {', '.join(FIGURES)}")
+    command = "arm-async bench" + (" --quick" if quick else "") + (f" --only {','.join(only)}" if only else "")
+    report: dict[str, Any] = {"machine": machine(), "quick": quick, "command": command}
     skipped = {"how": "skipped (--no-camera)"}
     steps: list[tuple[str, str, Callable[[], dict[str, Any]]]] = [
         ("overhead", "overhead against the bare loop",
@@ -773,6 +784,7 @@ def run(quick: bool = False, camera: bool = True, progress: Callable[[str], None
         ("remote", "the arm served over Zenoh", lambda: _remote(quick, camera)),
         ("viz", "live view and recording (the viz extra)", lambda: viz_cost(quick, camera)),
     ]
+    steps = [step for step in steps if not only or step[0] in only]
     for k, (key, what, measure) in enumerate(steps, 1):
         progress(f"{k}/{len(steps)} {what}")
         report[key] = measure()
@@ -811,94 +823,109 @@ def table(report: dict[str, Any]) -> str:
         text = f"{value:.4g}" if isinstance(value, float) else str(value)
         rows.append(f"  {figure:<16} {name:<38} {text:>12}  {goal}")
 
-    o = report["overhead"]
-    goals = {"camera_off": "goal >= 0.85", "camera_on": "goal >= 1.0 (renders serially)", "ur5e_camera_off": ""}
-    for label, goal in goals.items():
-        if label in o:
-            add("1 overhead" if label == "camera_off" else "", f"{label}: bare loop RTF", o[label]["bare_rtf"])
-            add("", f"{label}: arm_async RTF", o[label]["arm_async_rtf"])
-            add("", f"{label}: ratio", o[label]["ratio"], goal)
-    r = report["realtime"]
-    add("2 realtime", "achieved real-time factor", r["rtf"], "goal 1.00 ± 0.01")
-    add("", "tick lateness p50 [ms]", r["lateness_p50_ms"])
-    add("", "tick lateness p99 [ms]", r["lateness_p99_ms"])
-    add("", "tick lateness max [ms]", r["lateness_max_ms"])
-    add("", "frames late / skipped", f"{r.get('frames_late', 0)} / {r.get('frames_skipped', 0)}")
-    off = r["camera_off_lateness"]
-    add("", "camera off: lateness p99 [ms]", off["p99_ms"])
-    base = r["bare_timer_lateness"]
-    add("", "bare sleep loop lateness p99 [ms]", base["p99_ms"])
-    add("", "camera on p99 - bare sleep p99 [ms]", r["camera_minus_bare_p99_ms"], "goal <= 1 ms")
-    cd = report["camera_designs"]
-    for kind in ("process", "thread"):
-        if kind in cd:
-            add("2b render worker" if kind == "process" else "", f"{kind}: realtime p99 - bare p99 [ms]",
-                cd[kind]["minus_bare_p99_ms"])
-            add("", f"{kind}: fast camera-on ratio", cd[kind]["fast_ratio"])
-    sb = report["subscribers"]
-    for label in ("camera_on", "camera_off"):
-        if label in sb:
-            add("2c subscribers" if label == "camera_on" else "", f"{label}: RTF, 100+100 / none", sb[label]["ratio"],
-                "goal >= 0.9" if label == "camera_on" else "")
-    a = report["arms"]
-    add("2c arms", "one arm RTF", a["one_rtf"])
-    for k in (2, 8):
-        add("", f"{k} arms: RTF each / (one / {k})", a[f"{k}_arms"]["ratio"], "goal >= 0.9" if k == 8 else "")
-    oc = report["oracle_and_clock"]
-    add("2d oracle", "safety monitor µs per tick", oc["oracle_us_per_tick"])
-    add("", "a tick without it [µs]", oc["tick_us_without"])
-    for backend in ("asyncio", "trio"):
-        add("", f"settle on {backend}, woken / idle [µs]",
-            f"{oc[f'settle_{backend}_woken_us']:.3g} / {oc[f'settle_{backend}_idle_us']:.3g}")
-    t = report["time_optimality"]
-    add("3 optimality", "time_elapsed / optimal (median)", t["ratio_median"])
-    add("", "time_elapsed / optimal (max)", t["ratio_max"], "goal <= 1.05")
-    add("", "max tracking error [rad]", t["max_tracking_error_rad"], "goal <= 0.01")
-    c = report["cancel_latency"]
-    add("4 cancel", "ticks cancel() -> brake (max)", c["ticks_to_brake_max"], "goal <= 1")
-    add("", "brake duration / optimum (max)", c["brake_over_optimum_max"])
-    add("", "cancel() -> CANCELED [s]", c["canceled_after_s_median"])
-    g = report["per_goal"]
-    add("5 per goal", "wall µs per short goal", g["wall_us_per_goal"])
-    add("", f"RSS growth over {g['goals_soaked']} goals [MB]", g["rss_growth_mb"], "goal < 5 MB")
-    lv = report["lesson_vs_ours"]
-    for key in ("time_to_goal_s", "at_goal_0_05_s", "peak_velocity_rad_s", "peak_jerk_rad_s3", "overshoot_rad",
-                "final_error_rad", "peak_effort_nm"):
-        add("6 lesson vs us" if key == "time_to_goal_s" else "", f"{key}: lesson", lv["lesson"][key])
-        add("", f"{key}: arm_async", lv["arm_async"][key])
-    rc = report["render"]
-    for key, value in rc.items():
-        if key.endswith("_ms"):
-            add("7 render" if key.startswith("320") else "", f"{key[:-3]} per frame [ms]", value)
-    p = report["planning"]
-    for dofs in (2, 6, 7):
-        q = p[f"{dofs}_joints"]
-        add("8 planning" if dofs == 2 else "", f"{dofs} joints: µs per tick along a plan", q["step_us"])
-        add("", f"{dofs} joints: µs per retargeting tick", q["retarget_tick_us"])
-        add("", f"{dofs} joints: µs per streaming tick", q["stream_tick_us"])
-        add("", f"{dofs} joints: µs per full plan", q["plan_us"])
-    rm = report.get("remote", {})
-    if rm.get("skipped"):
-        add("9 remote", "skipped", "eclipse-zenoh not installed")
-    elif rm:
-        from .remote.bench import rows as remote_rows
+    if "overhead" in report:
+        o = report["overhead"]
+        goals = {"camera_off": "goal >= 0.85", "camera_on": "goal >= 1.0 (renders serially)", "ur5e_camera_off": "goal >= 0.85"}
+        for label, goal in goals.items():
+            if label in o:
+                add("1 overhead" if label == "camera_off" else "", f"{label}: bare loop RTF", o[label]["bare_rtf"])
+                add("", f"{label}: arm_async RTF", o[label]["arm_async_rtf"])
+                add("", f"{label}: ratio", o[label]["ratio"], goal)
+    if "realtime" in report:
+        r = report["realtime"]
+        add("2 realtime", "achieved real-time factor", r["rtf"], "goal 1.00 ± 0.01")
+        add("", "tick lateness p50 [ms]", r["lateness_p50_ms"])
+        add("", "tick lateness p99 [ms]", r["lateness_p99_ms"])
+        add("", "tick lateness max [ms]", r["lateness_max_ms"])
+        add("", "frames late / skipped", f"{r.get('frames_late', 0)} / {r.get('frames_skipped', 0)}")
+        off = r["camera_off_lateness"]
+        add("", "camera off: lateness p99 [ms]", off["p99_ms"])
+        base = r["bare_timer_lateness"]
+        add("", "bare sleep loop lateness p99 [ms]", base["p99_ms"])
+        add("", "camera on p99 - bare sleep p99 [ms]", r["camera_minus_bare_p99_ms"], "goal <= 1 ms")
+    if "camera_designs" in report:
+        cd = report["camera_designs"]
+        for kind in ("process", "thread"):
+            if kind in cd:
+                add("2b render worker" if kind == "process" else "", f"{kind}: realtime p99 - bare p99 [ms]",
+                    cd[kind]["minus_bare_p99_ms"])
+                add("", f"{kind}: fast camera-on ratio", cd[kind]["fast_ratio"])
+    if "subscribers" in report:
+        sb = report["subscribers"]
+        for label in ("camera_on", "camera_off"):
+            if label in sb:
+                add("2c subscribers" if label == "camera_on" else "", f"{label}: RTF, 100+100 / none", sb[label]["ratio"],
+                    "goal >= 0.9" if label == "camera_on" else "")
+    if "arms" in report:
+        a = report["arms"]
+        add("2c arms", "one arm RTF", a["one_rtf"])
+        for k in (2, 8):
+            add("", f"{k} arms: RTF each / (one / {k})", a[f"{k}_arms"]["ratio"], "goal >= 0.9" if k == 8 else "")
+    if "oracle_and_clock" in report:
+        oc = report["oracle_and_clock"]
+        add("2d oracle", "safety monitor µs per tick", oc["oracle_us_per_tick"])
+        add("", "a tick without it [µs]", oc["tick_us_without"])
+        for backend in ("asyncio", "trio"):
+            add("", f"settle on {backend}, woken / idle [µs]",
+                f"{oc[f'settle_{backend}_woken_us']:.3g} / {oc[f'settle_{backend}_idle_us']:.3g}")
+    if "time_optimality" in report:
+        t = report["time_optimality"]
+        add("3 optimality", "time_elapsed / optimal (median)", t["ratio_median"])
+        add("", "time_elapsed / optimal (max)", t["ratio_max"], "goal <= 1.05")
+        add("", "max tracking error [rad]", t["max_tracking_error_rad"], "goal <= 0.01")
+    if "cancel_latency" in report:
+        c = report["cancel_latency"]
+        add("4 cancel", "ticks cancel() -> brake (max)", c["ticks_to_brake_max"], "goal <= 1")
+        add("", "brake duration / optimum (max)", c["brake_over_optimum_max"])
+        add("", "cancel() -> CANCELED [s]", c["canceled_after_s_median"])
+    if "per_goal" in report:
+        g = report["per_goal"]
+        add("5 per goal", "wall µs per short goal", g["wall_us_per_goal"])
+        add("", f"RSS growth over {g['goals_soaked']} goals [MB]", g["rss_growth_mb"], "goal < 5 MB")
+    if "lesson_vs_ours" in report:
+        lv = report["lesson_vs_ours"]
+        for key in ("time_to_goal_s", "at_goal_0_05_s", "peak_velocity_rad_s", "peak_jerk_rad_s3", "overshoot_rad",
+                    "final_error_rad", "peak_effort_nm"):
+            add("6 lesson vs us" if key == "time_to_goal_s" else "", f"{key}: lesson", lv["lesson"][key])
+            add("", f"{key}: arm_async", lv["arm_async"][key])
+    if "render" in report:
+        rc = report["render"]
+        for key, value in rc.items():
+            if key.endswith("_ms"):
+                add("7 render" if key.startswith("320") else "", f"{key[:-3]} per frame [ms]", value)
+    if "planning" in report:
+        p = report["planning"]
+        for dofs in (2, 6, 7):
+            q = p[f"{dofs}_joints"]
+            add("8 planning" if dofs == 2 else "", f"{dofs} joints: µs per tick along a plan", q["step_us"])
+            add("", f"{dofs} joints: µs per retargeting tick", q["retarget_tick_us"])
+            add("", f"{dofs} joints: µs per streaming tick", q["stream_tick_us"])
+            add("", f"{dofs} joints: µs per full plan", q["plan_us"])
+    if "remote" in report:
+        rm = report.get("remote", {})
+        if rm.get("skipped"):
+            add("9 remote", "skipped", "eclipse-zenoh not installed")
+        elif rm:
+            from .remote.bench import rows as remote_rows
 
-        for i, (name, value, goal) in enumerate(remote_rows(rm)):
-            add("9 remote" if i == 0 else "", name, value, goal)
-    v = report["viz"]
-    if v.get("skipped"):
-        add("10 live view", "skipped (the viz extra is missing)", "")
-    else:
-        first = True
-        for case, f in v["realtime"].items():
-            add("10 live view" if first else "", case, f"{f['lateness_p50_ms']:.3g} / {f['lateness_p99_ms']:.3g}",
-                "lateness p50 / p99 [ms]")
-            first = False
-        for case, rtf in v["fast_rtf"].items():
-            add("", f"fast {case}", rtf, "real-time factor")
+            for i, (name, value, goal) in enumerate(remote_rows(rm)):
+                add("9 remote" if i == 0 else "", name, value, goal)
+    if "viz" in report:
+        v = report["viz"]
+        if v.get("skipped"):
+            add("10 live view", "skipped (the viz extra is missing)", "")
+        else:
+            first = True
+            for case, f in v["realtime"].items():
+                add("10 live view" if first else "", case, f"{f['lateness_p50_ms']:.3g} / {f['lateness_p99_ms']:.3g}",
+                    "lateness p50 / p99 [ms]")
+                first = False
+            for case, rtf in v["fast_rtf"].items():
+                add("", f"fast {case}", rtf, "real-time factor")
     rows.append("How each figure was measured:")
     for key in FIGURES:
-        rows.append(f"  {key}: {report[key]['how']}")
+        if key in report:
+            rows.append(f"  {key}: {report[key]['how']}")
     return "\n".join(rows)
 
 
@@ -912,11 +939,20 @@ def _clean(obj: Any) -> Any:
 
 def run_cli(args: argparse.Namespace) -> int:
     """``arm-async bench`` after argument parsing."""
-    report = run(quick=args.quick, camera=not args.no_camera, progress=lambda s: print(s, file=sys.stderr, flush=True))
+    only = [key.strip() for key in args.only.split(",") if key.strip()] if args.only else []
+    report = run(quick=args.quick, camera=not args.no_camera, progress=lambda s: print(s, file=sys.stderr, flush=True),
+                 only=only)
     print(table(report))
     if args.json:
+        out = _clean(report)
+        if only and os.path.exists(args.json):  # the other figures of the file are kept
+            with open(args.json) as f:
+                kept = json.load(f)
+            kept.update({key: out[key] for key in only})
+            kept.setdefault("runs", []).append({key: out[key] for key in ("machine", "quick", "command")})
+            out = kept
         with open(args.json, "w") as f:
-            json.dump(_clean(report), f, indent=2)
+            json.dump(out, f, indent=2)
         print(f"figures written to {args.json}")
     return 0
 

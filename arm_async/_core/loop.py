@@ -464,11 +464,23 @@ class Core:
                 ctrl[vel_act] = v
                 mj_step(m, d)
         else:  # the velocity feed-forward and the bias go through the setpoint
-            dof, kv, kp, asarray = scene.dof, scene.kv, scene.kp, np.asarray
-            bias, gravcomp = d.qfrc_bias, d.qfrc_gravcomp
-            for p, v, _ in samples:
-                ctrl[pos_act] = asarray(p) + (kv * asarray(v) + bias[dof] - gravcomp[dof]) / kp
-                mj_step(m, d)
+            dof, kp = scene.dof, scene.kp
+            # The batch's references in two arrays, kv * v for all its ticks at once: per tick only
+            # the bias (which mj_step changes) is left, on views of MjData when the joints lie in a
+            # block. The same operations in the same order as ``_write``: the same setpoints.
+            ps = np.array([sample[0] for sample in samples])
+            kvs = scene.kv * np.array([sample[1] for sample in samples])
+            if isinstance(dof, slice) and isinstance(pos_act, slice):
+                bias, gravcomp, setpoint = d.qfrc_bias[dof], d.qfrc_gravcomp[dof], ctrl[pos_act]
+                for p_row, kv_row in zip(ps, kvs):
+                    setpoint[:] = p_row + (kv_row + bias - gravcomp) / kp
+                    mj_step(m, d)
+            else:
+                bias, gravcomp = d.qfrc_bias, d.qfrc_gravcomp
+                for p_row, kv_row in zip(ps, kvs):
+                    ctrl[pos_act] = p_row + (kv_row + bias[dof] - gravcomp[dof]) / kp
+                    mj_step(m, d)
+            p = samples[-1][0]
         self._desired = p
         self.clock.tick += n
 

@@ -251,7 +251,14 @@ async def test_a_recording_keeps_the_states_published_while_its_block_ends(tmp_p
 async def test_a_video_keeps_the_frames_published_while_its_block_ends(tmp_path, monkeypatch) -> None:
     from arm_async.topics import Subscription
     from arm_async.viz import video
+    from arm_async.viz.video_writer import _Writer
 
+    # What the video received: its writer finishes the file off the event loop's thread, so the arm
+    # publishes on meanwhile, to ``mine`` only (the video's subscription has ended).
+    written: list[int] = []
+    submit, close = _Writer.submit, _Writer.close
+    monkeypatch.setattr(_Writer, "submit", lambda self, frame: (written.append(frame.seq), submit(self, frame))[1])
+    monkeypatch.setattr(_Writer, "close", lambda self, rest: (written.extend(f.seq for f in rest), close(self, rest))[1])
     async with open_arm(camera=True, realtime=True) as arm, arm.frames(queue_size=100) as mine:
         await mine.receive()
         slow_to_stop(monkeypatch, Subscription, "__anext__", 0.2)  # only the video's task iterates
@@ -265,8 +272,10 @@ async def test_a_video_keeps_the_frames_published_while_its_block_ends(tmp_path,
             seqs.append(f.seq)
     monkeypatch.undo()
     reader = frames_in_video(tmp_path / "run.mp4")
-    assert seqs and reader == vid.frames == seqs[-1] - seqs[0] + 1  # each period, repeats included
-    assert arrived_after_the_body(seqs, body_end, arm)  # several arrived during the exit
+    assert seqs and written and written[0] == seqs[0]
+    assert written == [seq for seq in seqs if seq <= written[-1]]  # every frame published until its end
+    assert reader == vid.frames == written[-1] - written[0] + 1  # each period, repeats included
+    assert arrived_after_the_body(written, body_end, arm)  # several arrived during the exit
 
 
 def frames_in_video(path) -> int:

@@ -29,17 +29,19 @@ from collections import OrderedDict, deque
 from collections.abc import AsyncIterator, Iterable, Mapping
 from contextlib import asynccontextmanager
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import anyio
 import anyio.abc
 
-from .._core import GoalRequest
 from .._inputs import seconds
 from ..errors import ArmError, GoalRejected, RenderError
 from ..goals import GoalHandle
 from . import _zenoh, wire
 from .errors import Busy, ProtocolError, ServeError, require_zenoh
+
+if TYPE_CHECKING:  # (the arm's core, MuJoCo with it, is imported by the arm, not by ``arm_async.serve``)
+    from .._core import GoalRequest
 
 __all__ = ("Server", "ServerStatistics", "serve")
 

@@ -60,6 +60,8 @@ class _Camera:
 class _Arm:
     """What ``video`` needs from an arm: camera settings and a frames subscription."""
 
+    realtime = True  # (in fast mode the video's close runs on the loop's thread: sim time stands still)
+
     def __init__(self) -> None:
         self.camera = _Camera()
         self.topic: Topic[Frame] = Topic("frames")

@@ -6,8 +6,10 @@ runs at the camera rate in sim time: a camera period without a frame (a frame th
 not keep up with, or a skipped period) repeats the frame before it, so the video lasts as long
 as the sim time it shows.
 
-The block's exit never blocks the event loop: the writer is drained and ffmpeg finishes the file on
-a worker thread (one ``anyio.to_thread`` call), bounded by ``CLOSE_WAIT``. An ffmpeg that stops
+The block never blocks a realtime arm's event loop: ffmpeg starts (imageio-ffmpeg first probes the
+encoders) on a worker thread, and at the exit the writer is drained and ffmpeg finishes the file on
+a worker thread, bounded by ``CLOSE_WAIT``. In fast mode both run on the loop's thread, so that sim
+time stands still meanwhile (the video begins and ends where the block does). An ffmpeg that stops
 taking frames or never finishes is killed after that bound, and the exit raises ``OSError`` (the
 file is then incomplete).
 """
@@ -169,11 +171,20 @@ async def video(arm: Arm, path: str | os.PathLike[str], *, quality: float = 7.0)
     info = Video(target, camera.rate)
     frames = arm.frames(queue_size=8)  # first: a camera that already failed raises here, before ffmpeg starts
     try:
-        writer = _Writer(target, (camera.width, camera.height), camera.rate, quality, info)
+        args = (target, (camera.width, camera.height), camera.rate, quality, info)
+        if getattr(arm, "realtime", False):
+            # ffmpeg's start off the loop's thread: imageio-ffmpeg probes the encoders first (two runs
+            # of ffmpeg, a second or more on a busy machine), and a realtime arm steps on meanwhile.
+            with anyio.CancelScope(shield=True):  # a cancel meanwhile lands below, where the writer is closed
+                writer = await anyio.to_thread.run_sync(_Writer, *args)
+        else:  # fast mode: sim time stands still while ffmpeg starts (the video begins where the block does)
+            writer = _Writer(*args)
     except BaseException:
         frames.close()
         raise
     try:
+        while frames.receive_nowait() is not None:  # published while ffmpeg started: the video begins now
+            pass
         async with anyio.create_task_group() as tg:
 
             async def run() -> None:
@@ -193,7 +204,10 @@ async def video(arm: Arm, path: str | os.PathLike[str], *, quality: float = 7.0)
         while (frame := frames.receive_nowait()) is not None:
             rest.append(frame)
         frames.close()
-        with anyio.CancelScope(shield=True):  # bounded: CLOSE_WAIT
-            await anyio.to_thread.run_sync(writer.close, rest)  # once per video
+        if getattr(arm, "realtime", False):
+            with anyio.CancelScope(shield=True):  # bounded: CLOSE_WAIT
+                await anyio.to_thread.run_sync(writer.close, rest)  # once per video
+        else:  # fast mode: sim time stands still while ffmpeg finishes (bounded all the same)
+            writer.close(rest)
     if info.error is not None:
         raise RenderError(f"the video {str(target)!r} ends after {info.frames} frames: {info.error}") from info.error

@@ -403,3 +403,24 @@ async def test_the_hot_loop_drives_the_servos_as_the_observed_loop_does(scene, t
     # (holding still, the hot loop keeps the last setpoint, bias included, where the observed one
     # rewrites it each tick: a few microradians apart against gravity)
     assert q_hot == pytest.approx(q_observed, abs=1e-4)
+
+
+async def test_the_ur5es_batched_setpoints_are_the_per_tick_ones_bit_for_bit() -> None:
+    """The UR5e's feed-forward goes through the position setpoint: the stepping loop computes a
+    batch's ``kv * v`` at once and adds the bias per tick. An observer makes it write each tick's
+    setpoint the general way (``_write``): the motion must be the same, to the last bit."""
+
+    class Tap:
+        def on_attach(self, *args) -> None: ...
+        def on_event(self, *args) -> None: ...
+        def on_tick(self, *args) -> None: ...
+
+    finals = []
+    for observed in (False, True):
+        async with open_arm(UR5E, camera=False) as arm:
+            if observed:
+                arm.add_observer(Tap())  # type: ignore[arg-type]
+            await arm.safe_move(0.5, -1.0, 1.2, -1.5, -1.2, 0.4)
+            assert arm.time > 0.5  # many batches of many ticks
+            finals.append(arm._core.data.qpos.tobytes() + arm._core.data.ctrl.tobytes())
+    assert finals[0] == finals[1]

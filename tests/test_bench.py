@@ -86,3 +86,22 @@ def test_figure_6_reports_the_lesson_against_ours() -> None:
     assert ours["at_goal_0_05_s"] < ours["time_to_goal_s"]  # ours is done only within 0.01 rad and still
     assert ours["peak_jerk_rad_s3"] < 11 and lesson["peak_jerk_rad_s3"] > 1000
     assert "EffortJointSoftLimitsHandle" in figure["how"]
+
+
+def test_bench_only_measures_the_figures_named_and_keeps_the_others_of_the_json(tmp_path) -> None:
+    from arm_async._cli_args import UsageError
+    from arm_async.bench import run
+
+    with pytest.raises(UsageError, match="no bench figure named nope: pick from overhead, realtime"):
+        run(quick=True, only=["nope"])
+    out_file = tmp_path / "bench.json"
+    out_file.write_text(json.dumps({"render": {"how": "kept"}, "lesson_vs_ours": {"how": "replaced"}}))
+    out = subprocess.run(
+        [sys.executable, "-m", "arm_async.bench", "--quick", "--only", "lesson_vs_ours", "--json", str(out_file)],
+        capture_output=True, text=True, timeout=600, check=False,
+    )
+    assert out.returncode == 0, out.stderr
+    assert "6 lesson vs us" in out.stdout and "1 overhead" not in out.stdout
+    report = json.loads(out_file.read_text())
+    assert report["render"] == {"how": "kept"} and report["lesson_vs_ours"]["how"] != "replaced"
+    assert report["runs"][-1]["command"] == "arm-async bench --quick --only lesson_vs_ours"

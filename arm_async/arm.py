@@ -18,6 +18,7 @@ from trajectories import MAX_DURATION
 
 from ._core import Core, GoalRequest, Statistics
 from ._core.clock import SimCancelScope
+from ._core.wake import LiveParams
 from ._inputs import goal_options, targets, vector
 from ._inputs import seconds as _seconds
 from ._mujoco import mujoco
@@ -83,7 +84,7 @@ async def open_arm(
     if cam is not None and not isinstance(cam, CameraConfig):
         raise TypeError(f"camera must be a bool or a CameraConfig, got {camera!r}")
     loaded = load_scene(scene, joints)
-    live = Params(params, specs_for(loaded))
+    live = LiveParams(params, specs_for(loaded))
     first = None if start is None else vector("start", start, loaded.joints, InvalidCommand)
     core = Core(loaded, params=live, realtime=bool(realtime), camera=cam, start=first)
     core.start_camera()
@@ -113,8 +114,9 @@ async def open_arm(
         raise BaseExceptionGroup(
             "the open_arm block and the arm's stepping task both failed", [body_error, failure]
         ) from None
-    finally:
-        core.camera.close()  # idempotent; for a block cancelled before its stepping task began
+    finally:  # the render worker ends (bounded) with the block; also for a block cancelled before it began
+        with anyio.CancelScope(shield=True):
+            await core.camera.aclose()
     if body_error is not None:
         raise body_error
 
@@ -322,6 +324,25 @@ class Arm:
                 (too long, or the arm moves too fast toward a bound of the zone to stop inside it).
                 Nothing running is disturbed.
         """
+        return await self._decided(self._submit_move(target, clamp, speed))
+
+    async def _decided(self, request: GoalRequest) -> GoalHandle:
+        """``start_move``'s waiting half: the handle once the stepping task accepted the goal."""
+        try:
+            await request.decided.wait()
+        except BaseException:
+            request.withdrawn = True
+            if request.handle is not None:  # accepted while this task was being cancelled
+                request.handle.cancel()
+            raise
+        if request.error is not None:
+            raise request.error
+        assert request.handle is not None
+        return request.handle
+
+    def _submit_move(self, target: tuple[float | Mapping[str, float], ...], clamp: object, speed: object) -> GoalRequest:
+        """``start_move``'s synchronous half: validate, clamp, snapshot the parameters and queue the
+        goal (the remote server keeps the request, to withdraw it when a cancel overtakes it)."""
         core = self._core
         core.check_open()
         requested = self._targets(target, "start_move", GoalRejected)
@@ -346,17 +367,7 @@ class Arm:
             log.warning("j%d is out of bounds, valid range (%g,%g), clamping to: %g", j + 1, lo, hi, goal[j], extra=stamp)
         request = GoalRequest(goal_id, requested, goal, clamped, speed, params)
         core.submit_goal(request)
-        try:
-            await request.decided.wait()
-        except BaseException:
-            request.withdrawn = True
-            if request.handle is not None:  # accepted while this task was being cancelled
-                request.handle.cancel()
-            raise
-        if request.error is not None:
-            raise request.error
-        assert request.handle is not None
-        return request.handle
+        return request
 
     async def safe_move(
         self, *target: float | Mapping[str, float], clamp: bool = True, speed: float = 1.0

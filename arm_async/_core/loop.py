@@ -7,8 +7,10 @@ cancels), then, after the batch, publishes joint states, feedback and frames, su
 and wakes sim-time sleepers. Other tasks reach it only through synchronous, non-blocking calls
 that queue a request; the request applies at the next tick boundary.
 
-Pacing. In realtime mode each batch waits for the wall clock. In fast mode the physics advances
-only while every other task is blocked (``settle``), which makes fast mode deterministic.
+Pacing. In realtime mode each batch waits for the wall clock; a request that arrives meanwhile
+wakes the stepping task (``wake``), so it applies at once, at the tick boundary reached, before the
+next control tick is stepped; then the wait goes on to the same deadline. In fast mode the physics
+advances only while every other task is blocked (``settle``), which makes fast mode deterministic.
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ from .follower import Follower
 from .publishers import Camera, JointStates
 from .settle import YIELD_EVERY, conductor, runnable_probe
 from .supervisor import GoalRequest, Supervisor
+from .wake import LiveParams, Waker
 
 __all__ = ("FAST_BATCH", "MAX_CATCH_UP", "REALTIME_BATCH", "Core", "Statistics")
 
@@ -125,6 +128,9 @@ class Core:
         self.data = mujoco.MjData(self.model)
         self.params = params
         self.realtime = realtime
+        self._waker = Waker()
+        if isinstance(params, LiveParams):
+            params.on_change = self._waker.wake  # a command follows the new limits from the next tick
         self.clock = SimClock(scene.timestep)
         data = self.data
         if scene.home_key >= 0:  # the whole keyframe: the arm, and anything else the scene holds
@@ -142,7 +148,7 @@ class Core:
         self.joint_states = JointStates(scene, data)
         self.camera = Camera(scene, camera)
         self.observers: list[Observer] = []
-        self.supervisor = Supervisor(self.clock, self.envelope, self._measured, self._emit)
+        self.supervisor = Supervisor(self.clock, self.envelope, self._measured, self._emit, self._waker.wake)
         self.follower = Follower(self.clock.dt)
         self.fault: SimulationError | None = None
         self._requests: deque[tuple[RequestKind, Any]] = deque()
@@ -207,6 +213,7 @@ class Core:
         """Queue a goal; it is decided (and started, preempting any goal) at the next tick."""
         self.check_open()
         self._requests.append((RequestKind.GOAL, request))
+        self._waker.wake()
 
     def submit_command(self, target: tuple[float, ...]) -> None:
         """Queue a streamed position target; it preempts any goal at the next tick. Raises the
@@ -216,12 +223,14 @@ class Core:
         if error is not None:
             raise error
         self._requests.append((RequestKind.COMMAND, target))
+        self._waker.wake()
 
     def submit_call(self, fn: Callable[[mujoco.MjModel, mujoco.MjData], Any]) -> Call:
         """Queue ``fn(model, data)`` to run in the stepping task at the next tick boundary."""
         self.check_open()
         call = Call(fn)
         self._calls.append(call)
+        self._waker.wake()
         return call
 
     async def sleep_until(self, tick: int) -> None:
@@ -261,6 +270,7 @@ class Core:
         self._closing = True
         self.camera.stop()  # the frames end with the block: never wait for a renderer to close
         self._go.set()
+        self._waker.wake()
         if self._running:
             await self._stopped.wait()
 
@@ -337,13 +347,18 @@ class Core:
         wall0, tick0 = clock(), self.clock.tick
         dt = self.clock.dt
         realtime = self.realtime
+        waker = self._waker
         while True:
             if realtime:
                 wait = wall0 + (self.clock.tick - tick0) * dt - clock()
-                if wait > 0:
-                    await anyio.sleep(wait)
-                else:
+                if wait <= 0:
                     await anyio.lowlevel.checkpoint()
+                while wait > 0 and await waker.sleep(wait):  # woken: apply now, then sleep on
+                    await self._rounds()
+                    if self.fault is not None or (self._closing and not self.supervisor.busy
+                                                  and self.envelope.stepper.done):
+                        break
+                    wait = wall0 + (self.clock.tick - tick0) * dt - clock()
             else:
                 if self._paced is not None:
                     wall, tick = self._paced
@@ -351,13 +366,7 @@ class Core:
                     self._settled = False  # others may have run meanwhile
                 if not self._still_settled():
                     await self._settle()
-            for _ in range(MAX_ROUNDS):
-                if not self._apply():
-                    break
-                if realtime:
-                    await anyio.lowlevel.checkpoint()
-                elif not self._still_settled():
-                    await self._settle()
+            await self._rounds()
             if self.fault is not None:
                 return
             if self._closing:
@@ -383,6 +392,19 @@ class Core:
                     await camera.wait_owed(self.clock.tick)  # a frame due now is still rendering
                     self._settled = False
             self._after_batch()
+
+    async def _rounds(self) -> None:
+        """Apply the requests at this tick boundary, in rounds: a task woken by one round (a goal
+        accepted, a call done) may ask for more at this same tick, up to ``MAX_ROUNDS``."""
+        realtime = self.realtime
+        for _ in range(MAX_ROUNDS):
+            self._waker.clear()
+            if not self._apply():
+                break
+            if realtime:
+                await anyio.lowlevel.checkpoint()
+            elif not self._still_settled():
+                await self._settle()
 
     def _batch_size(self) -> int:
         tick = self.clock.tick
@@ -449,11 +471,23 @@ class Core:
                 ctrl[vel_act] = v
                 mj_step(m, d)
         else:  # the velocity feed-forward and the bias go through the setpoint
-            dof, kv, kp, asarray = scene.dof, scene.kv, scene.kp, np.asarray
-            bias, gravcomp = d.qfrc_bias, d.qfrc_gravcomp
-            for p, v, _ in samples:
-                ctrl[pos_act] = asarray(p) + (kv * asarray(v) + bias[dof] - gravcomp[dof]) / kp
-                mj_step(m, d)
+            dof, kp = scene.dof, scene.kp
+            # The batch's references in two arrays, kv * v for all its ticks at once: per tick only
+            # the bias (which mj_step changes) is left, on views of MjData when the joints lie in a
+            # block. The same operations in the same order as ``_write``: the same setpoints.
+            ps = np.array([sample[0] for sample in samples])
+            kvs = scene.kv * np.array([sample[1] for sample in samples])
+            if isinstance(dof, slice) and isinstance(pos_act, slice):
+                bias, gravcomp, setpoint = d.qfrc_bias[dof], d.qfrc_gravcomp[dof], ctrl[pos_act]
+                for p_row, kv_row in zip(ps, kvs):
+                    setpoint[:] = p_row + (kv_row + bias - gravcomp) / kp
+                    mj_step(m, d)
+            else:
+                bias, gravcomp = d.qfrc_bias, d.qfrc_gravcomp
+                for p_row, kv_row in zip(ps, kvs):
+                    ctrl[pos_act] = p_row + (kv_row + bias[dof] - gravcomp[dof]) / kp
+                    mj_step(m, d)
+            p = samples[-1][0]
         self._desired = p
         self.clock.tick += n
 

@@ -62,6 +62,18 @@ class GoalRequest:
         self.withdrawn = False
         """Set by the sender when it stopped waiting before the decision: never start it."""
 
+    def withdraw(self, error: Exception) -> bool:
+        """Never start this goal: decide it as ``error`` now, unless the stepping task has decided
+        it already (then cancel it, when it was accepted). Returns whether it was withdrawn."""
+        if self.decided.is_set():
+            if self.handle is not None:
+                self.handle.cancel()
+            return False
+        self.withdrawn = True
+        self.error = error
+        self.decided.set()
+        return True
+
 
 class Phase(enum.Enum):
     """What the active goal's reference is doing."""
@@ -91,8 +103,10 @@ class _Active:
 class Supervisor:
     """Goals of one arm; driven by the stepping task between batches."""
 
-    def __init__(self, clock: SimClock, envelope: Envelope, measure: Measure, emit: Emit) -> None:
+    def __init__(self, clock: SimClock, envelope: Envelope, measure: Measure, emit: Emit,
+                 wake: Callable[[], None] = lambda: None) -> None:
         self._clock = clock
+        self._wake = wake  # a goal's cancel() wakes the stepping task: the brake starts at the next tick
         self._envelope = envelope
         self._measure = measure
         self._emit = emit
@@ -167,6 +181,7 @@ class Supervisor:
             request.id, request.requested, request.target, request.clamped, request.speed, ps,
             clock.time, motion.plan.duration,
         )
+        handle._on_cancel = self._wake
         if self._active is not None:
             self.preempt(f"preempted by goal #{request.id}")
         plan = self._envelope.start(motion)

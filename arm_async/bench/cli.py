@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from typing import Any
 
@@ -25,11 +26,20 @@ def _clean(obj: Any) -> Any:
 
 def run_cli(args: argparse.Namespace) -> int:
     """``arm-async bench`` after argument parsing."""
-    report = run(quick=args.quick, camera=not args.no_camera, progress=lambda s: print(s, file=sys.stderr, flush=True))
+    only = [key.strip() for key in args.only.split(",") if key.strip()] if args.only else []
+    report = run(quick=args.quick, camera=not args.no_camera, progress=lambda s: print(s, file=sys.stderr, flush=True),
+                 only=only)
     print(table(report))
     if args.json:
+        out = _clean(report)
+        if only and os.path.exists(args.json):  # the other figures of the file are kept
+            with open(args.json) as f:
+                kept = json.load(f)
+            kept.update({key: out[key] for key in only})
+            kept.setdefault("runs", []).append({key: out[key] for key in ("machine", "quick", "command")})
+            out = kept
         with open(args.json, "w") as f:
-            json.dump(_clean(report), f, indent=2)
+            json.dump(out, f, indent=2)
         print(f"figures written to {args.json}")
     return 0
 

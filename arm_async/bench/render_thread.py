@@ -19,7 +19,7 @@ from collections import deque
 import anyio
 import numpy as np
 
-from .._core.render import SLOTS, STATE, _failed
+from .._core.render import SLOTS, STATE, _failed, _until
 from .._mujoco import mujoco
 from ..camera import CameraConfig, Renderer
 from ..errors import RenderError
@@ -74,6 +74,7 @@ class ThreadRenderer:
         self._signal = _Signal()
         self._busy = 0
         self._thread: threading.Thread | None = None
+        self._ending: threading.Thread | None = None  # closed, maybe still drawing its last frame
         self.error: RenderError | None = None
 
     def start(self) -> None:
@@ -131,9 +132,17 @@ class ThreadRenderer:
     def close(self, kill: bool = False) -> None:
         thread, self._thread = self._thread, None
         if thread is not None:
-            self._jobs.put(None)
-            thread.join(timeout=0 if kill else THREAD_JOIN)  # a hung thread cannot be killed
-            if thread.is_alive() and not kill:
-                log.warning("the render thread did not finish its frame in %g s; left to end", THREAD_JOIN)
-        if thread is None or not thread.is_alive():
+            self._jobs.put(None)  # it ends after its frame (a hung thread cannot be killed)
+            self._ending = thread
+        elif self._ending is None:
             self._signal.close()
+
+    async def aclose(self) -> None:
+        self.close()
+        thread, self._ending = self._ending, None
+        if thread is None:
+            return
+        if await _until(lambda: not thread.is_alive(), THREAD_JOIN):
+            self._signal.close()
+        else:
+            log.warning("the render thread did not finish its frame in %g s; left to end", THREAD_JOIN)

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import anyio
 
+from .._cli_args import UsageError
 from .fig_camera_designs import camera_designs
 from .fig_cancel import cancel_latency
 from .fig_extras import remote, viz_cost
@@ -32,9 +33,19 @@ FIGURES = (
 )
 
 
-def run(quick: bool = False, camera: bool = True, progress: Callable[[str], None] = lambda s: None) -> dict[str, Any]:
-    """Measure every figure; returns the report (as written by ``--json``)."""
-    report: dict[str, Any] = {"machine": machine(), "quick": quick, "command": "arm-async bench" + (" --quick" if quick else "")}
+def run(quick: bool = False, camera: bool = True, progress: Callable[[str], None] = lambda s: None,
+        only: Sequence[str] = ()) -> dict[str, Any]:
+    """Measure every figure (``only``: just these keys of ``FIGURES``); returns the report (as
+    written by ``--json``).
+
+    Raises:
+        UsageError: a key of ``only`` is not one of ``FIGURES``.
+    """
+    unknown = sorted(set(only) - set(FIGURES))
+    if unknown:
+        raise UsageError(f"no bench figure named {', '.join(unknown)}: pick from {', '.join(FIGURES)}")
+    command = "arm-async bench" + (" --quick" if quick else "") + (f" --only {','.join(only)}" if only else "")
+    report: dict[str, Any] = {"machine": machine(), "quick": quick, "command": command}
     skipped = {"how": "skipped (--no-camera)"}
     steps: list[tuple[str, str, Callable[[], dict[str, Any]]]] = [
         ("overhead", "overhead against the bare loop",
@@ -58,6 +69,7 @@ def run(quick: bool = False, camera: bool = True, progress: Callable[[str], None
         ("remote", "the arm served over Zenoh", lambda: remote(quick, camera)),
         ("viz", "live view and recording (the viz extra)", lambda: viz_cost(quick, camera)),
     ]
+    steps = [step for step in steps if not only or step[0] in only]
     for k, (key, what, measure) in enumerate(steps, 1):
         progress(f"{k}/{len(steps)} {what}")
         report[key] = measure()

@@ -398,7 +398,7 @@ async def _list(args: argparse.Namespace, print_result: Any) -> int:
 
             conf = _zenoh.session_config("client", connect=[ep], user=args.zenoh_config)
             try:
-                sessions.append((ep, _zenoh.open_session(conf, unreachable)))
+                sessions.append((ep, await _zenoh.aopen_session(conf, unreachable)))
             except ConnectionLost as exc:
                 if len(endpoints) == 1:
                     raise
@@ -426,7 +426,7 @@ async def _list(args: argparse.Namespace, print_result: Any) -> int:
                 await _describe(session, bridge, prefix, found[prefix] if len(endpoints) > 1 else [])
     finally:
         for _, session in sessions:
-            _zenoh.close_session(session)
+            await _zenoh.aclose_session(session)
     return 0
 
 

@@ -145,8 +145,8 @@ MUTANTS = [
         "viz-video-skips-queued",
         "the video writer drops the frames still queued when the block ends",
         "arm_async/viz/video_writer.py",
-        "            writer.submit(frame, wait=True)",
-        "            pass",
+        "        while (frame := frames.receive_nowait()) is not None:\n            rest.append(frame)\n",
+        "        while (frame := frames.receive_nowait()) is not None:\n            pass\n",
         ("tests/test_viz_record.py::test_a_video_keeps_the_frames_published_while_its_block_ends",
          "tests/test_viz_record.py", "tests/test_viz_files.py"),
     ),
@@ -180,7 +180,8 @@ MUTANTS = [
         "GoalHandle.cancel() does nothing",
         "arm_async/goals.py",
         "        if self._status in (GoalStatus.ACCEPTED, GoalStatus.EXECUTING):\n"
-        "            self._transition(GoalStatus.CANCELING)\n            return True",
+        "            self._transition(GoalStatus.CANCELING)\n            if self._on_cancel is not None:\n"
+        "                self._on_cancel()\n            return True",
         "        if False:\n            return True",
         ("tests/test_lifecycle.py", "tests/test_action.py"),
     ),
@@ -324,8 +325,8 @@ MUTANTS = [
         "cancel-not-immediate",
         "cancel() leaves the status EXECUTING until the stepping task gets to it",
         "arm_async/goals.py",
-        "            self._transition(GoalStatus.CANCELING)\n            return True",
-        "            self.__dict__['_pending_cancel'] = True\n            return True",
+        "            self._transition(GoalStatus.CANCELING)\n            if self._on_cancel",
+        "            self.__dict__['_pending_cancel'] = True\n            if self._on_cancel",
         ("tests/test_lifecycle.py",),
     ),
     Mutant(
@@ -380,8 +381,8 @@ MUTANTS = [
         "remote-clamp-dropped",
         "the server ignores a goal's clamp=False",
         "arm_async/remote/server.py",
-        "handle = await self.arm.start_move(*target, clamp=req.clamp, speed=req.speed)",
-        "handle = await self.arm.start_move(*target, clamp=True, speed=req.speed)",
+        "request = self.arm._submit_move(target, req.clamp, req.speed)",
+        "request = self.arm._submit_move(target, True, req.speed)",
         ("tests/test_remote_api.py::test_the_served_arms_own_refusals_arrive_typed",),
     ),
     Mutant(
@@ -748,8 +749,17 @@ MUTANTS = [
         "no-setpoint-feedforward",
         "an arm without velocity servos gets the bare position setpoint (no kv·v + bias feed-forward)",
         "arm_async/_core/loop.py",
-        "                ctrl[pos_act] = asarray(p) + (kv * asarray(v) + bias[dof] - gravcomp[dof]) / kp",
-        "                ctrl[pos_act] = p",
+        "                    setpoint[:] = p_row + (kv_row + bias - gravcomp) / kp",
+        "                    setpoint[:] = p_row",
+        ("tests/test_any_arm.py",),
+    ),
+    Mutant(
+        "no-setpoint-feedforward-scattered",
+        "an arm without velocity servos whose joints do not lie in one block of MjData gets the bare "
+        "position setpoint",
+        "arm_async/_core/loop.py",
+        "                    ctrl[pos_act] = p_row + (kv_row + bias[dof] - gravcomp[dof]) / kp",
+        "                    ctrl[pos_act] = p_row",
         ("tests/test_any_arm.py",),
     ),
     Mutant(

@@ -940,6 +940,23 @@ MUTANTS = [
         "",
         ("tests/test_nodes.py::test_look_away_takes_no_joint_state_from_during_a_goal_as_still", "tests/test_nodes.py"),
     ),
+    # -- issue 21: the remote cancel priority path -----------------------------------------------
+    Mutant(
+        "remote-cancel-queued",
+        "a remote cancel waits in the dispatcher's queue behind the goals that arrived before it",
+        "arm_async/remote/server.py",
+        '                if kind == "cancel_goal":\n',
+        '                if False:\n',
+        ("tests/test_remote_priority.py",),
+    ),
+    Mutant(
+        "remote-cancel-all-spares-queued",
+        "a cancel of every goal cancels the active ones but lets the goals still queued start after it",
+        "arm_async/remote/server.py",
+        "            self._canceled_below = self._arrivals",
+        "            pass",
+        ("tests/test_remote_priority.py",),
+    ),
 ]
 
 

@@ -126,6 +126,16 @@ async def _role_goals(ep: str, seconds: float) -> dict[str, Any]:
             "feedback_p99_ms": _ms(feedback, 99)}
 
 
+async def _role_sleeper(ep: str, seconds: float) -> dict[str, Any]:
+    """The bare event-loop sleep loop at the served arm's 5 ms cadence, in a process of its own
+    beside the served phase (``ep`` unused): after the same 1.5 s of client start-up, ``seconds``
+    of it, so it meets the same load at the same time."""
+    from ..bench.fig_realtime import timer_baseline
+
+    await anyio.sleep(1.5)
+    return await timer_baseline(seconds, 0.005)
+
+
 def _spawn(role: str, ep: str, seconds: float) -> subprocess.Popen[str]:
     return subprocess.Popen([sys.executable, "-m", "arm_async.remote.bench", "--role", role, "--connect", ep,
                              "--seconds", str(seconds)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -179,11 +189,13 @@ async def _bench(seconds: float, camera: bool) -> dict[str, Any]:
         out["lateness_no_clients"] = _lateness(arm, mark)
         out["local_accept"] = await _local_accept(arm, 50 if seconds < 5 else 300)
         states, goals = _spawn("states", ep, seconds + 1.5), _spawn("goals", ep, seconds)
+        sleeper = _spawn("sleeper", ep, seconds)
         await arm.sleep(1.5)  # the clients' start-up (imports, sessions) is not measured
         mark = len(arm._core._lateness)
         await arm.sleep(seconds)
         out["lateness_states_and_goals"] = _lateness(arm, mark)
         out["joint_states"], out["goals"] = await _collect(states), await _collect(goals)
+        out["bare_sleep_lateness_beside"] = await _collect(sleeper)
         if camera:
             frames, states = _spawn("frames", ep, seconds + 1.5), _spawn("states", ep, seconds + 1.5)
             await arm.sleep(1.5)
@@ -206,7 +218,8 @@ def remote_figures(quick: bool = False, camera: bool = True) -> dict[str, Any]:
         "event loop; lateness of the served arm's stepping task (how late each batch starts) with no client, "
         "with the joint-state subscribers and the goal client, and with the frame subscribers as well (the camera "
         "then renders, in its worker process); beside them, first in the same run, a bare event-loop sleep loop "
-        "at the same 5 ms cadence; local acceptance = start_move -> EXECUTING on the served arm in its own "
+        "at the same 5 ms cadence, and again in a process of its own during the subscribers-and-goals phase "
+        "(the same load at the same time: the 0.5 ms goal compares with this one); local acceptance = start_move -> EXECUTING on the served arm in its own "
         "process, at random wall instants, in control ticks of wall time")
     return figures
 
@@ -233,13 +246,16 @@ def rows(figure: dict[str, Any]) -> list[tuple[str, Any, str]]:
     bare = figure.get("bare_sleep_lateness")
     if bare is not None:
         out += [("bare sleep loop lateness p99 [ms]", bare["p99_ms"], "")]
+    beside = figure.get("bare_sleep_lateness_beside")
     for key, label in (("lateness_no_clients", "no client"), ("lateness_states_and_goals", "10 subs + goals"),
                        ("lateness_with_frames", "+ 2 frame subs")):
         if key in figure:
             out += [(f"served lateness p99, {label} [ms]", figure[key]["p99_ms"], "")]
-            if bare is not None:
-                out += [("  minus bare sleep p99 [ms]", figure[key]["p99_ms"] - bare["p99_ms"],
-                         "goal <= 0.5" if key == "lateness_states_and_goals" else "")]
+            if key == "lateness_states_and_goals" and beside is not None:
+                out += [("  bare sleep loop beside it, p99 [ms]", beside["p99_ms"], ""),
+                        ("  minus the bare loop beside it [ms]", figure[key]["p99_ms"] - beside["p99_ms"], "goal <= 0.5")]
+            elif bare is not None:
+                out += [("  minus bare sleep p99 [ms]", figure[key]["p99_ms"] - bare["p99_ms"], "")]
     return out
 
 
@@ -250,12 +266,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="1 s per phase instead of 10")
     parser.add_argument("--no-camera", action="store_true", help="skip the frame subscribers")
     parser.add_argument("--json", metavar="FILE", help="also write the figure as JSON")
-    parser.add_argument("--role", choices=("states", "frames", "goals"), help=argparse.SUPPRESS)
+    parser.add_argument("--role", choices=("states", "frames", "goals", "sleeper"), help=argparse.SUPPRESS)
     parser.add_argument("--connect", help=argparse.SUPPRESS)
     parser.add_argument("--seconds", type=float, default=5.0, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.role:
-        runner = {"states": _role_states, "frames": _role_frames, "goals": _role_goals}[args.role]
+        runner = {"states": _role_states, "frames": _role_frames, "goals": _role_goals,
+                  "sleeper": _role_sleeper}[args.role]
         print(json.dumps(anyio.run(runner, args.connect, args.seconds)))
         return 0
     figure = remote_figures(quick=args.quick, camera=not args.no_camera)

@@ -119,7 +119,8 @@ class Row:
         # --no-compile: no .pyc for every module of every dependency (half of the install's time);
         # Python writes those it imports.
         out = subprocess.run([sys.executable, "-m", "pip", "--python", self.bin("python"), "install", "-q",
-                              "--no-compile", "--disable-pip-version-check", spec], env=ENV, capture_output=True, text=True,
+                              "--no-compile", "--disable-pip-version-check", spec], env=ENV, capture_output=True,
+                             text=True,
                              timeout=600, check=False)
         if out.returncode != 0:
             raise Failed(f"pip install {spec}: exit {out.returncode}\n{out.stderr[-3000:]}")

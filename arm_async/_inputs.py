@@ -33,7 +33,7 @@ def vector(what: str, values: object, joints: tuple[str, ...], error: type[Value
     items = list(values)  # type: ignore[call-overload]
     if len(items) != len(joints):
         raise error(f"{what} must be {len(joints)} joint angles [rad] ({', '.join(joints)}), got {len(items)} values")
-    return tuple(joint(f"{what} {name}", x, error) for name, x in zip(joints, items))
+    return tuple(joint(f"{what} {name}", x, error) for name, x in zip(joints, items, strict=True))
 
 
 def targets(
@@ -59,7 +59,7 @@ def targets(
             f"{what} takes {len(joints)} joint angles [rad] ({', '.join(joints)}) or a mapping by joint "
             f"name, got {len(values)} values"
         )
-    return tuple(joint(name, x, error) for name, x in zip(joints, values))
+    return tuple(joint(name, x, error) for name, x in zip(joints, values, strict=True))
 
 
 def goal_options(clamp: object, speed: object, error: type[ValueError]) -> tuple[bool, float]:

@@ -73,7 +73,8 @@ def main(argv: list[str]) -> int:
             renderer.render_raw_into(data, slots[slot])  # bottom row first: the arm flips as it copies
             sock.sendall(_DONE.pack(b"d", seq, slot))
     except BaseException as exc:  # noqa: BLE001 - reported to the arm, then exit
-        message = str(exc) if type(exc).__name__ == "RenderError" else f"the camera renderer stopped: {type(exc).__name__}: {exc}"
+        message = (str(exc) if type(exc).__name__ == "RenderError"
+                   else f"the camera renderer stopped: {type(exc).__name__}: {exc}")
         try:
             sock.sendall(_DONE.pack(b"e", 0, 0) + message.encode())
         except OSError:

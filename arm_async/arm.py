@@ -294,7 +294,7 @@ class Arm:
         q = self._targets(target, "command", InvalidCommand)
         reference = core.envelope.state.position
         limits = core.params.snapshot().limits
-        for name, x, p, vmax in zip(self.joint_names, q, reference, limits.max_velocity):
+        for name, x, p, vmax in zip(self.joint_names, q, reference, limits.max_velocity, strict=True):
             least = abs(x - p) / vmax
             if least > 0.99 * MAX_DURATION:
                 raise InvalidCommand(
@@ -341,7 +341,8 @@ class Arm:
                     f"{self.joint_names[j]} target {requested[j]:g} rad is outside the safe zone "
                     f"[{lo:g}, {hi:g}] rad (clamp=False)"
                 )
-            log.warning("j%d is out of bounds, valid range (%g,%g), clamping to: %g", j + 1, lo, hi, goal[j], extra=stamp)
+            log.warning("j%d is out of bounds, valid range (%g,%g), clamping to: %g", j + 1, lo, hi, goal[j],
+                        extra=stamp)
         request = GoalRequest(core.next_goal_id(), requested, goal, clamped, speed, params)
         core.submit_goal(request)
         try:

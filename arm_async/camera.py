@@ -1,8 +1,9 @@
 """The arm's camera: its settings and the offscreen renderer its render worker owns.
 
 A renderer is created, used and closed on one thread only (an EGL context works only on the
-thread that created it): the render worker's (``arm_async._core.render``). Rendering uses no reflections, haze or multisampling, and no shadows
-unless ``CameraConfig.shadows``: the cheap settings on a CPU (llvmpipe) renderer.
+thread that created it): the render worker's (``arm_async._core.render``). Rendering uses no
+reflections, haze or multisampling, and no shadows unless ``CameraConfig.shadows``: the cheap
+settings on a CPU (llvmpipe) renderer.
 """
 
 from __future__ import annotations

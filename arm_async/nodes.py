@@ -56,7 +56,7 @@ async def simple_mover(
 def _moved(state: JointState, last_moving: JointState) -> bool:
     """Whether the arm moves: a joint moved more than ``STILL_THRESHOLD`` since ``last_moving``
     (the lesson's rule), or is measured faster than ``STILL_VELOCITY``."""
-    return any(abs(x - y) > STILL_THRESHOLD for x, y in zip(state.position, last_moving.position)) or any(
+    return any(abs(x - y) > STILL_THRESHOLD for x, y in zip(state.position, last_moving.position, strict=True)) or any(
         abs(v) > STILL_VELOCITY for v in state.velocity
     )
 

@@ -67,8 +67,10 @@ def _tolerances(unit: str) -> dict[str, ParamSpec]:
 def _zone(n: int, unit: str, lows: list[float], highs: list[float]) -> dict[str, ParamSpec]:
     specs = {}
     for j in range(n):
-        specs[f"min_joint_{j + 1}_angle"] = ParamSpec(lows[j], unit, *_ANGLE, f"lower bound of joint {j + 1}'s safe zone")
-        specs[f"max_joint_{j + 1}_angle"] = ParamSpec(highs[j], unit, *_ANGLE, f"upper bound of joint {j + 1}'s safe zone")
+        specs[f"min_joint_{j + 1}_angle"] = ParamSpec(lows[j], unit, *_ANGLE,
+                                                      f"lower bound of joint {j + 1}'s safe zone")
+        specs[f"max_joint_{j + 1}_angle"] = ParamSpec(highs[j], unit, *_ANGLE,
+                                                      f"upper bound of joint {j + 1}'s safe zone")
     return specs
 
 
@@ -95,7 +97,8 @@ def specs_for(scene: Scene) -> Mapping[str, ParamSpec]:
     return {
         **_zone(n, unit, lows, highs),
         "max_velocity": ParamSpec(velocity, f"{unit}/s", 0.001, 1000.0, "joint speed limit", True),
-        "max_acceleration": ParamSpec(DEFAULT_ACCELERATION, f"{unit}/s^2", 0.001, 1e5, "joint acceleration limit", True),
+        "max_acceleration": ParamSpec(DEFAULT_ACCELERATION, f"{unit}/s^2", 0.001, 1e5, "joint acceleration limit",
+                                      True),
         "max_jerk": ParamSpec(DEFAULT_JERK, f"{unit}/s^3", 0.001, 1e6, "joint jerk limit", True),
         **_tolerances(unit),
     }
@@ -186,7 +189,8 @@ def _check(specs: Mapping[str, ParamSpec], name: str, value: object) -> Value:
         if len(items) != n:
             raise ParameterError(f"{name} must be one number or a list of {n} (one per joint), got {len(items)} values")
         return tuple(
-            number(f"{name}[{i}]", x, spec.low, spec.high, unit=spec.unit, error=ParameterError) for i, x in enumerate(items)
+            number(f"{name}[{i}]", x, spec.low, spec.high, unit=spec.unit, error=ParameterError)
+            for i, x in enumerate(items)
         )
     return number(name, value, spec.low, spec.high, unit=spec.unit, error=ParameterError)
 

@@ -292,7 +292,8 @@ def _index(name: str, model: mujoco.MjModel, chosen: Sequence[str] | None) -> Sc
     for jid in jids:
         jtype = int(model.jnt_type[jid])
         if jtype not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)):
-            kind = {int(mujoco.mjtJoint.mjJNT_BALL): "ball", int(mujoco.mjtJoint.mjJNT_FREE): "free"}.get(jtype, str(jtype))
+            kind = {int(mujoco.mjtJoint.mjJNT_BALL): "ball",
+                    int(mujoco.mjtJoint.mjJNT_FREE): "free"}.get(jtype, str(jtype))
             raise SceneError(
                 f"scene {name!r}: joint {_name(model, mujoco.mjtObj.mjOBJ_JOINT, jid)!r} is a {kind} joint; "
                 "arm_async drives hinge and slide joints"

@@ -81,7 +81,8 @@ async def variant(kind: str, seconds: float, port: int) -> dict[str, float]:
     return {"lateness_p50_ms": float(np.percentile(late, 50)), "lateness_p99_ms": float(np.percentile(late, 99)),
             "lateness_max_ms": float(late.max()), "latency_p50_us": float(np.percentile(lat, 50)),
             "latency_p99_us": float(np.percentile(lat, 99)), "samples": len(latencies),
-            "cpu_share": cpu / wall, "hops_per_sample": bridge.hops / max(bridge.items, 1) if kind == "bridge" else None}
+            "cpu_share": cpu / wall,
+            "hops_per_sample": bridge.hops / max(bridge.items, 1) if kind == "bridge" else None}
 
 
 def main() -> None:

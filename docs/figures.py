@@ -104,7 +104,8 @@ def compare(expected: Any, actual: Any, where: str = "figures.json") -> list[str
     if isinstance(expected, list) and isinstance(actual, list):
         if len(expected) != len(actual):
             return [f"{where}: {len(expected)} items != {len(actual)}"]
-        return [d for i, (e, a) in enumerate(zip(expected, actual)) for d in compare(e, a, f"{where}[{i}]")]
+        return [d for i, (e, a) in enumerate(zip(expected, actual, strict=True))
+                for d in compare(e, a, f"{where}[{i}]")]
     if isinstance(expected, float | int) and isinstance(actual, float | int) and not isinstance(expected, bool):
         tolerance = 0.5 if "mean_rgb" in where else 1.5 * 10.0**-DECIMALS
         return [] if abs(expected - actual) <= tolerance else [f"{where}: {expected} != {actual}"]

@@ -84,7 +84,8 @@ MUTANTS = [
         "viz-no-canceling-phase",
         "the plot's reader forgets when a goal began canceling",
         "arm_async/viz/plot.py",
-        '                    if record["status"] == "CANCELING":\n                        g.canceling = record["stamp"]\n',
+        '                    if record["status"] == "CANCELING":\n'
+        '                        g.canceling = record["stamp"]\n',
         "",
         ("tests/test_viz_files.py",),
     ),
@@ -184,7 +185,8 @@ MUTANTS = [
         "look_away's 'moving' test always says still",
         "arm_async/nodes.py",
         '    """Whether the arm moves: a joint moved more than ``STILL_THRESHOLD`` since ``last_moving``',
-        '    return False\n    """Whether the arm moves: a joint moved more than ``STILL_THRESHOLD`` since ``last_moving``',
+        '    return False\n'
+        '    """Whether the arm moves: a joint moved more than ``STILL_THRESHOLD`` since ``last_moving``',
         ("tests/test_nodes.py",),
     ),
     Mutant(
@@ -247,7 +249,8 @@ MUTANTS = [
         "sleeper-left-behind",
         "a cancelled sim-time sleep leaves its entry in the clock",
         "arm_async/_core/clock.py",
-        "            if not entry.event.is_set():  # cancelled: leave the heap now\n                self._remove(entry)",
+        "            if not entry.event.is_set():  # cancelled: leave the heap now\n"
+        "                self._remove(entry)",
         "            pass",
         ("tests/test_lifecycle.py",),
     ),
@@ -474,7 +477,8 @@ MUTANTS = [
         "arrival-snapped",
         "a plan that ruckig ends a hair off its target snaps to the target in one tick (a jerk spike)",
         "trajectories/plan.py",
-        "            arrival = [g if abs(p - g) <= ARRIVAL_ROUNDING * max(1.0, abs(g)) else p for p, g in zip(reached, target)]",
+        "            arrival = [g if abs(p - g) <= ARRIVAL_ROUNDING * max(1.0, abs(g)) else p\n"
+        "                       for p, g in zip(reached, target, strict=True)]",
         "            arrival = list(target)",
         ("tests/test_trajectories_plan.py::test_a_plan_ruckig_ends_short_of_its_target_holds_where_it_arrives_without_a_jerk",
          "tests/test_safety.py::test_a_command_stream_that_ends_a_hair_off_its_target_keeps_the_jerk_limit"),
@@ -655,7 +659,8 @@ MUTANTS = [
         "the pool hears only its first render process's failure",
         "arm_async/_core/render.py",
         "            if worker.error is not None and self.error is None:\n                self.error = worker.error",
-        "            if worker is self._workers[0] and worker.error is not None and self.error is None:\n                self.error = worker.error",
+        "            if worker is self._workers[0] and worker.error is not None and self.error is None:\n"
+        "                self.error = worker.error",
         ("tests/test_camera.py::test_a_second_render_process_that_dies_breaks_only_the_frames_stream",),
     ),
     Mutant(
@@ -678,7 +683,8 @@ MUTANTS = [
         "topic-wake-lost",
         "a waiting receiver (asyncio) is handed an item but never woken",
         "arm_async/topics.py",
-        "        if not self._future.done():  # (a cancelled wait cancelled it)\n            self._future.set_result(None)",
+        "        if not self._future.done():  # (a cancelled wait cancelled it)\n"
+        "            self._future.set_result(None)",
         "        pass",
         ("tests/test_topics.py::test_a_waiting_receiver_is_woken_by_publish",),
     ),
@@ -791,8 +797,10 @@ MUTANTS = [
         "velocity-servo-as-position",
         "a velocity servo counts as a position servo",
         "arm_async/scene.py",
-        "    if bias[1] == 0 and bias[0] == 0 and math.isclose(bias[2], -kp, rel_tol=_REL):\n        return \"velocity\"",
-        "    if bias[1] == 0 and bias[0] == 0 and math.isclose(bias[2], -kp, rel_tol=_REL):\n        return \"position\"",
+        "    if bias[1] == 0 and bias[0] == 0 and math.isclose(bias[2], -kp, rel_tol=_REL):\n"
+        "        return \"velocity\"",
+        "    if bias[1] == 0 and bias[0] == 0 and math.isclose(bias[2], -kp, rel_tol=_REL):\n"
+        "        return \"position\"",
         ("tests/test_any_arm.py",),
     ),
     # -- the live view's consent (issue 25) ------------------------------------------------------

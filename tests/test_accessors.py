@@ -17,7 +17,7 @@ async def test_forward_kinematics_on_your_own_data_of_arm_model_matches_the_arm(
         state = arm.joint_state
         truth = await arm.call_in_sim(lambda m, d: (mujoco.mj_kinematics(m, d), d.xpos.copy())[1])
         mine = mujoco.MjData(arm.model)
-        for name, q in zip(state.name, state.position):
+        for name, q in zip(state.name, state.position, strict=True):
             mine.qpos[arm.model.jnt_qposadr[mujoco.mj_name2id(arm.model, mujoco.mjtObj.mjOBJ_JOINT, name)]] = q
         mujoco.mj_kinematics(arm.model, mine)
         assert state.stamp == pytest.approx(0.6) and np.allclose(mine.xpos, truth, atol=1e-12)

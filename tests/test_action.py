@@ -50,7 +50,7 @@ async def test_time_elapsed_is_close_to_the_optimal_duration() -> None:
             assert result.planned_duration > 0.5
             assert result.planned_duration <= result.time_elapsed <= 1.05 * result.planned_duration
             assert result.message == "reached the target"
-            assert all(abs(a - b) <= arm.params["goal_tolerance"] for a, b in zip(result.position, target))
+            assert all(abs(a - b) <= arm.params["goal_tolerance"] for a, b in zip(result.position, target, strict=True))
 
 
 async def test_feedback_runs_until_the_goal_ends() -> None:

@@ -161,7 +161,8 @@ def test_a_named_joint_must_exist_be_hinge_or_slide_and_have_a_servo(tmp_path) -
 
 
 async def test_a_scene_without_the_camera_names_its_cameras_and_the_fix() -> None:
-    with pytest.raises(SceneError, match=r"has no camera named 'rgb_camera' \(it has no named camera\); .*camera=False"):
+    with pytest.raises(SceneError,
+                       match=r"has no camera named 'rgb_camera' \(it has no named camera\); .*camera=False"):
         async with open_arm(UR5E):
             pass
     with pytest.raises(SceneError, match=r"no camera named 'nope' \(it has 'tool'\)"):
@@ -266,7 +267,8 @@ async def test_a_limit_may_be_one_number_or_one_per_joint(caplog: pytest.LogCapt
         assert arm.params["max_velocity"] == (1.0, 0.2, 0.05)
         result = await arm.safe_move(1.0, 0.6, 0.5)  # 0.5 m is past the slide's range: clamped
         assert result.succeeded and result.target == (1.0, 0.6, 0.15)
-        assert "j3 is out of bounds, valid range (-0.05,0.15), clamping to: 0.15" in [r.getMessage() for r in caplog.records]
+        assert ("j3 is out of bounds, valid range (-0.05,0.15), clamping to: 0.15"
+                in [r.getMessage() for r in caplog.records])
         speed = np.abs(np.array(arm.monitor.commanded)[:, 4:7]).max(axis=0)  # commanded |v| per joint
         assert np.all(speed <= np.array([1.0, 0.2, 0.05]) + 1e-9)  # each within its own limit
         assert max(speed / np.array([1.0, 0.2, 0.05])) == pytest.approx(1.0)  # the slowest sets the pace, at its limit
@@ -324,7 +326,8 @@ def test_cli_demo_with_a_camera_on_a_scene_without_one_says_so_in_one_line() -> 
                          capture_output=True, text=True, check=False)
     lines = out.stderr.strip().splitlines()
     assert out.returncode == 2 and len(lines) == 1, out.stderr
-    assert "has no camera named 'rgb_camera'" in lines[0] and "--no-camera" in lines[0] and "camera=False" not in lines[0]
+    assert ("has no camera named 'rgb_camera'" in lines[0] and "--no-camera" in lines[0]
+            and "camera=False" not in lines[0])
 
 
 def test_a_launch_config_takes_the_scenes_keys(tmp_path) -> None:

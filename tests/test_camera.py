@@ -87,7 +87,7 @@ async def test_each_frame_shows_the_state_at_its_stamp_and_arrives_one_period_la
         # The state at each stamp's tick, recorded independently, drawn again here: identical.
         picks = frames[::10]
         positions = np.array([measured[round(f.stamp / arm.dt)] for _, f in picks])
-        for (_, frame), image in zip(picks, render_independently(positions, SMALL)):
+        for (_, frame), image in zip(picks, render_independently(positions, SMALL), strict=True):
             assert np.array_equal(frame.image, image), f"frame at t={frame.stamp:.3f} s"
         moving = [f for _, f in picks if not f.is_uniform()]
         assert moving and len({f.image.tobytes() for _, f in picks}) >= 3  # it did show a changing view
@@ -150,7 +150,7 @@ async def _pool_ready(arm) -> None:
             await sub.receive()
     assert len(arm._core.camera.processes()) == 2, "no second render process joined a streaming camera"
     with anyio.fail_after(30):
-        while not arm._core.camera._worker._workers[1].ready:
+        while not arm._core.camera._worker._workers[1].ready:  # noqa: ASYNC110 (a flag, no event: set once collected)
             await anyio.sleep(0.02)
 
 
@@ -167,7 +167,7 @@ async def test_a_streaming_camera_draws_with_two_processes_and_every_frame_stays
         workers = arm._core.camera._worker._workers
         before = [w.drawn for w in workers]
         frames = await watched_move(arm, (1.57, 1.57))
-        drawn = [w.drawn - b for w, b in zip(workers, before)]
+        drawn = [w.drawn - b for w, b in zip(workers, before, strict=True)]
         measured = {round(row[0] / arm.dt): row[1:3] for row in arm.monitor.arrays()[1]}
         procs = arm._core.camera.processes()
     assert len(procs) == 2 and all(p.poll() is not None for p in procs)  # both end with the arm
@@ -177,7 +177,7 @@ async def test_a_streaming_camera_draws_with_two_processes_and_every_frame_stays
         assert round(delivered / arm.dt) == round((frame.seq + 1) / (SMALL.rate * arm.dt))
     picks = frames[::3]
     positions = np.array([measured[round(f.stamp / arm.dt)] for _, f in picks])
-    for (_, frame), image in zip(picks, render_independently(positions, SMALL)):
+    for (_, frame), image in zip(picks, render_independently(positions, SMALL), strict=True):
         assert np.array_equal(frame.image, image), f"frame at t={frame.stamp:.3f} s"
 
 
@@ -278,4 +278,4 @@ async def test_open_arm_cancelled_at_its_entry_leaves_no_render_process_behind(m
     assert len(started) == 3
     for _, proc, shm in started:
         assert proc.poll() is not None  # ended (and reaped) on the way out
-        assert not os.path.exists(f"/dev/shm/{shm}")
+        assert not os.path.exists(f"/dev/shm/{shm}")  # noqa: ASYNC240 (a test's check after the arm closed)

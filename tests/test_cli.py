@@ -430,7 +430,8 @@ def test_demo_summary_counts_the_hold(tmp_path, capsys, live) -> None:
     lines = capsys.readouterr().out.splitlines()
     moved = float(next(x for x in lines if "safe_move SUCCEEDED" in x).split("t=")[1].split()[0])
     sim = float(lines[-1].split("done: ")[1].split()[0])
-    assert sim >= moved + 0.5 + 2.0 - 0.01  # the goal's end, the 0.5 s settle, then the hold (0.01: printed to 2 decimals)
+    # the goal's end, the 0.5 s settle, then the hold (0.01: printed to 2 decimals)
+    assert sim >= moved + 0.5 + 2.0 - 0.01
 
 
 def test_every_command_takes_log_level_and_params_refuses_a_bad_one() -> None:

@@ -65,7 +65,8 @@ def imports(path: Path) -> list[tuple[str, bool, int]]:
             names = [a.name for a in node.names]
         elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
             names = [node.module]
-        elif (isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in ("need", "import_module")
+        elif (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+              and node.func.id in ("need", "import_module")
               and node.args and isinstance(node.args[0], ast.Constant) and isinstance(node.args[0].value, str)
               and not node.args[0].value.startswith(".")):
             names = [node.args[0].value]

@@ -310,13 +310,15 @@ def test_soak_example_ur5e_trio_jerk_rounding() -> None:
     ulps of rounding away from the limit; the monitor's rounding room must cover it."""
     state = UR5eTrioMachine()
     state.start(base=0, camera=0)
-    state.params(amax=80.58589265153417, goal_time=28.29105210871934, goal_tolerance=0.2679863407418846, jmax=1.5, lows=[-0.3333333333333333,
+    state.params(amax=80.58589265153417, goal_time=28.29105210871934, goal_tolerance=0.2679863407418846, jmax=1.5,
+     lows=[-0.3333333333333333,
      2.225073858507e-311,
      1e-10,
      1e-12,
      1.2058221134620024,
      1.5212958870818878,
-     0.21327616137397531], path_tolerance=0.5, per_joint=False, stopped=0.1, vmax=0.3389569379842508, widths=[1.708764730158053,
+     0.21327616137397531], path_tolerance=0.5, per_joint=False, stopped=0.1, vmax=0.3389569379842508,
+     widths=[1.708764730158053,
      2.211376477525822,
      1.4181026965408026,
      0.21135786514173832,
@@ -328,13 +330,15 @@ def test_soak_example_ur5e_trio_jerk_rounding() -> None:
     state.cancel(index=30, twice=True)
     state.cancel(index=21, twice=True)
     state.cancel(index=0, twice=False)
-    state.params(amax=0.1121026704132182, goal_time=0.2, goal_tolerance=0.55244275953166, jmax=9219.167143702518, lows=[0.0,
+    state.params(amax=0.1121026704132182, goal_time=0.2, goal_tolerance=0.55244275953166, jmax=9219.167143702518,
+     lows=[0.0,
      2.0,
      -1e-05,
      -0.7173418828803682,
      2.864289395187952e-69,
      -0.10699300585181581,
-     -8.164455219309336e-305], path_tolerance=0.3333333333333333, per_joint=False, stopped=0.4322441879907898, vmax=0.8107644665307, widths=[1.7142649759703694,
+     -8.164455219309336e-305], path_tolerance=0.3333333333333333, per_joint=False, stopped=0.4322441879907898,
+     vmax=0.8107644665307, widths=[1.7142649759703694,
      0.822863478684545,
      0.05,
      2.1626919041333155,
@@ -347,7 +351,9 @@ def test_soak_example_ur5e_trio_jerk_rounding() -> None:
     state.cancel(index=0, twice=False)
     state.cancel(index=0, twice=False)
     state.cancel(index=0, twice=False)
-    state.params(amax=34.31976370558665, goal_time=0.0, goal_tolerance=0.9243460153043646, jmax=0.01, lows=[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], path_tolerance=7.575722054387283, per_joint=True, stopped=0.9893928256424729, vmax=0.9999999999999999, widths=[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    state.params(amax=34.31976370558665, goal_time=0.0, goal_tolerance=0.9243460153043646, jmax=0.01,
+     lows=[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], path_tolerance=7.575722054387283, per_joint=True,
+     stopped=0.9893928256424729, vmax=0.9999999999999999, widths=[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     state.cancel(index=0, twice=False)
     state.command(period=0.0, q=[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], samples=1)
     state.cancel(index=0, twice=False)

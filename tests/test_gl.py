@@ -45,7 +45,8 @@ CASES = [
      ("MUJOCO_GL=osmesa: MuJoCo could not make an OpenGL context with this backend (RuntimeError: Failed to "
       "create OSMesa GL context.)"), "set MUJOCO_GL=egl"),
     ("egl-without-function", "empty EGL", "egl",
-     "MUJOCO_GL=egl: this machine's EGL library has no eglQueryString", "install Mesa's EGL (libEGL) or set MUJOCO_GL=osmesa"),
+     "MUJOCO_GL=egl: this machine's EGL library has no eglQueryString",
+     "install Mesa's EGL (libEGL) or set MUJOCO_GL=osmesa"),
     ("osmesa-under-pyopengl-egl", "PYOPENGL_PLATFORM=egl", "osmesa",
      "MUJOCO_GL=osmesa cannot work with PYOPENGL_PLATFORM=egl", "unset PYOPENGL_PLATFORM"),
 ]

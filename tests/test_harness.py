@@ -77,7 +77,8 @@ def test_the_oracle_refuses_a_reference_outside_the_goals_zone() -> None:
     monitor = monitor_at((0.49, 0.0), max_joint_1_angle=1.0)
     goal(monitor, 0, max_joint_1_angle=0.5, max_velocity=1.0)
     run(monitor, ramp(0.49, 0.0, 3))  # inside: fine
-    with pytest.raises(SafetyViolation, match=r"t=0.004 s: commanded joint_1 = 0.500100000 rad is outside the safe zone"):
+    with pytest.raises(SafetyViolation,
+                       match=r"t=0.004 s: commanded joint_1 = 0.500100000 rad is outside the safe zone"):
         run(monitor, [((0.5001, 0.0), (0.0, 0.0), (0.0, 0.0))], first_tick=4)
 
 

@@ -46,7 +46,7 @@ async def test_safe_move_reaches_the_clamped_target(any_arm) -> None:
     assert result.status is GoalStatus.SUCCEEDED and result.message == "reached the target"
     assert result.target == (0.5, 0.3) and result.clamped == (False, True) and result.requested == (0.5, 0.8)
     tolerance = any_arm.params["goal_tolerance"]
-    assert all(abs(a - b) <= tolerance for a, b in zip(truth(any_arm).joint_state.position, (0.5, 0.3)))
+    assert all(abs(a - b) <= tolerance for a, b in zip(truth(any_arm).joint_state.position, (0.5, 0.3), strict=True))
     assert result.planned_duration <= result.time_elapsed <= 1.1 * result.planned_duration + 0.05
     assert any_arm.params["max_joint_2_angle"] == 0.3
     assert truth(any_arm).params["max_joint_2_angle"] == 0.3
@@ -271,5 +271,6 @@ async def test_a_start_move_cancelled_before_acceptance_never_moves_the_arm(any_
         await any_arm.start_move(3.0, 3.0)
     await any_arm.sleep(1.0)
     state = truth(any_arm).joint_state
-    assert max(abs(a - b) for a, b in zip(state.position, before)) < 0.05  # at most the first ticks of a brake
+    # at most the first ticks of a brake
+    assert max(abs(a - b) for a, b in zip(state.position, before, strict=True)) < 0.05
     assert max(abs(v) for v in state.velocity) <= 0.02

@@ -69,7 +69,8 @@ def test_without_eclipse_zenoh_the_demo_runs_and_remote_commands_name_the_extra(
         out = subprocess.run([sys.executable, "-c", WITHOUT_ZENOH.format(argv=argv)], capture_output=True, text=True,
                              timeout=60, check=False)
         assert out.returncode == 2, out.stderr
-        assert "needs eclipse-zenoh: pip install 'arm_async[remote]'" in out.stderr and "'.[remote]'" in out.stderr and "Traceback" not in out.stderr
+        assert ("needs eclipse-zenoh: pip install 'arm_async[remote]'" in out.stderr and "'.[remote]'" in out.stderr
+                and "Traceback" not in out.stderr)
     out = subprocess.run([sys.executable, "-c", WITHOUT_ZENOH.format(argv=["move", "0.2", "0.1"])],
                          capture_output=True, text=True, timeout=60, check=False)
     assert out.returncode == 0 and "status: SUCCEEDED" in out.stdout, out.stderr

@@ -189,7 +189,8 @@ async def test_a_render_process_that_dies_ends_only_the_frames_of_every_client()
             with anyio.fail_after(10):
                 await frames.receive()
             os.kill(arm._core.camera.processes()[0].pid, signal.SIGKILL)  # the renderer dies
-            with anyio.fail_after(10), pytest.raises(RenderError, match="camera of simple_arm failed: the camera renderer stopped"):
+            with anyio.fail_after(10), pytest.raises(RenderError,
+                                                     match="camera of simple_arm failed: the camera renderer stopped"):
                 async for _ in frames:
                     pass
         with pytest.raises(RenderError):
@@ -204,5 +205,6 @@ async def test_a_render_process_that_dies_ends_only_the_frames_of_every_client()
                 assert (await states.receive()).position == pytest.approx((1.0, 1.0), abs=0.01)
         # A client that connects after the failure hears it too, within a repeat of the error.
         async with connect(server.endpoints[0]) as late, late.frames() as late_frames:
-            with anyio.fail_after(5), pytest.raises(RenderError, match="camera of simple_arm failed: the camera renderer stopped"):
+            with anyio.fail_after(5), pytest.raises(RenderError,
+                                                    match="camera of simple_arm failed: the camera renderer stopped"):
                 await late_frames.receive()

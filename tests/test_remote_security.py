@@ -82,7 +82,8 @@ async def test_another_interface_is_served_only_when_asked_and_with_a_warning() 
 @pytest.mark.parametrize("anyio_backend", ["asyncio"])
 async def test_tls_and_password_a_client_without_them_gets_nothing_and_changes_nothing(tmp_path) -> None:
     f = make_certificates(tmp_path)
-    server_conf = {"transport/link/tls/listen_certificate": f["cert"], "transport/link/tls/listen_private_key": f["key"],
+    server_conf = {"transport/link/tls/listen_certificate": f["cert"],
+                   "transport/link/tls/listen_private_key": f["key"],
                    "transport/auth/usrpwd/dictionary_file": f["users"]}
     tls = {"transport/link/tls/root_ca_certificate": f["ca"]}
     creds = {"transport/auth/usrpwd/user": "operator", "transport/auth/usrpwd/password": "s3cret-pass"}

@@ -181,10 +181,10 @@ def test_camera_sees_the_three_numbers_after_looking_away() -> None:
     columns = box.any(axis=0)
     starts = np.flatnonzero(np.diff(np.r_[0, columns.astype(int)]) == 1)
     ends = np.flatnonzero(np.diff(np.r_[columns.astype(int), 0]) == -1)
-    assert len(starts) == 3 and all(e - s > 40 for s, e in zip(starts, ends))
+    assert len(starts) == 3 and all(e - s > 40 for s, e in zip(starts, ends, strict=True))
     # ... each with a dark glyph on it; "1" is narrower than "2" and "3".
     widths = []
-    for s, e in zip(starts, ends):
+    for s, e in zip(starts, ends, strict=True):
         rows = box[:, s : e + 1].any(axis=1)
         glyph = glyph_ink[rows, s : e + 1]
         assert glyph.sum() > 150

@@ -40,11 +40,11 @@ def limits(draw: st.DrawFn, dofs: int = 2) -> JointLimits:
 def zones(draw: st.DrawFn, dofs: int = 2) -> SafeZone:
     lower = [draw(st.floats(-3.0, 3.0)) for _ in range(dofs)]
     width = [draw(st.floats(0.05, 4.0)) for _ in range(dofs)]
-    return SafeZone(tuple(lower), tuple(lo + w for lo, w in zip(lower, width)))
+    return SafeZone(tuple(lower), tuple(lo + w for lo, w in zip(lower, width, strict=True)))
 
 
 def inside(draw: st.DrawFn, zone: SafeZone) -> tuple[float, ...]:
-    return tuple(lo + draw(st.floats(0.0, 1.0)) * (hi - lo) for lo, hi in zip(zone.lower, zone.upper))
+    return tuple(lo + draw(st.floats(0.0, 1.0)) * (hi - lo) for lo, hi in zip(zone.lower, zone.upper, strict=True))
 
 
 @st.composite
@@ -84,7 +84,7 @@ def test_plan_from_any_reachable_state_respects_limits_zone_and_target(data, lim
     assert_in_zone(samples, zone)
     assert not plan.leaves_zone
     end = plan.at(plan.duration)
-    assert max(abs(a - b) for a, b in zip(end.position, goal)) <= 1e-8
+    assert max(abs(a - b) for a, b in zip(end.position, goal, strict=True)) <= 1e-8
     assert end.velocity == (0.0, 0.0) and end.acceleration == (0.0, 0.0)
     lo, hi = plan.position_extrema()
     sampled = np.array([s.position for s in samples])
@@ -110,12 +110,12 @@ def test_brake_from_a_reachable_state_stays_in_zone(data, lim, zone) -> None:
 def test_outside_the_zone_motion_only_goes_toward_it(data, lim, zone) -> None:
     start = tuple(
         data.draw(st.one_of(st.floats(lo - 2.0, lo - 0.01), st.floats(hi + 0.01, hi + 2.0)))
-        for lo, hi in zip(zone.lower, zone.upper)
+        for lo, hi in zip(zone.lower, zone.upper, strict=True)
     )
     goal = inside(data.draw, zone)
     plan = plan_move(State.at_rest(start), goal, lim, zone)
     for s in dense_samples(plan):
-        for i, (lo, hi) in enumerate(zip(zone.lower, zone.upper)):
+        for i, (lo, hi) in enumerate(zip(zone.lower, zone.upper, strict=True)):
             out_before = max(lo - start[i], start[i] - hi, 0.0)
             out_now = max(lo - s.position[i], s.position[i] - hi, 0.0)
             assert out_now <= out_before + 1e-9

@@ -38,7 +38,7 @@ def test_random_retargets_and_brakes_stay_safe_and_continuous(data, lim, zone, o
     stepper = Stepper(lim, DT, start)
     prev = (list(start), [0.0, 0.0], [0.0, 0.0])
     for kind, fx, fy, ticks in ops:
-        target = tuple(lo + f * (hi - lo) for f, lo, hi in zip((fx, fy), zone.lower, zone.upper))
+        target = tuple(lo + f * (hi - lo) for f, lo, hi in zip((fx, fy), zone.lower, zone.upper, strict=True))
         if kind == "move":
             plan = stepper.move_to(target, zone=zone)
         elif kind == "follow":
@@ -57,7 +57,7 @@ def test_random_retargets_and_brakes_stay_safe_and_continuous(data, lim, zone, o
         cur = stepper.step()
         check_tick(prev, cur, lim)
         prev = cur
-    assert max(abs(a - b) for a, b in zip(stepper.state.position, target)) <= 1e-8
+    assert max(abs(a - b) for a, b in zip(stepper.state.position, target, strict=True)) <= 1e-8
     assert stepper.state.velocity == (0.0, 0.0)
 
 

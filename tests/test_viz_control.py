@@ -92,7 +92,7 @@ async def test_with_control_on_the_view_advertises_both_services_and_sets_parame
             assert await parameters(client, "g1") == table(arm)
             assert await try_to_set(client, "s1") == {"max_velocity": 0.5}
             with anyio.fail_after(5):
-                while arm.params["max_velocity"] != 0.5:
+                while arm.params["max_velocity"] != 0.5:  # noqa: ASYNC110 (no event says it)
                     await anyio.sleep(0.01)
             assert await parameters(client, "g2") == table(arm)
             reply = await client.call("/arm_mover/safe_move", MOVE, 1)
@@ -106,7 +106,8 @@ EVIL = "http://evil.example.com"
 async def refused_everything(client: Client, ws, arm, control: bool) -> None:
     """Every way to move the arm or change it, tried; each refused; the arm as it was."""
     start, before = arm.joint_state.position, dict(arm.params)
-    for k, (name, request) in enumerate([("/arm_mover/safe_move", MOVE), ("/arm_mover/safe_move", {"target": [0.3, 0.3]}),
+    for k, (name, request) in enumerate([("/arm_mover/safe_move", MOVE),
+                                         ("/arm_mover/safe_move", {"target": [0.3, 0.3]}),
                                          ("/arm_mover/cancel", {})]):
         if control:
             reply = await client.call(name, request, k)

@@ -147,7 +147,8 @@ def test_the_cli_records_plots_and_films_the_demo(tmp_path, capsys) -> None:
 
 def test_move_and_mover_take_the_flags(tmp_path, capsys) -> None:
     assert main(["move", "0.5", "0.5", "--record", str(tmp_path / "move.mcap")]) == 0
-    assert main(["mover", "--duration", "1", "--video", str(tmp_path / "mover.mp4")]) == 0  # --video turns the camera on
+    # --video turns the camera on
+    assert main(["mover", "--duration", "1", "--video", str(tmp_path / "mover.mp4")]) == 0
     assert main(["move", "0.2", "0.2", "--foxglove", "--foxglove-port", "0", "--fast", "--hold", "0.2"]) == 0
     text = capsys.readouterr().out
     assert "live view: ws://127.0.0.1:" in text and "holding:" in text
@@ -204,7 +205,8 @@ def test_without_the_viz_extra_the_core_works_and_the_flags_say_what_to_install(
                          capture_output=True, text=True, timeout=120, check=False)
     assert out.returncode == 0, out.stderr
     assert "CODE 2" in out.stdout
-    assert "pip install 'arm_async[viz]'" in out.stderr and "pip install '.[viz]'" in out.stderr and "Traceback" not in out.stderr
+    assert ("pip install 'arm_async[viz]'" in out.stderr and "pip install '.[viz]'" in out.stderr
+            and "Traceback" not in out.stderr)
     assert "RAISED MissingExtra" in out.stdout and "foxglove-sdk" in out.stdout
 
 

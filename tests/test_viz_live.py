@@ -94,7 +94,8 @@ async def test_subscribe_call_safe_move_and_set_a_parameter() -> None:
             assert values["parameters"] == [{"name": "max_velocity", "type": "float64", "value": 0.5}]
             await wait_until(lambda: arm.params["max_velocity"] == 0.5)
             await client.send({"op": "getParameters", "id": "g1", "parameterNames": []})
-            listed = {p["name"]: p["value"] for p in (await client.expect(op_is("parameterValues", id="g1")))["parameters"]}
+            values = await client.expect(op_is("parameterValues", id="g1"))
+            listed = {p["name"]: p["value"] for p in values["parameters"]}
             assert listed == {k: list(v) if isinstance(v, tuple) else v for k, v in arm.params.items()}
             # the slower limit applies to the next goal sent from the app
             reply = payload(await client.call("/arm_mover/safe_move", {"target": [0.0, 1.57]}, 2))
@@ -103,7 +104,7 @@ async def test_subscribe_call_safe_move_and_set_a_parameter() -> None:
 
 async def wait_until(condition, seconds: float = 5.0) -> None:
     with anyio.fail_after(seconds):
-        while not condition():
+        while not condition():  # noqa: ASYNC110 (a helper that polls any condition)
             await anyio.sleep(0.01)
 
 
@@ -197,7 +198,8 @@ async def test_malformed_messages_are_refused_and_change_nothing() -> None:
                 for p in values["parameters"]:  # the reply says the old value
                     assert p["value"] == (list(before_params[p["name"]]) if isinstance(before_params[p["name"]], tuple)
                                           else before_params[p["name"]])
-                warning = await client.expect(lambda m: m.get("op") == "status" and m.get("id") == "arm_async/parameters")
+                warning = await client.expect(
+                    lambda m: m.get("op") == "status" and m.get("id") == "arm_async/parameters")
                 assert "nothing changed" in warning["message"]
             # the connection still works, and the arm is as it was
             await client.send({"op": "getParameters", "id": "alive", "parameterNames": ["max_velocity"]})
@@ -326,11 +328,13 @@ async def test_a_cancel_never_waits_behind_queued_safe_moves(monkeypatch) -> Non
 
     from arm_async.viz import live as live_module
 
-    release, held = anyio.Event(), []
+    release, held, twenty_five = anyio.Event(), [], anyio.Event()
     safe_move = live_module._Calls._safe_move
 
     async def holding(self, request, call):  # each queued call waits here, before start_move
         held.append(request)
+        if len(held) == 25:
+            twenty_five.set()
         await release.wait()
         return await safe_move(self, request, call)
 
@@ -349,8 +353,7 @@ async def test_a_cancel_never_waits_behind_queued_safe_moves(monkeypatch) -> Non
             await sockets[k % 6].send(struct.pack("<BIII", 2, move, k, 4) + b"json"
                                       + b'{"target": [0.0, 0.0], "wait": false}')
         with anyio.fail_after(30):
-            while len(held) < 25:  # the first connection's calls, all sent before its cancel, wait
-                await anyio.sleep(0.01)
+            await twenty_five.wait()  # the first connection's calls, all sent before its cancel, wait
         await sockets[0].send(struct.pack("<BIII", 2, cancel, 999, 4) + b"json" + b"{}")
         reply = await clients[0].expect(lambda m: m.get("callId") == 999, 10)
         waiting = len(held)
@@ -426,7 +429,8 @@ def test_the_live_view_needs_no_sniffio() -> None:
         "from arm_async.viz import foxglove\n"
         "from arm_async.viz.wsclient import Client, connect, op_is\n"
         "async def main():\n"
-        "    async with open_arm(camera=False) as arm, foxglove(arm, port=0, control=True) as live, connect(live.url) as ws:\n"
+        "    async with open_arm(camera=False) as arm, foxglove(arm, port=0, control=True) as live, "
+        "connect(live.url) as ws:\n"
         "        client = Client(ws)\n"
         "        await client.expect(op_is('advertiseServices'))\n"
         "        await client.subscribe('/joint_states')\n"

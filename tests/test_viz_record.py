@@ -155,7 +155,7 @@ async def test_the_recording_of_ur5e_carries_its_meshes_and_every_bodys_frame(tm
     faces = sorted(int(model.mesh_facenum[model.geom_dataid[g]]) for g in meshes)
     stl = sorted(int.from_bytes(p.data[80:84], "little") for p in models)
     assert stl == faces and all(len(p.data) == 84 + 50 * n for p, n in zip(sorted(models, key=lambda p: len(p.data)),
-                                                                       sorted(stl)))
+                                                                       sorted(stl), strict=True))
     assert all(p.media_type == "model/stl" for p in models)
     # the last /tf, composed from the world down, is where the arm's physics put every body
     (last_tf,) = [m for topic, t, m in messages if topic == "/tf" and t == round(at * 1e9)]
@@ -198,7 +198,8 @@ async def test_leaving_right_after_a_publish_keeps_it(tmp_path) -> None:
                     pass
             _, _, messages = read(tmp_path / f"{i}.mcap", ["/joint_states"])
             stamps = [t for _, t, _ in messages]
-            assert stamps[-1] == round(state.stamp * 1e9) and len(stamps) == periods(STATE_RATE, arm.dt, t0, state.stamp)
+            assert stamps[-1] == round(state.stamp * 1e9)
+            assert len(stamps) == periods(STATE_RATE, arm.dt, t0, state.stamp)
             t0 = arm.time
             async with video(arm, tmp_path / f"{i}.mp4") as vid:
                 while (frame := await cam.receive()).stamp <= t0:

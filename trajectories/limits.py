@@ -66,7 +66,7 @@ class JointLimits:
         within limits that cover it (``covering``).
         """
         for v0, a0, vmax, amax, jmax in zip(
-            state.velocity, state.acceleration, self.max_velocity, self.max_acceleration, self.max_jerk
+            state.velocity, state.acceleration, self.max_velocity, self.max_acceleration, self.max_jerk, strict=True
         ):
             if abs(v0) > vmax or abs(a0) > amax:
                 return False
@@ -82,9 +82,9 @@ class JointLimits:
         grow = 1 + 1e-12  # rounding room, so ruckig sees the state strictly inside
         vmax = tuple(
             max(m, (abs(v0) + a0 * a0 / (2 * j)) * grow)
-            for m, v0, a0, j in zip(self.max_velocity, state.velocity, state.acceleration, self.max_jerk)
+            for m, v0, a0, j in zip(self.max_velocity, state.velocity, state.acceleration, self.max_jerk, strict=True)
         )
-        amax = tuple(max(m, abs(a0) * grow) for m, a0 in zip(self.max_acceleration, state.acceleration))
+        amax = tuple(max(m, abs(a0) * grow) for m, a0 in zip(self.max_acceleration, state.acceleration, strict=True))
         if vmax == self.max_velocity and amax == self.max_acceleration:
             return self
         return JointLimits(vmax, amax, self.max_jerk)
@@ -127,7 +127,7 @@ class SafeZone:
         n = _length("lower", self.lower)
         lower = v.position("lower", self.lower, n)
         upper = v.position("upper", self.upper, n)
-        for i, (lo, hi) in enumerate(zip(lower, upper)):
+        for i, (lo, hi) in enumerate(zip(lower, upper, strict=True)):
             if lo > hi:
                 raise InvalidInput(
                     f"lower[{i}] = {lo!r} is above upper[{i}] = {hi!r}: each lower bound must be "
@@ -148,13 +148,13 @@ class SafeZone:
 
     def contains(self, position: tuple[float, ...] | list[float], tol: float = 0.0) -> bool:
         """Whether every joint of ``position`` [rad] lies in the zone, widened by ``tol`` [rad]."""
-        return all(lo - tol <= p <= hi + tol for p, lo, hi in zip(position, self.lower, self.upper))
+        return all(lo - tol <= p <= hi + tol for p, lo, hi in zip(position, self.lower, self.upper, strict=True))
 
     def clamp(self, target: object) -> Clamped:
         """Clamp ``target`` [rad] into the zone (the lesson's ``clamp_at_boundaries``)."""
         t = v.position("target", target, self.dofs)
-        out = tuple(min(max(p, lo), hi) for p, lo, hi in zip(t, self.lower, self.upper))
-        return Clamped(out, tuple(a != b for a, b in zip(t, out)))
+        out = tuple(min(max(p, lo), hi) for p, lo, hi in zip(t, self.lower, self.upper, strict=True))
+        return Clamped(out, tuple(a != b for a, b in zip(t, out, strict=True)))
 
 
 class State(NamedTuple):

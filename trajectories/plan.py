@@ -33,7 +33,8 @@ from . import validate as v
 from .errors import InvalidInput, PlanningError
 from .limits import JointLimits, SafeZone, State
 
-__all__ = ("MAX_DURATION", "ZONE_TOLERANCE", "Plan", "PlanKind", "Sample", "plan_brake", "plan_hold", "plan_move", "plan_pass")
+__all__ = ("MAX_DURATION", "ZONE_TOLERANCE", "Plan", "PlanKind", "Sample", "plan_brake", "plan_hold", "plan_move",
+           "plan_pass")
 
 #: Longest plan accepted [s]; ruckig's numerics break down somewhere past ~7e3 s.
 MAX_DURATION = 3600.0
@@ -123,7 +124,8 @@ class Plan:
         arrival = list(target)
         if segments:
             reached = segments[-1].at_time(segments[-1].duration)[0]
-            arrival = [g if abs(p - g) <= ARRIVAL_ROUNDING * max(1.0, abs(g)) else p for p, g in zip(reached, target)]
+            arrival = [g if abs(p - g) <= ARRIVAL_ROUNDING * max(1.0, abs(g)) else p
+                       for p, g in zip(reached, target, strict=True)]
         self._end = (arrival, list(self.end_velocity), list(zero))
 
     def __repr__(self) -> str:
@@ -139,7 +141,8 @@ class Plan:
         if t >= self.duration:
             if self.kind is PlanKind.PASS:
                 dt = t - self.duration
-                return [p + v * dt for p, v in zip(self._end[0], self.end_velocity)], self._end[1], self._end[2]
+                return ([p + v * dt for p, v in zip(self._end[0], self.end_velocity, strict=True)], self._end[1],
+                        self._end[2])
             return self._end
         t = max(0.0, t)
         segs = self._segments
@@ -291,8 +294,8 @@ def plan_move(
         )
     lim = limits.scaled(speed)
     _check_duration(start, goal, lim)
-    lower = tuple(min(lo, p) for lo, p in zip(zone.lower, start.position))
-    upper = tuple(max(hi, p) for hi, p in zip(zone.upper, start.position))
+    lower = tuple(min(lo, p) for lo, p in zip(zone.lower, start.position, strict=True))
+    upper = tuple(max(hi, p) for hi, p in zip(zone.upper, start.position, strict=True))
 
     if not lim.admits(start):
         # The limits were just lowered below the motion: brake within limits that cover the
@@ -336,13 +339,14 @@ def plan_pass(
     goal = v.position("target", target, n)
     lim = limits.scaled(speed)
     vel = v.signed("velocity", velocity, n)
-    for i, (x, vmax) in enumerate(zip(vel, lim.max_velocity)):
+    for i, (x, vmax) in enumerate(zip(vel, lim.max_velocity, strict=True)):
         if abs(x) > vmax:
             raise InvalidInput(f"velocity[{i}] = {x!r} exceeds max_velocity[{i}] = {vmax!r}")
     if not lim.admits(start):  # brake into the new limits first
         return plan_move(start, goal, limits, None, speed, brake_limits=brake_limits)
     reachable = []
-    for x, p0, v0, vmax_a, target_v in zip(goal, start.position, start.velocity, lim.max_acceleration, vel):
+    for x, p0, v0, vmax_a, target_v in zip(goal, start.position, start.velocity, lim.max_acceleration, vel,
+                                           strict=True):
         d = x - p0
         if d * target_v <= 0.0:
             reachable.append(0.0)
@@ -365,11 +369,12 @@ def plan_pass(
 def _within(plan: Plan, lower: tuple[float, ...], upper: tuple[float, ...]) -> bool:
     lo, hi = plan.position_extrema()
     tol = ZONE_TOLERANCE
-    return all(a >= b - tol for a, b in zip(lo, lower)) and all(a <= b + tol for a, b in zip(hi, upper))
+    return (all(a >= b - tol for a, b in zip(lo, lower, strict=True))
+            and all(a <= b + tol for a, b in zip(hi, upper, strict=True)))
 
 
 def _check_duration(start: State, goal: tuple[float, ...], lim: JointLimits) -> None:
-    for i, (p, g, vmax) in enumerate(zip(start.position, goal, lim.max_velocity)):
+    for i, (p, g, vmax) in enumerate(zip(start.position, goal, lim.max_velocity, strict=True)):
         least = abs(g - p) / vmax
         if least > MAX_DURATION:
             raise PlanningError(

@@ -114,7 +114,8 @@ class Envelope:
         plan = plan_brake(self.state, self.limits)
         lo, hi = plan.position_extrema()
         zone, tol = self.allowed, ZONE_TOLERANCE
-        if any(a < b - tol for a, b in zip(lo, zone.lower)) or any(a > b + tol for a, b in zip(hi, zone.upper)):
+        if any(a < b - tol for a, b in zip(lo, zone.lower, strict=True)) or any(
+                a > b + tol for a, b in zip(hi, zone.upper, strict=True)):
             # Cannot happen from a reference that obeyed the envelope; braking is still the
             # least overshoot there is, so brake anyway and say so.
             log.error("the brake from %s leaves the zone in force %s", self.state, zone)

@@ -70,10 +70,10 @@ class CommandStream:
         span = gap * self._dt
         velocity = tuple(
             min(max((x - y) / span, -VELOCITY_MARGIN * vmax), VELOCITY_MARGIN * vmax)
-            for x, y, vmax in zip(target, prev[1], max_velocity)
+            for x, y, vmax in zip(target, prev[1], max_velocity, strict=True)
         )
         self.deadline = tick + math.ceil(1.5 * gap)
-        return tuple(x + v * span for x, v in zip(target, velocity)), velocity
+        return tuple(x + v * span for x, v in zip(target, velocity, strict=True)), velocity
 
 
 def _runout(v: float, lim: JointLimits, i: int, seconds: float) -> float:
@@ -124,7 +124,8 @@ class Follower:
         aim, velocity = self._stream.sample(tick, target, limits.max_velocity)
         if velocity is not None:
             coast = (self._stream.deadline - tick) * self._dt  # until the stream counts as stopped
-            if any(abs(x) + _runout(v, limits, i, coast) > MAX_POSITION for i, (x, v) in enumerate(zip(aim, velocity))):
+            if any(abs(x) + _runout(v, limits, i, coast) > MAX_POSITION
+                   for i, (x, v) in enumerate(zip(aim, velocity, strict=True))):
                 aim, velocity = envelope.clip(aim), None  # too close to the bound to pass through
         plan = envelope.plan
         end_velocity = velocity or (0.0,) * len(aim)

@@ -512,8 +512,8 @@ class Core:
     def _brake(self, why: str) -> PlanStarted:
         plan = self.envelope.brake()
         env = self.envelope
-        return PlanStarted(self.clock.tick, Cause.BRAKE, plan.kind, None, None, 1.0, plan.target, env.limits, env.allowed,
-                           why)
+        return PlanStarted(self.clock.tick, Cause.BRAKE, plan.kind, None, None, 1.0, plan.target, env.limits,
+                           env.allowed, why)
 
     def _finite(self) -> bool:
         # A NaN or an inf anywhere makes the sums non-finite (MuJoCo resets beyond 1e10, so finite

@@ -98,8 +98,8 @@ class Camera:
     ``RenderError``; the arm runs on.
     """
 
-    __slots__ = ("_due", "_k", "_model", "_ready", "_scene", "_scope", "_sent", "_state", "_stopping", "_worker", "config",
-                 "error", "late", "latency", "next_tick", "rendered", "skipped", "topic")
+    __slots__ = ("_due", "_k", "_model", "_ready", "_scene", "_scope", "_sent", "_state", "_stopping", "_worker",
+                 "config", "error", "late", "latency", "next_tick", "rendered", "skipped", "topic")
 
     def __init__(self, scene: Scene, config: CameraConfig | None) -> None:
         self._scene = scene

@@ -174,7 +174,7 @@ class Supervisor:
                                self._envelope.limits, self._envelope.allowed))
         self._active = _Active(handle, ps, clock.tick + self._envelope.stepper.ticks_remaining)
         q, _ = self._measure()
-        if max([abs(a - b) for a, b in zip(q, handle.target)]) <= LESSON_TOLERANCE:
+        if max([abs(a - b) for a, b in zip(q, handle.target, strict=True)]) <= LESSON_TOLERANCE:
             self._active.lesson_elapsed = 0.0  # already there: the lesson's at_goal holds at once
         handle._transition(GoalStatus.EXECUTING)
         self._emit(GoalChanged(clock.tick, handle.id, GoalStatus.EXECUTING, "accepted"))
@@ -214,10 +214,11 @@ class Supervisor:
         if active is None:
             return False
         handle, clock = active.handle, self._clock
-        error = max([abs(a - b) for a, b in zip(q, desired)])
+        error = max([abs(a - b) for a, b in zip(q, desired, strict=True)])
         status = handle.status
         if publish:
-            if active.lesson_elapsed is None and max([abs(a - b) for a, b in zip(q, handle.target)]) <= LESSON_TOLERANCE:
+            if (active.lesson_elapsed is None
+                    and max([abs(a - b) for a, b in zip(q, handle.target, strict=True)]) <= LESSON_TOLERANCE):
                 active.lesson_elapsed = clock.time - handle.accepted_at
             if handle._feedback.subscribed:  # (made only for somebody who listens)
                 remaining = self._envelope.stepper.remaining
@@ -241,7 +242,7 @@ class Supervisor:
                     return True
                 return False
             still = max([abs(v) for v in qd]) <= active.stopped
-            if still and max([abs(a - b) for a, b in zip(q, handle.target)]) <= active.goal_tolerance:
+            if still and max([abs(a - b) for a, b in zip(q, handle.target, strict=True)]) <= active.goal_tolerance:
                 self._end(GoalStatus.SUCCEEDED, "reached the target")
                 return True
             if late * clock.dt > active.goal_time:

@@ -99,7 +99,8 @@ def lesson_motion(target: tuple[float, float], horizon: float, joint: LessonJoin
         error = (goal - q + math.pi) % (2 * math.pi) - math.pi  # angles::shortest_angular_distance
         command = joint.p * error + joint.d * (error - last_error) / dt
         last_error = error
-        effort = [soft_limited_effort(float(c), float(x), float(w), joint) for c, x, w in zip(command, q, v)]
+        effort = [soft_limited_effort(float(c), float(x), float(w), joint)
+                  for c, x, w in zip(command, q, v, strict=True)]
         d.qfrc_applied[vi] = effort
         mujoco.mj_step(m, d)
         qs.append(d.qpos[qi].copy())

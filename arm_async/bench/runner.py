@@ -34,7 +34,8 @@ FIGURES = (
 
 def run(quick: bool = False, camera: bool = True, progress: Callable[[str], None] = lambda s: None) -> dict[str, Any]:
     """Measure every figure; returns the report (as written by ``--json``)."""
-    report: dict[str, Any] = {"machine": machine(), "quick": quick, "command": "arm-async bench" + (" --quick" if quick else "")}
+    report: dict[str, Any] = {"machine": machine(), "quick": quick,
+                              "command": "arm-async bench" + (" --quick" if quick else "")}
     skipped = {"how": "skipped (--no-camera)"}
     steps: list[tuple[str, str, Callable[[], dict[str, Any]]]] = [
         ("overhead", "overhead against the bare loop",

@@ -119,9 +119,10 @@ def _listed(values: Sequence[float], fmt: str = "g") -> str:
 
 def print_result(result: MoveResult, joints: Sequence[str]) -> None:
     """Print a safe_move response as ``rosservice call`` does, one field a line (move and call)."""
-    clamped = [name for name, c in zip(joints, result.clamped) if c]
+    clamped = [name for name, c in zip(joints, result.clamped, strict=True) if c]
     print(f"time_elapsed: {result.time_elapsed:.3f}")
-    lesson = "never (not within 0.05 rad)" if result.lesson_time_elapsed is None else f"{result.lesson_time_elapsed:.3f}"
+    lesson = ("never (not within 0.05 rad)" if result.lesson_time_elapsed is None
+              else f"{result.lesson_time_elapsed:.3f}")
     print(f"lesson_time_elapsed: {lesson}  # the lesson's rule: first 50 Hz joint state within 0.05 rad")
     print(f"status: {result.status.name}")
     print(f"message: {result.message}")
@@ -169,7 +170,7 @@ async def _mover(args: argparse.Namespace, cfg: LaunchConfig) -> int:
             while t <= duration + 1e-9:
                 await arm.wait_until(t)
                 s = arm.joint_state
-                joints = "  ".join(f"{n}={q:+.4f}" for n, q in zip(s.name, s.position))
+                joints = "  ".join(f"{n}={q:+.4f}" for n, q in zip(s.name, s.position, strict=True))
                 print(f"t={s.stamp:7.2f} s  {joints}  effort={_listed(s.effort, '+.2f')}", flush=True)
                 t += every
             tg.cancel_scope.cancel()
@@ -196,7 +197,7 @@ async def _demo(args: argparse.Namespace, cfg: LaunchConfig) -> int:
     wall = time.perf_counter()
     async with open_arm(cfg.scene, joints=cfg.joints, realtime=realtime, camera=camera or False,
                         params=cfg.params, start=cfg.start) as arm, views(args, arm):
-        start = ", ".join(f"{n}={q:g}" for n, q in zip(arm.joint_names, arm.joint_state.position))
+        start = ", ".join(f"{n}={q:g}" for n, q in zip(arm.joint_names, arm.joint_state.position, strict=True))
         print(f"  t={arm.time:.3f} s  start at {start}")
         results: list[MoveResult] = []
         ended: list[float] = []  # the sim time the goal ended at (its waiter wakes on that tick)
@@ -240,7 +241,7 @@ async def _demo(args: argparse.Namespace, cfg: LaunchConfig) -> int:
         await arm.sleep(0.5)  # settle
         settled = arm.time
         state = arm.joint_state
-        pose = ", ".join(f"{n}={q:.4f}" for n, q in zip(state.name, state.position))
+        pose = ", ".join(f"{n}={q:.4f}" for n, q in zip(state.name, state.position, strict=True))
         print(f"  t={state.stamp:.3f} s  final pose: {pose}")
         still = False
         if camera is not None:

@@ -36,7 +36,8 @@ def view_options(p: argparse.ArgumentParser, *, camera: bool, hold: bool = True)
                    "(the default); repeatable. Native clients (no Origin) always are")
     g.add_argument("--foxglove-tls", nargs=2, default=None, metavar=("CERT.pem", "KEY.pem"),
                    help="serve the live view over wss:// with this PEM certificate and PKCS#8 key")
-    g.add_argument("--foxglove-port", type=int, default=8765, metavar="PORT", help="port of the live view (default 8765)")
+    g.add_argument("--foxglove-port", type=int, default=8765, metavar="PORT",
+                   help="port of the live view (default 8765)")
     g.add_argument("--record", metavar="FILE.mcap", help="record the live view's channels to an MCAP file (zstd)")
     g.add_argument("--video", metavar="FILE.mp4", help="write the camera to a video file"
                    + ("" if camera else " (turns the camera on)"))

@@ -39,7 +39,8 @@ __all__ = (
 
 _MODULES = {
     "InsecureListenWarning": "._zenoh",
-    "RemoteArm": ".client", "RemoteCancelScope": ".client", "RemoteGoalHandle": ".client", "RemoteParams": ".client", "connect": ".client",
+    "RemoteArm": ".client", "RemoteCancelScope": ".client", "RemoteGoalHandle": ".client", "RemoteParams": ".client",
+    "connect": ".client",
     **{name: ".errors" for name in ("Busy", "ConnectionLost", "MissingExtra", "ProtocolError", "ServeError",
                                     "UnknownGoal")},
     "Server": ".server", "ServerStatistics": ".server", "serve": ".server",

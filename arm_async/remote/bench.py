@@ -55,7 +55,7 @@ async def _subscribers(ep: str, key: str, n: int, seconds: float, decode: Any) -
             rec["stamps"].append(item.stamp)
         return bridge.handler(on)
 
-    subs = [s.declare_subscriber(key, handler(r)) for s, r in zip(sessions, records)]
+    subs = [s.declare_subscriber(key, handler(r)) for s, r in zip(sessions, records, strict=True)]
     await anyio.sleep(seconds)
     for sub in subs:
         sub.undeclare()
@@ -179,7 +179,8 @@ def remote_figures(quick: bool = False, camera: bool = True) -> dict[str, Any]:
     figures["how"] = (
         f"a realtime simple_arm served over TCP loopback in this process, {seconds:g} s per phase; clients in other "
         "processes: 10 joint-state subscriber sessions in one, a goal client (start_move sent -> accepted, a new "
-        "goal every 0.1 s of sim time, and every feedback sample), and with the camera 2 frame subscriber sessions (640x480 "
+        "goal every 0.1 s of sim time, and every feedback sample), and with the camera 2 frame subscriber sessions "
+        "(640x480 "
         "RGB8 at 30 Hz); latencies from the server's Zenoh timestamp at publication to the handling on the client's "
         "event loop; lateness of the served arm's stepping task (how late each batch starts) with no client, "
         "with the joint-state subscribers and the goal client, and with the frame subscribers as well (the camera "

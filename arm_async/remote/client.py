@@ -434,7 +434,9 @@ class RemoteArm:
         name, message = wire.decode_error(data)
         return _ERRORS.get(name, ArmError)(message)
 
-    async def _request(self, key: str, payload: bytes, what: str, timeout: float = REQUEST_TIMEOUT) -> bytes:
+    # The timeout is Zenoh's query timeout [s], handed to the session (its "Timeout" reply becomes
+    # ConnectionLost); this coroutine waits for the query's end, which Zenoh guarantees, not for a deadline.
+    async def _request(self, key: str, payload: bytes, what: str, timeout: float = REQUEST_TIMEOUT) -> bytes:  # noqa: ASYNC109
         """One query and its reply's payload; the server's error as its type, loss as ``ConnectionLost``."""
         self._check()
         assert self._bridge is not None

@@ -293,7 +293,7 @@ async def _call(args: argparse.Namespace, print_result: Callable[[Any, Sequence[
         if handle is None:
             print(f"arm-async call: {interrupted}: stopped before the goal was accepted (none runs)", file=sys.stderr)
         elif result.status.name == "CANCELED":
-            where = ", ".join(f"{n}={q:.4f}" for n, q in zip(arm.joint_names, result.position))
+            where = ", ".join(f"{n}={q:.4f}" for n, q in zip(arm.joint_names, result.position, strict=True))
             print(f"arm-async call: {interrupted}: goal {handle.goal_id} canceled; the arm braked to a stop at "
                   f"{where}", file=sys.stderr)
         else:

@@ -210,7 +210,8 @@ def _status(what: str, value: object) -> GoalStatus:
     try:
         return GoalStatus[value]  # type: ignore[misc]
     except (KeyError, TypeError):
-        raise ProtocolError(f"{what} must be one of {', '.join(s.name for s in GoalStatus)}, got {value!r:.40}") from None
+        raise ProtocolError(f"{what} must be one of {', '.join(s.name for s in GoalStatus)}, "
+                            f"got {value!r:.40}") from None
 
 
 def _target(value: object) -> tuple[float, ...] | dict[str, float]:
@@ -418,7 +419,8 @@ def decode_cancel_reply(payload: bytes) -> tuple[int, list[str], float]:
     ids = obj["goals_canceling"]
     if not isinstance(ids, list) or len(ids) > 4096:
         raise ProtocolError("goals_canceling must be a list of goal ids")
-    return _int("return_code", obj["return_code"], 0, 3), [ident("goal_id", g) for g in ids], number("stamp", obj["stamp"])
+    return (_int("return_code", obj["return_code"], 0, 3), [ident("goal_id", g) for g in ids],
+            number("stamp", obj["stamp"]))
 
 
 def encode_result(goal_id: str, r: MoveResult) -> bytes:
@@ -507,7 +509,8 @@ def decode_status(payload: bytes) -> tuple[float, list[GoalInfo]]:
             raise ProtocolError("each goal of a status must have goal_id, id, status, accepted_at, client")
         client = g["client"]
         out.append(GoalInfo(ident("goal_id", g["goal_id"]), _int("id", g["id"]), _status("status", g["status"]),
-                            number("accepted_at", g["accepted_at"]), None if client is None else ident("client", client)))
+                            number("accepted_at", g["accepted_at"]),
+                            None if client is None else ident("client", client)))
     return number("stamp", obj["stamp"]), out
 
 

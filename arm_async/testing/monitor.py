@@ -90,7 +90,7 @@ def admits(state: State, limits: Limits, band: float = 0.0) -> bool:
     |v| <= v_max, |a| <= a_max, and the run-out r = v + a·|a|/(2 j_max) within v_max·(1 - 1e-6)
     when a pushes v away from zero (or from rest), within v_max when it brakes it. ``band`` makes
     the test stricter by that relative amount."""
-    for v, a, vmax, amax, jmax in zip(state.velocity, state.acceleration, *limits):
+    for v, a, vmax, amax, jmax in zip(state.velocity, state.acceleration, *limits, strict=True):
         if abs(v) > vmax * (1 - band) or abs(a) > amax * (1 - band):
             return False
         if a != 0.0:
@@ -166,7 +166,7 @@ class SafetyMonitor:
         start = self._state
         new = limits_of(event.params, self._n, event.speed)
         if not admits(start, new, ADMIT_BAND):
-            new = tuple(tuple(map(max, a, b)) for a, b in zip(new, self._limits))  # type: ignore[assignment]
+            new = tuple(tuple(map(max, a, b)) for a, b in zip(new, self._limits, strict=True))  # type: ignore[assignment]
         self._limits = new
         if event.cause is Cause.GOAL:
             lower, upper = zone_of(event.params, self._n)
@@ -195,7 +195,7 @@ class SafetyMonitor:
             return  # divergence: the stepping task reports it as a SimulationError
         if not all(map(math.isfinite, p + v + a)):
             raise SafetyViolation(f"t={t:.3f} s: the reference is not finite: p={p} v={v} a={a}")
-        err = max(abs(x - y) for x, y in zip(position, p))
+        err = max(abs(x - y) for x, y in zip(position, p, strict=True))
         self.max_tracking_error = max(self.max_tracking_error, err)
         if self.record:
             self.commanded.append((t, *p, *v, *a))

@@ -298,7 +298,7 @@ class ChannelFeed:
         chans = self.channels
         if chans["joint_states"].has_sinks():
             joints = [m.JointState(name=n, position=p, velocity=v, effort=e)
-                      for n, p, v, e in zip(state.name, state.position, state.velocity, state.effort)]
+                      for n, p, v, e in zip(state.name, state.position, state.velocity, state.effort, strict=True)]
             self._log("joint_states", m.JointStates(timestamp=self._stamp(t), joints=joints), t)
         if chans["tf"].has_sinks():
             kin = self.kinematics
@@ -337,7 +337,7 @@ class ChannelFeed:
         names = list(self.joints)
         while tap.samples:
             tick, (p, v, a), previous = tap.samples.popleft()
-            jerk = [0.0] * len(a) if previous is None else [(x - y) / dt for x, y in zip(a, previous)]
+            jerk = [0.0] * len(a) if previous is None else [(x - y) / dt for x, y in zip(a, previous, strict=True)]
             t = tick * dt
             self._log("reference", {"stamp": t, "name": names, "position": list(p), "velocity": list(v),
                                     "acceleration": list(a), "jerk": jerk}, ns(t))

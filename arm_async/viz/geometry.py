@@ -98,7 +98,7 @@ class Kinematics:
             mujoco.mj_resetDataKeyframe(model, self.data, home_key)
         ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name) for name in joints]
         if any(i < 0 for i in ids):
-            missing = [n for n, i in zip(joints, ids) if i < 0]
+            missing = [n for n, i in zip(joints, ids, strict=True) if i < 0]
             raise ValueError(f"the model has no joint named {', '.join(map(repr, missing))}")
         self._qpos = np.array([model.jnt_qposadr[i] for i in ids], dtype=int)
         others = set(range(model.nq)) - set(self._qpos.tolist())
@@ -159,7 +159,7 @@ def mesh_stl(model: mujoco.MjModel, mesh: int) -> bytes:
 def _rgba(model: mujoco.MjModel, geom: int) -> tuple[float, float, float, float]:
     rgba = tuple(float(x) for x in model.geom_rgba[geom])
     mat = int(model.geom_matid[geom])
-    if mat >= 0 and all(math.isclose(a, b, abs_tol=1e-6) for a, b in zip(rgba, DEFAULT_RGBA)):
+    if mat >= 0 and all(math.isclose(a, b, abs_tol=1e-6) for a, b in zip(rgba, DEFAULT_RGBA, strict=True)):
         rgba = tuple(float(x) for x in model.mat_rgba[mat])
     return rgba  # type: ignore[return-value]
 
@@ -214,7 +214,8 @@ def scene_entities(model: mujoco.MjModel, meshes: bool = True) -> list[SceneEnti
         def pose(dz: float = 0.0, pos: np.ndarray = pos, quat: np.ndarray = quat) -> Pose:
             return _pose(pos, quat, dz)
 
-        prims = per_body.setdefault(int(model.geom_bodyid[i]), {"cubes": [], "spheres": [], "cylinders": [], "models": []})
+        prims = per_body.setdefault(int(model.geom_bodyid[i]),
+                                    {"cubes": [], "spheres": [], "cylinders": [], "models": []})
         if kind == g.mjGEOM_BOX:
             prims["cubes"].append(CubePrimitive(pose=pose(), size=Vector3(x=2 * size[0], y=2 * size[1], z=2 * size[2]),
                                                 color=color))
@@ -222,7 +223,8 @@ def scene_entities(model: mujoco.MjModel, meshes: bool = True) -> list[SceneEnti
             d = 2 * float(size[0])
             prims["spheres"].append(SpherePrimitive(pose=pose(), size=Vector3(x=d, y=d, z=d), color=color))
         elif kind == g.mjGEOM_ELLIPSOID:
-            prims["spheres"].append(SpherePrimitive(pose=pose(), size=Vector3(x=2 * size[0], y=2 * size[1], z=2 * size[2]),
+            prims["spheres"].append(SpherePrimitive(pose=pose(),
+                                                    size=Vector3(x=2 * size[0], y=2 * size[1], z=2 * size[2]),
                                                     color=color))
         elif kind in (g.mjGEOM_CYLINDER, g.mjGEOM_CAPSULE):
             d, h = 2 * float(size[0]), float(size[1])
@@ -234,8 +236,8 @@ def scene_entities(model: mujoco.MjModel, meshes: bool = True) -> list[SceneEnti
         elif kind == g.mjGEOM_PLANE:
             sx = 2 * float(size[0]) if size[0] > 0 else PLANE_SIZE
             sy = 2 * float(size[1]) if size[1] > 0 else PLANE_SIZE
-            prims["cubes"].append(CubePrimitive(pose=pose(-PLANE_THICKNESS / 2), size=Vector3(x=sx, y=sy, z=PLANE_THICKNESS),
-                                                color=color))
+            prims["cubes"].append(CubePrimitive(pose=pose(-PLANE_THICKNESS / 2),
+                                                size=Vector3(x=sx, y=sy, z=PLANE_THICKNESS), color=color))
         elif kind == g.mjGEOM_MESH and meshes:
             mesh = int(model.geom_dataid[i])
             if mesh not in stl:

@@ -426,7 +426,8 @@ class _Calls(ServerListener):
     def _cancel(self, request: dict[str, Any]) -> dict[str, Any]:
         goal_id = request.get("goal_id")
         active = self.arm.active_goal
-        handle = active if goal_id is None or (active is not None and active.id == goal_id) else self.handles.get(goal_id)
+        handle = (active if goal_id is None or (active is not None and active.id == goal_id)
+                  else self.handles.get(goal_id))
         if handle is None:
             if goal_id is None:
                 return {"canceled": False, "goal_id": None, "status": None, "message": "no goal is active"}
@@ -470,7 +471,8 @@ def _services(calls: _Calls) -> list[Any]:
     cancel_request = _json_schema("arm_async.CancelRequest", {"goal_id": {"type": "integer"}},
                                   "cancel the active goal, or goal goal_id")
     cancel_response = _json_schema("arm_async.CancelResponse", {
-        "canceled": {"type": "boolean"}, "goal_id": {"type": ["integer", "null"]}, "status": {"type": ["string", "null"]},
+        "canceled": {"type": "boolean"}, "goal_id": {"type": ["integer", "null"]},
+        "status": {"type": ["string", "null"]},
     }, "whether this call requested the cancel")
     return [
         Service(SERVICES["safe_move"], schema=ServiceSchema(name="arm_async.SafeMove", request=move_request,

@@ -189,7 +189,8 @@ def _figure(width: float, height: float) -> Any:
     return Figure(figsize=(width, height), dpi=100, layout="constrained")
 
 
-def _steps(limits: list[tuple[float, dict[str, Any]]], key: str, joint: int, end: float) -> tuple[np.ndarray, np.ndarray]:
+def _steps(limits: list[tuple[float, dict[str, Any]]], key: str, joint: int,
+           end: float) -> tuple[np.ndarray, np.ndarray]:
     """The limit ``key`` of ``joint`` as a step function until ``end`` [s]."""
     t = [s for s, _ in limits] + [end]
     v = [rec[key][joint] for _, rec in limits]
@@ -270,7 +271,7 @@ def plot_recording(
                 ax.set_xlabel("sim time [s]")
     handles, labels = axes[0][0].get_legend_handles_labels()
     h2, l2 = axes[1][0].get_legend_handles_labels()
-    seen = dict(zip(labels + l2, handles + h2))
+    seen = dict(zip(labels + l2, handles + h2, strict=True))
     from matplotlib.patches import Patch
 
     seen["goal executing"] = Patch(color=_PHASE_COLOURS["EXECUTING"], alpha=0.25)
@@ -346,7 +347,8 @@ def plot_lesson_vs_recording(
         lt_q, lq = lesson[quantity]
         for j in range(2):
             left.plot(lt_q, lq[:, j], color=colours[j], lw=1.0, label=f"joint_{j + 1}")
-            right.plot(ours_t[keep], data.commanded[quantity][keep, j], color=colours[j], lw=1.2, label=f"joint_{j + 1}")
+            right.plot(ours_t[keep], data.commanded[quantity][keep, j], color=colours[j], lw=1.2,
+                       label=f"joint_{j + 1}")
             if quantity in ("position", "velocity"):
                 measured = data.position if quantity == "position" else data.velocity
                 right.plot(data.states[ms] - goal.start, measured[ms, j], color="#111", lw=0.6, ls="--")

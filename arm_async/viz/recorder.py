@@ -67,7 +67,8 @@ def metadata(arm: LocalArmLike, image: str) -> dict[str, str]:
         "dt": repr(arm.dt),
         "joint_state_rate": "50.0",
         "camera": json.dumps(None if camera is None else {
-            "name": camera.name, "width": camera.width, "height": camera.height, "rate": camera.rate, "fov": camera.fov}),
+            "name": camera.name, "width": camera.width, "height": camera.height, "rate": camera.rate,
+            "fov": camera.fov}),
         "image": image,
         "topics": json.dumps(topics),
         "specs": json.dumps({k: {"default": list(s.default) if isinstance(s.default, tuple) else s.default,
@@ -76,7 +77,8 @@ def metadata(arm: LocalArmLike, image: str) -> dict[str, str]:
     }
 
 
-def open_writer(context: Any, path: str | os.PathLike[str], *, compression: str = "zstd", overwrite: bool = True) -> Any:
+def open_writer(context: Any, path: str | os.PathLike[str], *, compression: str = "zstd",
+                overwrite: bool = True) -> Any:
     """An MCAP writer on ``context`` at ``path`` (a clear error when it cannot be written)."""
     fg = need("foxglove", "the MCAP recording")
     from foxglove.mcap import MCAPCompression, MCAPWriteOptions

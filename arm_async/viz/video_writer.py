@@ -127,7 +127,7 @@ async def video(arm: LocalArmLike, path: str | os.PathLike[str], *, quality: flo
     if not 0 <= quality <= 10:
         raise ValueError(f"quality must be in [0, 10], got {quality!r}")
     target = Path(path)
-    if target.is_dir() or not target.parent.exists():
+    if await anyio.Path(target).is_dir() or not await anyio.Path(target.parent).exists():
         raise FileNotFoundError(f"cannot write the video {str(target)!r}: name a file in an existing folder")
     info = Video(target, camera.rate)
     frames = arm.frames(queue_size=8)  # first: a camera that already failed raises here, before ffmpeg starts

@@ -71,7 +71,9 @@ class Client:
         elif m.get("op") == "advertiseServices":
             self.services.update({s["name"]: s for s in m["services"]})
 
-    async def recv(self, timeout: float) -> dict[str, Any]:
+    # ASYNC109: the timeouts [s] are this client's public API (the tests and the bench bound each call in
+    # place), and expect/wait_for_channels spread one deadline over many receives of the websockets client.
+    async def recv(self, timeout: float) -> dict[str, Any]:  # noqa: ASYNC109
         raw = await asyncio.wait_for(self.ws.recv(), timeout)
         m = parse_binary(raw) if isinstance(raw, bytes) else json.loads(raw)
         if m.get("op") == "messageData":
@@ -79,7 +81,7 @@ class Client:
         self._note(m)
         return m
 
-    async def expect(self, pred: Callable[[dict[str, Any]], bool], timeout: float = 5.0) -> dict[str, Any]:
+    async def expect(self, pred: Callable[[dict[str, Any]], bool], timeout: float = 5.0) -> dict[str, Any]:  # noqa: ASYNC109
         """The first message (queued or new) that ``pred`` accepts; TimeoutError after ``timeout`` s."""
         for i, m in enumerate(self.backlog):
             if pred(m):
@@ -97,7 +99,7 @@ class Client:
                 data = next((i for i, b in enumerate(self.backlog) if b.get("op") == "messageData"), 0)
                 del self.backlog[data]
 
-    async def wait_for_channels(self, *topics: str, timeout: float = 5.0) -> None:
+    async def wait_for_channels(self, *topics: str, timeout: float = 5.0) -> None:  # noqa: ASYNC109
         deadline = time.monotonic() + timeout
         while not all(t in self.channels for t in topics):
             left = deadline - time.monotonic()
@@ -121,7 +123,7 @@ class Client:
         await self.send({"op": "subscribe", "subscriptions": subs})
         return {self._subs[s["id"]]: s["id"] for s in subs}
 
-    async def call(self, service: str, request: Any, call_id: int, timeout: float = 30.0) -> dict[str, Any]:
+    async def call(self, service: str, request: Any, call_id: int, timeout: float = 30.0) -> dict[str, Any]:  # noqa: ASYNC109
         """Call ``service`` with a JSON ``request`` (or raw bytes); the response or the failure."""
         sid = self.services[service]["id"]
         payload = request if isinstance(request, bytes) else json.dumps(request).encode()

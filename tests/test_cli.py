@@ -378,6 +378,7 @@ def test_mover_into_a_pipe_closed_early_ends_quietly() -> None:
     lines = [proc.stdout.readline() for _ in range(2)]  # `arm-async mover | head -2`
     proc.stdout.close()
     err = proc.stderr.read().decode()
+    proc.stderr.close()
     assert proc.wait(timeout=60) == 0, err  # exit 0: what was asked for was printed
     assert all(line.startswith(b"t=") for line in lines)
     assert err == "", err

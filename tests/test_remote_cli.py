@@ -192,6 +192,7 @@ def test_a_pipe_closed_early_ends_the_tool_quietly(served_ep, argv) -> None:
     first = proc.stdout.readline()  # `arm-async echo joint_states | head -1`
     proc.stdout.close()
     err = proc.stderr.read().decode()
+    proc.stderr.close()
     assert proc.wait(timeout=30) == 0 and first and err == "", err
 
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import subprocess
 import sys
 import textwrap
+import warnings
 
 import pytest
 
@@ -34,7 +35,11 @@ def anyio_backend() -> str:
 def video_frames(path) -> tuple[tuple[int, int], float, int]:
     reader = imageio_ffmpeg.read_frames(str(path))
     meta = next(reader)
-    return tuple(meta["size"]), meta["fps"], sum(1 for _ in reader)
+    # imageio-ffmpeg (0.8) leaves the pipes of an ffmpeg that has read to the end unclosed (read_frames
+    # closes them only for an ffmpeg still running): its ResourceWarning, at the last frame, is not ours.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ResourceWarning)
+        return tuple(meta["size"]), meta["fps"], sum(1 for _ in reader)
 
 
 @pytest.mark.anyio

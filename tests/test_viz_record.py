@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -185,8 +186,6 @@ async def test_leaving_right_after_a_publish_keeps_it(tmp_path) -> None:
     """The block ends as soon as the test has a joint state (or a frame): the test subscribed first,
     so it is woken first, and the recorder's (the video's) task is cancelled holding the item,
     which goes back to its queue: still, it is in the file."""
-    import imageio_ffmpeg
-
     from arm_async.viz import video
 
     async with open_arm(camera=True) as arm, arm.joint_states(queue_size=1) as states, arm.frames(1) as cam:
@@ -204,10 +203,8 @@ async def test_leaving_right_after_a_publish_keeps_it(tmp_path) -> None:
             async with video(arm, tmp_path / f"{i}.mp4") as vid:
                 while (frame := await cam.receive()).stamp <= t0:
                     pass
-            reader = imageio_ffmpeg.read_frames(str(tmp_path / f"{i}.mp4"))
-            next(reader)
             expected = periods(CAMERA_RATE, arm.dt, delivered_after(t0, arm), frame.stamp)
-            assert sum(1 for _ in reader) == vid.frames == expected, i
+            assert frames_in_video(tmp_path / f"{i}.mp4") == vid.frames == expected, i
 
 
 def slow_to_stop(monkeypatch, cls, name: str, seconds: float = 0.15) -> None:
@@ -275,7 +272,11 @@ def frames_in_video(path) -> int:
 
     reader = imageio_ffmpeg.read_frames(str(path))
     next(reader)
-    return sum(1 for _ in reader)
+    # imageio-ffmpeg (0.8) leaves the pipes of an ffmpeg that has read to the end unclosed (read_frames
+    # closes them only for an ffmpeg still running): its ResourceWarning, at the last frame, is not ours.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ResourceWarning)
+        return sum(1 for _ in reader)
 
 
 def arrived_after_the_body(seqs: list[int], body_end: float, arm) -> bool:

@@ -282,6 +282,8 @@ class Server:
             goal.waiters.clear()
         _zenoh.undeclare_all(self._decls)
         _zenoh.close_session(self._session)
+        self._send.close()  # the bridge is closed: no query is queued any more
+        self._receive.close()
 
     # -- requests --------------------------------------------------------------------------------
 

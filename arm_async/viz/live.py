@@ -566,6 +566,8 @@ async def foxglove(
         except RuntimeError as exc:
             raise _listen_error(host, port, exc) from None
     except BaseException:
+        send.close()
+        receive.close()
         if listener is not None:
             await anyio.aclose_forcefully(listener)
         raise
@@ -619,6 +621,7 @@ async def foxglove(
     finally:
         portal.open = False
         send.close()
+        receive.close()
         for future in [c.future for c in list(calls.pending)] + list(calls.cancels):
             _fail(future, ArmError("the live view has closed"))
         server.stop()

@@ -127,7 +127,8 @@ async def video(arm: LocalArmLike, path: str | os.PathLike[str], *, quality: flo
     if not 0 <= quality <= 10:
         raise ValueError(f"quality must be in [0, 10], got {quality!r}")
     target = Path(path)
-    if await anyio.Path(target).is_dir() or not await anyio.Path(target.parent).exists():
+    # no await before the frames subscription below: frames published as the call starts are kept
+    if target.is_dir() or not target.parent.exists():  # noqa: ASYNC240 (two stats, before the first await)
         raise FileNotFoundError(f"cannot write the video {str(target)!r}: name a file in an existing folder")
     info = Video(target, camera.rate)
     frames = arm.frames(queue_size=8)  # first: a camera that already failed raises here, before ffmpeg starts

@@ -16,7 +16,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON (with --only, into FILE's "
                         "other figures, which are kept)")
     parser.add_argument("--only", metavar="KEY[,KEY]", help="measure only these figures, by their JSON keys: overhead, "
-                        "realtime, camera_designs, subscribers, arms, oracle_and_clock, time_optimality, cancel_latency, "
+                        "realtime, camera_designs, subscribers, arms, oracle_and_clock, time_optimality, "
+                        "cancel_latency, "
                         "per_goal, lesson_vs_ours, render, planning, remote, viz")
     camera = parser.add_mutually_exclusive_group()
     camera.add_argument("--camera", dest="no_camera", action="store_false", default=False,

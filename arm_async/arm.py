@@ -296,7 +296,7 @@ class Arm:
         q = self._targets(target, "command", InvalidCommand)
         reference = core.envelope.state.position
         limits = core.params.snapshot().limits
-        for name, x, p, vmax in zip(self.joint_names, q, reference, limits.max_velocity):
+        for name, x, p, vmax in zip(self.joint_names, q, reference, limits.max_velocity, strict=True):
             least = abs(x - p) / vmax
             if least > 0.99 * MAX_DURATION:
                 raise InvalidCommand(
@@ -340,7 +340,9 @@ class Arm:
         assert request.handle is not None
         return request.handle
 
-    def _submit_move(self, target: tuple[float | Mapping[str, float], ...], clamp: object, speed: object) -> GoalRequest:
+    def _submit_move(
+        self, target: tuple[float | Mapping[str, float], ...], clamp: object, speed: object
+    ) -> GoalRequest:
         """``start_move``'s synchronous half: validate, clamp, snapshot the parameters and queue the
         goal (the remote server keeps the request, to withdraw it when a cancel overtakes it)."""
         core = self._core
@@ -364,7 +366,8 @@ class Arm:
                     f"{self.joint_names[j]} target {requested[j]:g} rad is outside the safe zone "
                     f"[{lo:g}, {hi:g}] rad (clamp=False)"
                 )
-            log.warning("j%d is out of bounds, valid range (%g,%g), clamping to: %g", j + 1, lo, hi, goal[j], extra=stamp)
+            log.warning("j%d is out of bounds, valid range (%g,%g), clamping to: %g", j + 1, lo, hi, goal[j],
+                        extra=stamp)
         request = GoalRequest(goal_id, requested, goal, clamped, speed, params)
         core.submit_goal(request)
         return request

@@ -92,9 +92,11 @@ def _zone(n: int, unit: str, lows: list[float], highs: list[float], sources: lis
     specs = {}
     bound = f"; bounds: arm_async's ±{MAX_POSITION:g}"
     for j in range(n):
-        specs[f"min_joint_{j + 1}_angle"] = ParamSpec(lows[j], unit, *_ANGLE, f"lower bound of joint {j + 1}'s safe zone",
+        specs[f"min_joint_{j + 1}_angle"] = ParamSpec(lows[j], unit, *_ANGLE,
+                                                      f"lower bound of joint {j + 1}'s safe zone",
                                                       source=sources[j] + bound)
-        specs[f"max_joint_{j + 1}_angle"] = ParamSpec(highs[j], unit, *_ANGLE, f"upper bound of joint {j + 1}'s safe zone",
+        specs[f"max_joint_{j + 1}_angle"] = ParamSpec(highs[j], unit, *_ANGLE,
+                                                      f"upper bound of joint {j + 1}'s safe zone",
                                                       source=sources[j] + bound)
     return specs
 
@@ -103,7 +105,8 @@ def _zone(n: int, unit: str, lows: list[float], highs: list[float], sources: lis
 PARAMS: Mapping[str, ParamSpec] = {
     **_zone(2, "rad", [0.0, 0.0], [2 * math.pi, 2 * math.pi], ["default: the lesson's [0, 2π]"] * 2),
     "max_velocity": ParamSpec(1.0, "rad/s", 0.01, 1.0, "joint speed limit (the URDF's 1.0 rad/s at most)", True,
-                              "the lesson's URDF joint limit, 1.0 rad/s (the MJCF's velocity servos have no ctrlrange)"),
+                              "the lesson's URDF joint limit, 1.0 rad/s (the MJCF's velocity servos have no "
+                              "ctrlrange)"),
     "max_acceleration": ParamSpec(2.0, "rad/s^2", 0.01, 100.0, "joint acceleration limit", True, CALLER_OWNS),
     "max_jerk": ParamSpec(10.0, "rad/s^3", 0.01, 10000.0, "joint jerk limit", True, CALLER_OWNS),
     **_tolerances("rad"),
@@ -123,8 +126,8 @@ def specs_for(scene: Scene) -> Mapping[str, ParamSpec]:
     return {
         **_zone(n, unit, lows, highs, sources),
         "max_velocity": _velocity(scene.velocity_limits, f"{unit}/s"),
-        "max_acceleration": ParamSpec(DEFAULT_ACCELERATION, f"{unit}/s^2", 0.001, 1e5, "joint acceleration limit", True,
-                                      CALLER_OWNS),
+        "max_acceleration": ParamSpec(DEFAULT_ACCELERATION, f"{unit}/s^2", 0.001, 1e5, "joint acceleration limit",
+                                      True, CALLER_OWNS),
         "max_jerk": ParamSpec(DEFAULT_JERK, f"{unit}/s^3", 0.001, 1e6, "joint jerk limit", True, CALLER_OWNS),
         **_tolerances(unit),
     }

@@ -262,7 +262,8 @@ def test_params_shows_each_valid_range_and_where_it_comes_from(capsys) -> None:
     assert "[0.01, 10000]" in rows["max_jerk"] and "[-1000, 1000]" in rows["max_joint_1_angle"]
     sources = out.split("defaults and ranges come from:")[1]
     assert "max_velocity: the lesson's URDF joint limit, 1.0 rad/s" in sources
-    assert "max_acceleration, max_jerk: arm_async's default and bounds; the model states none: the caller owns it" in sources
+    assert ("max_acceleration, max_jerk: arm_async's default and bounds; the model states none: the caller owns it"
+            in sources)
 
 
 def test_mover_print_rate_is_a_rate_in_hz() -> None:
@@ -394,6 +395,7 @@ def test_mover_into_a_pipe_closed_early_ends_quietly() -> None:
     lines = [proc.stdout.readline() for _ in range(2)]  # `arm-async mover | head -2`
     proc.stdout.close()
     err = proc.stderr.read().decode()
+    proc.stderr.close()
     assert proc.wait(timeout=60) == 0, err  # exit 0: what was asked for was printed
     assert all(line.startswith(b"t=") for line in lines)
     assert err == "", err
@@ -446,7 +448,8 @@ def test_demo_summary_counts_the_hold(tmp_path, capsys, live) -> None:
     lines = capsys.readouterr().out.splitlines()
     moved = float(next(x for x in lines if "safe_move SUCCEEDED" in x).split("t=")[1].split()[0])
     sim = float(lines[-1].split("done: ")[1].split()[0])
-    assert sim >= moved + 0.5 + 2.0 - 0.01  # the goal's end, the 0.5 s settle, then the hold (0.01: printed to 2 decimals)
+    # the goal's end, the 0.5 s settle, then the hold (0.01: printed to 2 decimals)
+    assert sim >= moved + 0.5 + 2.0 - 0.01
 
 
 def test_every_command_takes_log_level_and_params_refuses_a_bad_one() -> None:

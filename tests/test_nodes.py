@@ -163,7 +163,7 @@ async def test_look_away_never_preempts_a_goal_it_did_not_send() -> None:
         still = [
             b for a, b in itertools.pairwise(log)
             if b.stamp > ended and max(abs(v) for v in b.velocity) <= STILL_VELOCITY
-            and max(abs(x - y) for x, y in zip(a.position, b.position)) <= STILL_THRESHOLD
+            and max(abs(x - y) for x, y in zip(a.position, b.position, strict=True)) <= STILL_THRESHOLD
         ]
         assert still  # a still joint state between the end of the user's goal and look_away's
         states.close()

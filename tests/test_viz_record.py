@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -155,7 +156,7 @@ async def test_the_recording_of_ur5e_carries_its_meshes_and_every_bodys_frame(tm
     faces = sorted(int(model.mesh_facenum[model.geom_dataid[g]]) for g in meshes)
     stl = sorted(int.from_bytes(p.data[80:84], "little") for p in models)
     assert stl == faces and all(len(p.data) == 84 + 50 * n for p, n in zip(sorted(models, key=lambda p: len(p.data)),
-                                                                       sorted(stl)))
+                                                                       sorted(stl), strict=True))
     assert all(p.media_type == "model/stl" for p in models)
     # the last /tf, composed from the world down, is where the arm's physics put every body
     (last_tf,) = [m for topic, t, m in messages if topic == "/tf" and t == round(at * 1e9)]
@@ -185,8 +186,6 @@ async def test_leaving_right_after_a_publish_keeps_it(tmp_path) -> None:
     """The block ends as soon as the test has a joint state (or a frame): the test subscribed first,
     so it is woken first, and the recorder's (the video's) task is cancelled holding the item,
     which goes back to its queue: still, it is in the file."""
-    import imageio_ffmpeg
-
     from arm_async.viz import video
 
     async with open_arm(camera=True) as arm, arm.joint_states(queue_size=1) as states, arm.frames(1) as cam:
@@ -198,15 +197,14 @@ async def test_leaving_right_after_a_publish_keeps_it(tmp_path) -> None:
                     pass
             _, _, messages = read(tmp_path / f"{i}.mcap", ["/joint_states"])
             stamps = [t for _, t, _ in messages]
-            assert stamps[-1] == round(state.stamp * 1e9) and len(stamps) == periods(STATE_RATE, arm.dt, t0, state.stamp)
+            assert stamps[-1] == round(state.stamp * 1e9)
+            assert len(stamps) == periods(STATE_RATE, arm.dt, t0, state.stamp)
             t0 = arm.time
             async with video(arm, tmp_path / f"{i}.mp4") as vid:
                 while (frame := await cam.receive()).stamp <= t0:
                     pass
-            reader = imageio_ffmpeg.read_frames(str(tmp_path / f"{i}.mp4"))
-            next(reader)
             expected = periods(CAMERA_RATE, arm.dt, delivered_after(t0, arm), frame.stamp)
-            assert sum(1 for _ in reader) == vid.frames == expected, i
+            assert frames_in_video(tmp_path / f"{i}.mp4") == vid.frames == expected, i
 
 
 def slow_to_stop(monkeypatch, cls, name: str, seconds: float = 0.15) -> None:
@@ -258,7 +256,8 @@ async def test_a_video_keeps_the_frames_published_while_its_block_ends(tmp_path,
     written: list[int] = []
     submit, close = _Writer.submit, _Writer.close
     monkeypatch.setattr(_Writer, "submit", lambda self, frame: (written.append(frame.seq), submit(self, frame))[1])
-    monkeypatch.setattr(_Writer, "close", lambda self, rest: (written.extend(f.seq for f in rest), close(self, rest))[1])
+    monkeypatch.setattr(_Writer, "close",
+                        lambda self, rest: (written.extend(f.seq for f in rest), close(self, rest))[1])
     async with open_arm(camera=True, realtime=True) as arm, arm.frames(queue_size=100) as mine:
         await mine.receive()
         slow_to_stop(monkeypatch, Subscription, "__anext__", 0.2)  # only the video's task iterates
@@ -283,7 +282,11 @@ def frames_in_video(path) -> int:
 
     reader = imageio_ffmpeg.read_frames(str(path))
     next(reader)
-    return sum(1 for _ in reader)
+    # imageio-ffmpeg (0.8) leaves the pipes of an ffmpeg that has read to the end unclosed (read_frames
+    # closes them only for an ffmpeg still running): its ResourceWarning, at the last frame, is not ours.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ResourceWarning)
+        return sum(1 for _ in reader)
 
 
 def arrived_after_the_body(seqs: list[int], body_end: float, arm) -> bool:

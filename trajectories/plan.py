@@ -34,7 +34,8 @@ from .errors import InvalidInput, PlanningError
 from .limits import JointLimits, SafeZone, State
 from .validate import MAX_POSITION, ZONE_TOLERANCE
 
-__all__ = ("MAX_DURATION", "ZONE_TOLERANCE", "Plan", "PlanKind", "Sample", "plan_brake", "plan_hold", "plan_move", "plan_pass")
+__all__ = ("MAX_DURATION", "ZONE_TOLERANCE", "Plan", "PlanKind", "Sample", "plan_brake", "plan_hold", "plan_move",
+           "plan_pass")
 
 #: Longest plan accepted [s]; ruckig's numerics break down somewhere past ~7e3 s.
 MAX_DURATION = 3600.0
@@ -123,7 +124,8 @@ class Plan:
         arrival = list(target)
         if segments:
             reached = segments[-1].at_time(segments[-1].duration)[0]
-            arrival = [g if abs(p - g) <= ARRIVAL_ROUNDING * max(1.0, abs(g)) else p for p, g in zip(reached, target)]
+            arrival = [g if abs(p - g) <= ARRIVAL_ROUNDING * max(1.0, abs(g)) else p
+                       for p, g in zip(reached, target, strict=True)]
         # ``clip``: the plan may come within rounding of ±MAX_POSITION (the planners say so from
         # its start, duration and velocity bound). Its samples are then clipped onto the bound,
         # where ruckig's rounding would put them an ulp or so past it; other plans skip the cost.
@@ -143,7 +145,8 @@ class Plan:
         if t >= self.duration:
             if self.kind is PlanKind.PASS:  # (going on at its velocity: never past the bound)
                 dt = t - self.duration
-                return _clipped([p + v * dt for p, v in zip(self._end[0], self.end_velocity)]), self._end[1], self._end[2]
+                return (_clipped([p + v * dt for p, v in zip(self._end[0], self.end_velocity, strict=True)]),
+                        self._end[1], self._end[2])
             return self._end
         t = max(0.0, t)
         segs = self._segments
@@ -196,8 +199,8 @@ def _near_bound(start: State, segments: list[ruckig.Trajectory], *limits: JointL
     """Whether the plan of ``segments`` from ``start``, its speed within the largest of
     ``limits``, could reach ±``MAX_POSITION`` (each joint moves at most duration·max_velocity)."""
     duration = sum(seg.duration for seg in segments)
-    vmax = [max(vs) for vs in zip(*(lim.max_velocity for lim in limits))]
-    return any(abs(p) + duration * vm >= MAX_POSITION - 1e-6 for p, vm in zip(start.position, vmax))
+    vmax = [max(vs) for vs in zip(*(lim.max_velocity for lim in limits), strict=True)]
+    return any(abs(p) + duration * vm >= MAX_POSITION - 1e-6 for p, vm in zip(start.position, vmax, strict=True))
 
 
 def _profile_jerk(profile: ruckig.Profile, t: float) -> float:
@@ -312,8 +315,8 @@ def plan_move(
         )
     lim = limits.scaled(speed)
     _check_duration(start, goal, lim)
-    lower = tuple(min(lo, p) for lo, p in zip(zone.lower, start.position))
-    upper = tuple(max(hi, p) for hi, p in zip(zone.upper, start.position))
+    lower = tuple(min(lo, p) for lo, p in zip(zone.lower, start.position, strict=True))
+    upper = tuple(max(hi, p) for hi, p in zip(zone.upper, start.position, strict=True))
 
     if not lim.admits(start):
         # The limits were just lowered below the motion: brake within limits that cover the
@@ -359,13 +362,14 @@ def plan_pass(
     goal = v.position("target", target, n)
     lim = limits.scaled(speed)
     vel = v.signed("velocity", velocity, n)
-    for i, (x, vmax) in enumerate(zip(vel, lim.max_velocity)):
+    for i, (x, vmax) in enumerate(zip(vel, lim.max_velocity, strict=True)):
         if abs(x) > vmax:
             raise InvalidInput(f"velocity[{i}] = {x!r} exceeds max_velocity[{i}] = {vmax!r}")
     if not lim.admits(start):  # brake into the new limits first
         return plan_move(start, goal, limits, None, speed, brake_limits=brake_limits)
     reachable = []
-    for x, p0, v0, vmax_a, target_v in zip(goal, start.position, start.velocity, lim.max_acceleration, vel):
+    for x, p0, v0, vmax_a, target_v in zip(goal, start.position, start.velocity, lim.max_acceleration, vel,
+                                           strict=True):
         d = x - p0
         if d * target_v <= 0.0:
             reachable.append(0.0)
@@ -388,11 +392,12 @@ def plan_pass(
 def _within(plan: Plan, lower: tuple[float, ...], upper: tuple[float, ...]) -> bool:
     lo, hi = plan.position_extrema()
     tol = ZONE_TOLERANCE
-    return all(a >= b - tol for a, b in zip(lo, lower)) and all(a <= b + tol for a, b in zip(hi, upper))
+    return (all(a >= b - tol for a, b in zip(lo, lower, strict=True))
+            and all(a <= b + tol for a, b in zip(hi, upper, strict=True)))
 
 
 def _check_duration(start: State, goal: tuple[float, ...], lim: JointLimits) -> None:
-    for i, (p, g, vmax) in enumerate(zip(start.position, goal, lim.max_velocity)):
+    for i, (p, g, vmax) in enumerate(zip(start.position, goal, lim.max_velocity, strict=True)):
         least = abs(g - p) / vmax
         if least > MAX_DURATION:
             raise PlanningError(

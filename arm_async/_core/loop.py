@@ -479,12 +479,12 @@ class Core:
             kvs = scene.kv * np.array([sample[1] for sample in samples])
             if isinstance(dof, slice) and isinstance(pos_act, slice):
                 bias, gravcomp, setpoint = d.qfrc_bias[dof], d.qfrc_gravcomp[dof], ctrl[pos_act]
-                for p_row, kv_row in zip(ps, kvs):
+                for p_row, kv_row in zip(ps, kvs, strict=True):
                     setpoint[:] = p_row + (kv_row + bias - gravcomp) / kp
                     mj_step(m, d)
             else:
                 bias, gravcomp = d.qfrc_bias, d.qfrc_gravcomp
-                for p_row, kv_row in zip(ps, kvs):
+                for p_row, kv_row in zip(ps, kvs, strict=True):
                     ctrl[pos_act] = p_row + (kv_row + bias[dof] - gravcomp[dof]) / kp
                     mj_step(m, d)
             p = samples[-1][0]
@@ -553,8 +553,8 @@ class Core:
     def _brake(self, why: str) -> PlanStarted:
         plan = self.envelope.brake()
         env = self.envelope
-        return PlanStarted(self.clock.tick, Cause.BRAKE, plan.kind, None, None, 1.0, plan.target, env.limits, env.allowed,
-                           why)
+        return PlanStarted(self.clock.tick, Cause.BRAKE, plan.kind, None, None, 1.0, plan.target, env.limits,
+                           env.allowed, why)
 
     def _finite(self) -> bool:
         # A NaN or an inf anywhere makes the sums non-finite (MuJoCo resets beyond 1e10, so finite

@@ -19,7 +19,8 @@ def table(report: dict[str, Any]) -> str:
 
     if "overhead" in report:
         o = report["overhead"]
-        goals = {"camera_off": "goal >= 0.85", "camera_on": "goal >= 1.0 (renders serially)", "ur5e_camera_off": "goal >= 0.85"}
+        goals = {"camera_off": "goal >= 0.85", "camera_on": "goal >= 1.0 (renders serially)",
+                 "ur5e_camera_off": "goal >= 0.85"}
         for label, goal in goals.items():
             if label in o:
                 add("1 overhead" if label == "camera_off" else "", f"{label}: bare loop RTF", o[label]["bare_rtf"])
@@ -48,7 +49,8 @@ def table(report: dict[str, Any]) -> str:
         sb = report["subscribers"]
         for label in ("camera_on", "camera_off"):
             if label in sb:
-                add("2c subscribers" if label == "camera_on" else "", f"{label}: RTF, 100+100 / none", sb[label]["ratio"],
+                add("2c subscribers" if label == "camera_on" else "", f"{label}: RTF, 100+100 / none",
+                    sb[label]["ratio"],
                     "goal >= 0.9" if label == "camera_on" else "")
     if "arms" in report:
         a = report["arms"]

@@ -57,7 +57,7 @@ async def _subscribers(ep: str, key: str, n: int, seconds: float, decode: Any) -
             rec["stamps"].append(item.stamp)
         return bridge.handler(on)
 
-    subs = [s.declare_subscriber(key, handler(r)) for s, r in zip(sessions, records)]
+    subs = [s.declare_subscriber(key, handler(r)) for s, r in zip(sessions, records, strict=True)]
     await anyio.sleep(seconds)
     for sub in subs:
         sub.undeclare()
@@ -213,13 +213,15 @@ def remote_figures(quick: bool = False, camera: bool = True) -> dict[str, Any]:
     figures["how"] = (
         f"a realtime simple_arm served over TCP loopback in this process, {seconds:g} s per phase; clients in other "
         "processes: 10 joint-state subscriber sessions in one, a goal client (start_move sent -> accepted, a new "
-        "goal every 0.1 s of sim time, and every feedback sample), and with the camera 2 frame subscriber sessions (640x480 "
+        "goal every 0.1 s of sim time, and every feedback sample), and with the camera 2 frame subscriber sessions "
+        "(640x480 "
         "RGB8 at 30 Hz); latencies from the server's Zenoh timestamp at publication to the handling on the client's "
         "event loop; lateness of the served arm's stepping task (how late each batch starts) with no client, "
         "with the joint-state subscribers and the goal client, and with the frame subscribers as well (the camera "
         "then renders, in its worker process); beside them, first in the same run, a bare event-loop sleep loop "
         "at the same 5 ms cadence, and again in a process of its own during the subscribers-and-goals phase "
-        "(the same load at the same time: the 0.5 ms goal compares with this one); local acceptance = start_move -> EXECUTING on the served arm in its own "
+        "(the same load at the same time: the 0.5 ms goal compares with this one); local acceptance = "
+        "start_move -> EXECUTING on the served arm in its own "
         "process, at random wall instants, in control ticks of wall time")
     return figures
 
@@ -253,7 +255,8 @@ def rows(figure: dict[str, Any]) -> list[tuple[str, Any, str]]:
             out += [(f"served lateness p99, {label} [ms]", figure[key]["p99_ms"], "")]
             if key == "lateness_states_and_goals" and beside is not None:
                 out += [("  bare sleep loop beside it, p99 [ms]", beside["p99_ms"], ""),
-                        ("  minus the bare loop beside it [ms]", figure[key]["p99_ms"] - beside["p99_ms"], "goal <= 0.5")]
+                        ("  minus the bare loop beside it [ms]", figure[key]["p99_ms"] - beside["p99_ms"],
+                         "goal <= 0.5")]
             elif bare is not None:
                 out += [("  minus bare sleep p99 [ms]", figure[key]["p99_ms"] - bare["p99_ms"], "")]
     return out

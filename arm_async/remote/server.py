@@ -300,6 +300,8 @@ class Server:
                 q.drop()
             goal.waiters.clear()
         _zenoh.undeclare_all(self._decls)  # (serve then closes the session, off the loop's thread)
+        self._send.close()  # the bridge is closed: no query is queued any more
+        self._receive.close()
 
     # -- requests --------------------------------------------------------------------------------
 

@@ -2,16 +2,24 @@
 
 Open ``https://app.foxglove.dev`` (or the desktop app), "Open connection", ``ws://127.0.0.1:8765``.
 The server advertises the channels of ``arm_async.viz.channels`` (joint states, the camera, the
-frame of every body and the arm's geometry for the 3D panel, goal status and feedback), the
-services ``/arm_mover/safe_move`` and ``/arm_mover/cancel``, and the arm's parameters (read and
-set, validated as ``arm.params.update``: a set with any bad value changes nothing). Its clock is
-sim time (``broadcast_time``).
+frame of every body and the arm's geometry for the 3D panel, goal status and feedback) and the
+arm's parameters. Its clock is sim time (``broadcast_time``).
+
+Who may move the arm. Read-only by default: no service, and a parameter set is refused with a
+status message. With ``control=True`` the services ``/arm_mover/safe_move`` and
+``/arm_mover/cancel`` are advertised and parameters can be set (validated as
+``arm.params.update``: a set with any bad value changes nothing), by the clients the gate
+(``arm_async.viz.gate``) vouched for: native clients and the allowed web pages (``origins``); any
+other page may watch only.
 
 Threads: the server runs on the SDK's Rust threads. Its service and parameter callbacks run on
-those threads too; they never touch the arm: a service call is handed to the event loop with one
+those threads too; they never touch the arm. A safe_move is handed to the event loop with one
 ``call_soon_threadsafe`` (trio: ``TrioToken.run_sync_soon``) and served there by the view's own
-task; a parameter set is validated against a copy of the values the event loop keeps current,
-then applied on the event loop the same way. Nothing runs per tick on another thread.
+task, its SDK thread waiting ``WAIT_BOUND`` at most; a cancel is handed over the same way but
+answered by the loop at its next turn, queued behind nothing. A parameter set is validated against
+a copy of the values the event loop keeps current, then applied on the event loop the same way;
+status messages are published from the event loop, never from a callback. Nothing runs per tick
+on another thread.
 """
 
 from __future__ import annotations
@@ -21,13 +29,19 @@ import ipaddress
 import json
 import logging
 import os
+import secrets
+import ssl
 import time
-from collections.abc import AsyncIterator, Callable, Mapping
+import urllib.parse
+import warnings
+from collections.abc import AsyncIterator, Awaitable, Callable, Iterable, Mapping
 from contextlib import asynccontextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import anyio
+import anyio.abc
+import anyio.lowlevel
 
 from ..errors import ArmError, ParameterError
 from ._deps import need
@@ -35,14 +49,17 @@ from ._deps import need
 need("foxglove", "the Foxglove live view")
 from foxglove.websocket import ServerListener
 
+from ..remote._zenoh import InsecureListenWarning  # the class only: no Zenoh is imported
 from .channels import JPEG_QUALITY, TOPICS, Bridge, ns
+from .gate import DEFAULT_ORIGINS, Gate, normalize_origin
 from .recorder import recording
 
 if TYPE_CHECKING:
     from ..arm import Arm
     from ..goals import GoalHandle, MoveResult
 
-__all__ = ("DEFAULT_HOST", "DEFAULT_PORT", "SERVICES", "LiveView", "foxglove", "is_loopback")
+__all__ = ("DEFAULT_HOST", "DEFAULT_ORIGINS", "DEFAULT_PORT", "SERVICES", "InsecureListenWarning", "LiveView",
+           "foxglove", "is_loopback")
 
 log = logging.getLogger("arm_async.viz")
 
@@ -52,12 +69,29 @@ DEFAULT_PORT = 8765
 BACKLOG = 32
 #: Time broadcasts per second of wall time at most.
 TIME_RATE = 60.0
-#: Service calls waiting for the event loop at most.
+#: Service calls in flight at most (each holds one of the SDK's threads until answered); a cancel
+#: is never counted nor refused.
 MAX_PENDING = 64
+#: How long a ``wait=true`` safe_move holds its SDK thread at most [s of wall time]: the SDK's
+#: Python services answer by returning, so a longer goal is answered at this bound, still running
+#: (its end comes on ``/arm_mover/safe_move/status``).
+WAIT_BOUND = 30.0
+#: How long a cancel holds its SDK thread at most [s of wall time]: the event loop answers it at
+#: its next turn, so only a stuck or closing loop reaches this.
+CANCEL_BOUND = 5.0
 SERVICES = {"safe_move": "/arm_mover/safe_move", "cancel": "/arm_mover/cancel"}
 _OPTIONS = ("target", "speed", "clamp", "wait")
 #: Status ids of the view's messages to the app.
 STATUS_PARAMETERS = "arm_async/parameters"
+#: Why a read-only view refuses a parameter set (the app shows it).
+READ_ONLY = ("the live view is read-only: serve it with control to set parameters and call safe_move "
+             "(CLI: --foxglove-control; code: viz.foxglove(arm, control=True))")
+#: Why a connection of a view with control on may not control (the app shows it).
+NO_CONTROL = ("this connection may watch, not control: it comes from a web page whose Origin is not allowed "
+              "control (allow it: --foxglove-origin ORIGIN; code: viz.foxglove(arm, control=True, origins=[...])), "
+              "or not through the live view's port")
+#: The id prefix of the gate's vouchers (``gate.py``).
+VOUCH = "arm_async/vouch/"
 
 
 def is_loopback(host: str) -> bool:
@@ -74,16 +108,10 @@ class _Portal:
     """Hands a callable to the event loop from any thread, without waiting (asyncio or trio)."""
 
     def __init__(self) -> None:
-        import sniffio
-
-        if sniffio.current_async_library() == "trio":
-            import trio
-
-            self._call: Callable[..., Any] = trio.lowlevel.current_trio_token().run_sync_soon
-        else:
-            import asyncio
-
-            self._call = asyncio.get_running_loop().call_soon_threadsafe
+        # anyio's own token of the running loop (no sniffio: anyio does not need it, only trio
+        # brings it): asyncio's loop, or trio's TrioToken. Each has its thread-safe "call soon".
+        loop: Any = anyio.lowlevel.current_token().native_token
+        self._call: Callable[..., Any] = getattr(loop, "run_sync_soon", None) or loop.call_soon_threadsafe
         self.open = True
 
     def call(self, fn: Callable[..., Any], *args: Any) -> bool:
@@ -138,23 +166,29 @@ class LiveView:
     port: int
     bridge: Bridge
     server: Any
+    control: bool = False
+    """Whether clients may move the arm (the services) and set parameters."""
+    tls: bool = False
+    """Whether it serves ``wss://``."""
 
     @property
     def url(self) -> str:
         """The WebSocket URL to open in Foxglove."""
         host = f"[{self.host}]" if ":" in self.host else self.host
-        return f"ws://{host}:{self.port}"
+        return f"{'wss' if self.tls else 'ws'}://{host}:{self.port}"
 
-    def app_url(self) -> str | None:
+    def app_url(self) -> str:
         """A link that opens this view in the Foxglove web app."""
-        return self.server.app_url()  # type: ignore[no-any-return]
+        return f"{DEFAULT_ORIGINS[0]}?ds=foxglove-websocket&ds.url={urllib.parse.quote(self.url, safe='')}"
 
 
 class _Calls(ServerListener):
     """The services and the parameters, on both sides of the thread boundary."""
 
-    def __init__(self, arm: Arm, portal: _Portal, send: Any) -> None:
+    def __init__(self, arm: Arm, portal: _Portal, send: Any, *, control: bool = False) -> None:
         self.arm = arm
+        self.control = control
+        """Whether clients may call the services and set parameters at all."""
         self.portal = portal
         self._send = send
         self.joints = arm.joint_names
@@ -163,28 +197,60 @@ class _Calls(ServerListener):
         """The parameters as the event loop last saw them (replaced whole, never mutated)."""
         self._snapshot = arm.params.snapshot()
         self.server: Any = None
-        self.pending: set[concurrent.futures.Future[bytes]] = set()
+        self.pending: set[_Pending] = set()
+        """The safe_move calls in flight (a cancel is not one)."""
+        self.cancels: set[concurrent.futures.Future[bytes]] = set()
+        """The cancels handed to the event loop, not answered yet (failed when the view closes)."""
         self.handles: dict[int, GoalHandle] = {}
+        self.controllers: dict[int, str | None] = {}
+        """The SDK's ids of the clients the gate vouched for, and their Origin (None: a native client)."""
+        self._vouchers: dict[str, tuple[str | None, anyio.Event]] = {}
         self.publish_scene: Callable[[], None] = lambda: None
         """Log the geometry again (set to the bridge's, once it runs)."""
 
     # -- on the SDK's threads -----------------------------------------------------------------
 
-    def _call(self, kind: str, request: dict[str, Any]) -> bytes:
-        future: concurrent.futures.Future[bytes] = concurrent.futures.Future()
-        self.pending.add(future)
-        try:
-            if not self.portal.call(self._enqueue, kind, request, future):
-                raise ArmError("the live view has closed")
-            return future.result()
-        finally:
-            self.pending.discard(future)
+    def may_control(self, client_id: int) -> bool:
+        """Whether this client may call the services and set parameters (the gate vouched for it)."""
+        return self.control and client_id in self.controllers
 
-    def _enqueue(self, kind: str, request: dict[str, Any], future: concurrent.futures.Future[bytes]) -> None:
+    def _call(self, request: dict[str, Any]) -> bytes:
+        """A safe_move: queued for the view's task on the event loop; waits WAIT_BOUND at most."""
+        if len(self.pending) >= MAX_PENDING:  # racy by a few calls at most: a bound on threads held
+            raise ArmError(f"the live view is busy: {MAX_PENDING} safe_move calls are in flight; retry later")
+        call = _Pending()
+        self.pending.add(call)
         try:
-            self._send.send_nowait((kind, request, future))
+            if not self.portal.call(self._enqueue, request, call):
+                raise ArmError("the live view has closed")
+            try:
+                return call.future.result(timeout=WAIT_BOUND)
+            except concurrent.futures.TimeoutError:
+                accepted = call.accepted
+                if accepted is None:
+                    raise ArmError(f"safe_move: not accepted within {WAIT_BOUND:g} s; is the arm's "
+                                   "event loop stuck?") from None
+                return json.dumps({**accepted, "message": (
+                    f"still running after {WAIT_BOUND:g} s: its end comes on {TOPICS['status']}; cancel it "
+                    f"with {SERVICES['cancel']} {{\"goal_id\": {accepted['goal_id']}}}")}).encode()
+        finally:
+            self.pending.discard(call)
+
+    def _enqueue(self, request: dict[str, Any], call: _Pending) -> None:
+        try:
+            self._send.send_nowait((request, call))
         except (anyio.WouldBlock, anyio.ClosedResourceError, anyio.BrokenResourceError):
-            _fail(future, ArmError(f"the live view is busy or closed: {MAX_PENDING} calls wait already"))
+            _fail(call.future, ArmError(f"the live view is busy or closed: {MAX_PENDING} calls wait already"))
+
+    def _cancel_now(self, request: dict[str, Any], future: concurrent.futures.Future[bytes]) -> None:
+        """On the event loop, at its next turn: a cancel takes no queue and waits for no task."""
+        try:
+            answer = self._cancel(request)
+        except (ArmError, ValueError) as exc:
+            _fail(future, exc)
+        else:
+            if not future.done():
+                future.set_result(json.dumps(answer).encode())
 
     def _request(self, payload: bytes, what: str) -> dict[str, Any]:
         try:
@@ -198,6 +264,8 @@ class _Calls(ServerListener):
 
     def safe_move(self, req: Any) -> bytes:
         """``/arm_mover/safe_move``: move, answer when the goal ends (or at acceptance with wait false)."""
+        if not self.may_control(req.client_id):
+            raise ArmError(f"safe_move: {NO_CONTROL}")
         request = self._request(req.payload, "safe_move")
         named = {k: v for k, v in request.items() if k in self.joints}
         unknown = [k for k in request if k not in self.joints and k not in _OPTIONS]
@@ -211,10 +279,12 @@ class _Calls(ServerListener):
                              f"[{len(self.joints)} angles]")
         if not isinstance(request.get("wait", True), bool):
             raise ValueError(f"safe_move: wait must be true or false, got {request['wait']!r}")
-        return self._call("safe_move", request)
+        return self._call(request)
 
     def cancel(self, req: Any) -> bytes:
         """``/arm_mover/cancel``: cancel the active goal (or goal ``goal_id``)."""
+        if not self.may_control(req.client_id):
+            raise ArmError(f"cancel: {NO_CONTROL}")
         request = self._request(req.payload, "cancel")
         unknown = [k for k in request if k != "goal_id"]
         if unknown:
@@ -222,13 +292,28 @@ class _Calls(ServerListener):
         goal = request.get("goal_id")
         if goal is not None and (isinstance(goal, bool) or not isinstance(goal, int)):
             raise ValueError(f"cancel: goal_id must be an integer, got {goal!r}")
-        return self._call("cancel", request)
+        future: concurrent.futures.Future[bytes] = concurrent.futures.Future()
+        self.cancels.add(future)
+        try:
+            if not self.portal.call(self._cancel_now, request, future):
+                raise ArmError("the live view has closed")
+            return future.result(timeout=CANCEL_BOUND)
+        except concurrent.futures.TimeoutError:
+            raise ArmError(f"cancel: the arm's event loop did not answer within {CANCEL_BOUND:g} s") from None
+        finally:
+            self.cancels.discard(future)
 
     def on_subscribe(self, client: Any, channel: Any) -> None:
         if channel.topic == TOPICS["scene"]:
             self.portal.call(self.publish_scene)
 
     def on_get_parameters(self, client: Any, param_names: list[str], request_id: str | None = None) -> list[Any]:
+        if request_id is not None and request_id.startswith(VOUCH):  # the gate's voucher for this client
+            voucher = self._vouchers.pop(request_id, None)
+            if voucher is not None:
+                self.controllers[client.id] = voucher[0]
+                self.portal.call(voucher[1].set)
+            return []
         values = self.values
         return [_parameter(n, values[n]) for n in (param_names or list(values)) if n in values]
 
@@ -237,8 +322,8 @@ class _Calls(ServerListener):
 
         values = self.values
         changes: dict[str, Any] = {}
-        problem = None
-        for p in parameters:
+        problem = None if self.may_control(client.id) else NO_CONTROL if self.control else READ_ONLY
+        for p in parameters if problem is None else ():
             if p.name not in self.specs:
                 problem = f"unknown parameter {p.name!r}; valid names: {', '.join(self.specs)}"
                 break
@@ -252,8 +337,8 @@ class _Calls(ServerListener):
             else:
                 values = dict(checked.snapshot().values)
                 self.portal.call(self._apply, changes)
-        if problem is not None:
-            self._status(f"parameters not set, nothing changed: {problem}", "Warning")
+        if problem is not None:  # published from the event loop: never from an SDK callback
+            self.portal.call(self._status, f"parameters not set, nothing changed: {problem}", "Warning")
             values = self.values
         return [_parameter(p.name, values[p.name]) for p in parameters if p.name in values]
 
@@ -264,6 +349,21 @@ class _Calls(ServerListener):
             self.server.publish_status(message, getattr(StatusLevel, level), id=STATUS_PARAMETERS)
 
     # -- on the event loop ---------------------------------------------------------------------
+
+    def vouch(self, origin: str | None) -> tuple[str, Callable[[], Awaitable[None]]]:
+        """A one-time token for the gate to send as a ``getParameters`` id, and what to await until
+        the SDK has shown it to ``on_get_parameters`` (which grants control to that client id)."""
+        token = VOUCH + secrets.token_urlsafe(24)
+        taken = anyio.Event()
+        self._vouchers[token] = (origin, taken)
+
+        async def wait() -> None:
+            try:
+                await taken.wait()
+            finally:
+                self._vouchers.pop(token, None)
+
+        return token, wait
 
     def _apply(self, changes: dict[str, Any]) -> None:
         try:
@@ -290,12 +390,10 @@ class _Calls(ServerListener):
             if len(self.handles) > 100:
                 self.handles.pop(next(iter(self.handles)))
 
-    async def serve(self, kind: str, request: dict[str, Any], future: concurrent.futures.Future[bytes]) -> None:
+    async def serve(self, request: dict[str, Any], call: _Pending) -> None:
+        future = call.future
         try:
-            if kind == "safe_move":
-                answer = await self._safe_move(request)
-            else:
-                answer = self._cancel(request)
+            answer = await self._safe_move(request, call)
         except (ArmError, ValueError) as exc:
             _fail(future, exc)
         except BaseException:
@@ -305,7 +403,7 @@ class _Calls(ServerListener):
             if not future.done():
                 future.set_result(json.dumps(answer).encode())
 
-    async def _safe_move(self, request: dict[str, Any]) -> dict[str, Any]:
+    async def _safe_move(self, request: dict[str, Any], call: _Pending) -> dict[str, Any]:
         arm = self.arm
         target = request["target"] if "target" in request else {k: v for k, v in request.items() if k in self.joints}
         if "target" in request and not isinstance(target, list):
@@ -313,9 +411,10 @@ class _Calls(ServerListener):
         options = {k: request[k] for k in ("speed", "clamp") if k in request}
         handle = await arm.start_move(target, **options)
         self.note(handle)
+        call.accepted = {"goal_id": handle.id, "status": handle.status.name, "target": list(handle.target),
+                         "clamped": list(handle.clamped), "planned_duration": handle.planned_duration}
         if not request.get("wait", True):
-            return {"goal_id": handle.id, "status": handle.status.name, "target": list(handle.target),
-                    "clamped": list(handle.clamped), "planned_duration": handle.planned_duration}
+            return call.accepted
         try:
             result = await handle.wait()
         except BaseException:
@@ -335,6 +434,16 @@ class _Calls(ServerListener):
         canceled = handle.cancel()
         return {"canceled": canceled, "goal_id": handle.id, "status": handle.status.name,
                 "message": "cancel requested" if canceled else f"goal #{handle.id} is {handle.status.name}"}
+
+
+class _Pending:
+    """One safe_move call in flight: the answer, and the goal once accepted (set on the event loop)."""
+
+    __slots__ = ("accepted", "future")
+
+    def __init__(self) -> None:
+        self.future: concurrent.futures.Future[bytes] = concurrent.futures.Future()
+        self.accepted: dict[str, Any] | None = None
 
 
 def _fail(future: concurrent.futures.Future[bytes], exc: BaseException) -> None:
@@ -381,13 +490,17 @@ async def foxglove(
     compression: str = "zstd",
     jpeg_quality: int = JPEG_QUALITY,
     name: str = "arm_async",
+    control: bool = False,
+    origins: Iterable[str] = DEFAULT_ORIGINS,
+    tls: tuple[str | os.PathLike[str], str | os.PathLike[str]] | None = None,
 ) -> AsyncIterator[LiveView]:
     """Serve ``arm`` to the Foxglove app over WebSocket for the block (see the module docstring).
 
     Args:
         arm: An open arm (realtime mode is what you want to watch).
-        host: Address to listen on; loopback by default. Any other address lets everyone who can
-            reach it move the arm and set its parameters (a warning says so).
+        host: Address to listen on; loopback by default. Any other address warns
+            (``InsecureListenWarning``): everyone who can reach it may watch, and with ``control``
+            any native client among them may move the arm (use ``tls`` and a firewall).
         port: TCP port; 0 picks a free one (``LiveView.port``).
         image: Camera channel format: "jpeg" (the default: ~10 kB a frame, 1.9 ms of encoding per
             frame on the event loop) or "raw" (lossless RGB8, 1.0 ms a frame, but ~28 MB/s at 640x480
@@ -398,9 +511,20 @@ async def foxglove(
         compression: The recording's chunk compression ("zstd", "lz4", "none").
         jpeg_quality: JPEG quality (1-95) with ``image="jpeg"``.
         name: Server name shown by the app.
+        control: Let clients move the arm: advertise the services ``/arm_mover/safe_move`` and
+            ``/arm_mover/cancel`` and accept parameter sets. Off by default: the view is read-only
+            (every channel and the parameters' values, no service; a parameter set is refused with a
+            status message saying how to turn control on). On: the gate (``arm_async.viz.gate``)
+            lets only native clients (no ``Origin`` header) and the pages of ``origins`` control;
+            other web pages may watch.
+        origins: With ``control``, the web pages allowed control (``scheme://host[:port]``); the
+            Foxglove web app by default.
+        tls: ``(certificate, key)``: PEM files (an X.509 certificate, its PKCS#8 key) to serve
+            ``wss://`` with: read-only through the SDK's own TLS option, with control by the gate.
 
     Raises:
         OSError: the port is in use (the message says how to pick another).
+        ValueError: a bad port, origin or TLS file (the message says which).
     """
     fg = need("foxglove", "the Foxglove live view")
     from foxglove.websocket import Capability
@@ -409,27 +533,53 @@ async def foxglove(
         raise ValueError(f"port must be an int in [0, 65535] (0: any free port), got {port!r}")
     if image is None:
         image = "jpeg"
-    if not is_loopback(host):
-        log.warning("the live view listens on %s:%d: whoever reaches it can move the arm and set its parameters",
-                    host, port)
+    if isinstance(origins, str):
+        origins = (origins,)
+    allowed = tuple(normalize_origin(o) for o in origins)  # a bad one raises here, naming it
+    identity = _tls_identity(tls)
     logging.getLogger("foxglove").setLevel(max(logging.getLogger("foxglove").level, logging.WARNING))
     context = fg.Context()
     portal = _Portal()
-    send, receive = anyio.create_memory_object_stream[tuple[str, dict[str, Any], Any]](MAX_PENDING)
-    calls = _Calls(arm, portal, send)
+    send, receive = anyio.create_memory_object_stream[tuple[dict[str, Any], _Pending]](MAX_PENDING)
+    calls = _Calls(arm, portal, send, control=control)
+    capabilities = [Capability.Services] if control else []
+    listener = None
+    if control:  # the gate listens on the view's address, the SDK on a private loopback port
+        try:
+            listener = await anyio.create_tcp_listener(local_host=host, local_port=port)
+        except OSError as exc:
+            raise _listen_error(host, port, exc) from None
+        public_port = listener.extra(anyio.abc.SocketAttribute.local_port)
     try:
-        server = fg.start_server(
-            name=name, host=host, port=port, context=context, server_listener=calls, services=_services(calls),
-            capabilities=[Capability.Services, Capability.Parameters, Capability.Time],
-            supported_encodings=["json"], message_backlog_size=BACKLOG,
-        )
-    except RuntimeError as exc:
-        if "in use" in str(exc) or "os error 98" in str(exc):
-            raise OSError(f"cannot serve the live view on {host}:{port}: the port is in use (another live view?); "
-                          "pick another with port=... (CLI: --foxglove-port), or port=0 for any free one") from None
-        raise OSError(f"cannot serve the live view on {host}:{port}: {exc}") from None
+        try:
+            server = fg.start_server(
+                name=name, host="127.0.0.1" if control else host, port=0 if control else port, context=context,
+                server_listener=calls, services=_services(calls) if control else None,
+                capabilities=[*capabilities, Capability.Parameters, Capability.Time],
+                supported_encodings=["json"], message_backlog_size=BACKLOG,
+                tls_cert=None if control or identity is None else identity[0],
+                tls_key=None if control or identity is None else identity[1],
+            )
+        except RuntimeError as exc:
+            raise _listen_error(host, port, exc) from None
+    except BaseException:
+        if listener is not None:
+            await anyio.aclose_forcefully(listener)
+        raise
+    if listener is None:
+        public_port = server.port
     calls.server = server
+    if control:
+        log.info("the live view on %s:%d has control on: its native clients and the pages of %s may call %s "
+                 "and set parameters", host, public_port, ", ".join(allowed) or "no origin",
+                 " and ".join(SERVICES.values()))
     try:
+        if not is_loopback(host):
+            warnings.warn(
+                f"the live view listens on {host}:{public_port}: beyond this machine, anyone who reaches it can watch "
+                "the arm" + (", and any native client among them can move it; serve it with tls=... (--foxglove-tls) "
+                             "behind a firewall" if control else " (read-only: control is off)"),
+                InsecureListenWarning, stacklevel=3)
         async with recording(arm, context, record, image=image, compression=compression, overwrite=True,
                              jpeg_quality=jpeg_quality) as rec:
             b = rec.bridge
@@ -452,17 +602,47 @@ async def foxglove(
 
                 async def serve_calls() -> None:
                     async with receive:
-                        async for kind, request, future in receive:
-                            tg.start_soon(calls.serve, kind, request, future)
+                        async for request, call in receive:
+                            tg.start_soon(calls.serve, request, call)
 
                 tg.start_soon(serve_calls)
+                if listener is not None:
+                    ssl_context = None if identity is None else identity[2]
+                    tg.start_soon(Gate(listener, server.port, allowed, calls.vouch, ssl_context).serve)
                 try:
-                    yield LiveView(host, server.port, b, server)
+                    yield LiveView(host, public_port, b, server, control, identity is not None)
                 finally:
                     tg.cancel_scope.cancel()
     finally:
         portal.open = False
         send.close()
-        for future in list(calls.pending):
+        for future in [c.future for c in list(calls.pending)] + list(calls.cancels):
             _fail(future, ArmError("the live view has closed"))
         server.stop()
+        if listener is not None:
+            await anyio.aclose_forcefully(listener)
+
+
+def _listen_error(host: str, port: int, exc: BaseException) -> OSError:
+    if "in use" in str(exc) or "os error 98" in str(exc) or getattr(exc, "errno", None) == 98:
+        return OSError(f"cannot serve the live view on {host}:{port}: the port is in use (another live view?); "
+                       "pick another with port=... (CLI: --foxglove-port), or port=0 for any free one")
+    return OSError(f"cannot serve the live view on {host}:{port}: {exc}")
+
+
+def _tls_identity(tls: tuple[str | os.PathLike[str], str | os.PathLike[str]] | None,
+                  ) -> tuple[bytes, bytes, ssl.SSLContext] | None:
+    """The certificate and key files' bytes (for the SDK), and a server context (for the gate)."""
+    if tls is None:
+        return None
+    if not isinstance(tls, tuple) or len(tls) != 2:
+        raise ValueError(f"tls must be (certificate file, key file), got {tls!r}")
+    cert, key = (os.fspath(f) for f in tls)
+    try:
+        context = ssl.create_default_context(ssl.Purpose.CLIENT_AUTH)
+        context.load_cert_chain(cert, key)
+        with open(cert, "rb") as c, open(key, "rb") as k:
+            return c.read(), k.read(), context
+    except (OSError, ssl.SSLError) as exc:
+        raise ValueError(f"tls: cannot use certificate {cert} with key {key}: {exc}; give PEM files "
+                         "(an X.509 certificate and its PKCS#8 private key)") from None

@@ -51,8 +51,12 @@ MODULES: dict[str, tuple[str, ...]] = {
     "trajectories/stepper.py": _TRAJ,
     "trajectories/validate.py": _TRAJ,
     "trajectories/limits.py": _TRAJ,
-    "arm_async/params.py": ("tests/test_accessors.py", "tests/test_safety.py", "tests/test_action.py"),
-    "arm_async/_core/envelope.py": ("tests/test_safety.py", "tests/test_stream.py", "tests/test_action.py"),
+    "arm_async/params.py": (
+        "tests/test_mutation_kills_params.py",
+        "tests/test_action.py::test_params_validation_is_atomic_and_names_the_range",
+        "tests/test_action.py::test_params_load_from_toml",
+    ),
+    "arm_async/_core/envelope.py": ("tests/test_mutation_kills_envelope.py",),
     "arm_async/_core/supervisor.py": ("tests/test_action.py", "tests/test_safety.py", "tests/test_lifecycle.py"),
     "arm_async/_core/follower.py": (
         "tests/test_stream.py",
@@ -88,15 +92,14 @@ def _project(module: str) -> Path:
     """The mutmut project of ``module``: links to the tree and a pyproject with its config."""
     here = WORK / _slug(module)
     here.mkdir(parents=True, exist_ok=True)
-    for name in ("arm_async", "trajectories", "scenes", "tests"):
+    for name in ("arm_async", "trajectories", "tests"):  # the scenes are in arm_async/scenes/
         link = here / name
         if not link.is_symlink():
             link.symlink_to(ROOT / name, target_is_directory=True)
     base = (ROOT / "pyproject.toml").read_text()
-    tests = [t for t in MODULES[module] if (ROOT / t).exists()]
+    tests = [t for t in MODULES[module] if (ROOT / t.split("::")[0]).exists()]
     config = {
         "source_paths": ["arm_async/", "trajectories/"],
-        "also_copy": ["scenes/"],
         "only_mutate": [module],
         "pytest_add_cli_args_test_selection": tests,
         "disable_mutation_types": list(DISABLED),

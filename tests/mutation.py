@@ -68,7 +68,7 @@ MODULES: dict[str, tuple[str, ...]] = {
         "tests/test_lifecycle.py",
         "tests/test_mutation_kills_core.py",
     ),
-    "arm_async/testing/monitor.py": ("tests/test_harness.py", "tests/test_plugin.py"),
+    "arm_async/testing/monitor.py": ("tests/test_mutation_kills_monitor.py",),
     "arm_async/nodes.py": ("tests/test_nodes.py",),
     "arm_async/remote/wire.py": ("tests/test_remote_wire.py", "tests/test_mutation_kills_wire.py"),
     # the remote client's goal and parameter paths

@@ -35,7 +35,10 @@ def at(p: tuple[float, ...], v: tuple[float, ...] = (0.0, 0.0), a: tuple[float, 
     return State(p, v, a)
 
 
-def monitor(start: State = at((0.0, 0.0)), params=None, record: bool = True) -> SafetyMonitor:
+REST = State((0.0, 0.0), (0.0, 0.0), (0.0, 0.0))
+
+
+def monitor(start: State = REST, params=None, record: bool = True) -> SafetyMonitor:
     m = SafetyMonitor(DT, JOINTS, record)
     m.on_attach(0, start, params or snap())
     return m

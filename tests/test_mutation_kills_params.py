@@ -192,7 +192,7 @@ def test_initial_values_are_checked_like_an_update_and_the_specs_are_kept() -> N
     assert p.specs is specs and p["max_joint_3_angle"] == 1.5 and p["min_joint_3_angle"] == -TAU
     with pytest.raises(ParameterError, match="max_jerk"):
         Params({"max_jerk": 0.0})
-    assert Params({}) == Params(None) == dict((k, v[1]) for k, v in LESSON.items())
+    assert Params({}) == Params(None) == {k: v[1] for k, v in LESSON.items()}
 
 
 def test_update_takes_a_mapping_and_keywords_at_once_all_or_nothing() -> None:

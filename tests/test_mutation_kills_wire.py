@@ -11,7 +11,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from arm_async import Feedback, Frame, GoalStatus, JointState, MoveResult
+from arm_async import Feedback, Frame, GoalStatus, MoveResult
 from arm_async.errors import GoalRejected, InvalidCommand
 from arm_async.params import ParamSpec
 from arm_async.remote import ProtocolError, wire

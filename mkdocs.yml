@@ -30,6 +30,7 @@ nav:
   - Safety rules: safety.md
   - Any arm: any-arm.md
   - The harness: harness.md
+  - Mutation testing: mutation.md
   - Beyond one process: remote.md
   - The wire: wire.md
   - ROS 2: ros2.md

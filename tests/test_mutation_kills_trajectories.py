@@ -258,3 +258,74 @@ def test_vector_checks_each_value_with_the_unit_the_open_bound_and_the_error() -
         v.vector("q", [0.0] * 3, 2, 0.0, 1.0, error=Refused)
     with pytest.raises(Refused, match=r"^q must be a sequence of 2 numbers, got 'ab'$"):
         v.vector("q", "ab", 2, 0.0, 1.0, error=Refused)
+
+
+# -- limits, zone and state (limits.py) -------------------------------------------------------------
+
+LIM = JointLimits((1.0,), (2.0,), (10.0,))
+
+
+def one(v0: float, a0: float) -> State:
+    return State((0.0,), (v0,), (a0,))
+
+
+def test_admits_takes_the_acceleration_limit_itself() -> None:
+    assert LIM.admits(one(0.0, 2.0)) and LIM.admits(one(0.0, -2.0))  # run-out 0.2 rad/s
+    assert not LIM.admits(one(0.0, 2.0 + 1e-12))
+
+
+def test_admits_the_run_out_is_v_plus_a_abs_a_over_2_jerk() -> None:
+    # r = 0.85 + 2·2/20 = 1.05 > 1: refused (with a/|a| or 3·j in place of a·|a| and 2·j it would pass)
+    assert not LIM.admits(one(0.85, 2.0)) and not LIM.admits(one(-0.85, -2.0))
+    assert LIM.admits(one(0.79, 2.0))  # r = 0.99
+
+
+def test_admits_pushing_away_from_zero_keeps_1e_6_of_room_braking_does_not() -> None:
+    # pushing (a·v > 0, small a·v): r = 0.9999995 + 5e-10 is in (1 - 1e-6, 1]: refused
+    assert not LIM.admits(one(0.9999995, 1e-4)) and not LIM.admits(one(-0.9999995, -1e-4))
+    assert LIM.admits(one(0.999998, 1e-4))
+    # braking (a·v < 0): |r| <= 1 is enough
+    assert LIM.admits(one(-0.9999995, 1e-4)) and LIM.admits(one(1.0, -1e-4))
+    # from rest (a·v = 0) with a run-out a²/(2j) in (1 - 1e-6, 1]: the pushing rule, refused
+    soft = JointLimits((1.0,), (2.0,), (0.5,))
+    a = 0.9999998  # a² = 0.9999996
+    assert not soft.admits(one(0.0, a)) and not soft.admits(one(0.0, -a))
+    assert soft.admits(one(0.0, 0.999999))  # r = 0.999998
+
+
+def test_covering_widens_just_enough_to_admit_the_state() -> None:
+    assert LIM.covering(one(0.5, 1.0)) is LIM  # admitted: the same limits
+    fast = one(1.5, 0.0)
+    c = LIM.covering(fast)
+    assert 1.5 < c.max_velocity[0] <= 1.5 * (1 + 2e-12) and c.max_acceleration == (2.0,) and c.admits(fast)
+    pushed = one(0.9, 3.0)  # velocity to 0.9 + 9/20 = 1.35, acceleration to 3
+    c = LIM.covering(pushed)
+    assert c.max_velocity[0] == pytest.approx(1.35, rel=1e-11) and c.max_velocity[0] > 1.35
+    assert 3.0 < c.max_acceleration[0] <= 3.0 * (1 + 2e-12) and c.max_jerk == (10.0,)
+    hard = one(0.0, 2.5)  # only the acceleration is past (run-out 0.3125 rad/s)
+    c = LIM.covering(hard)
+    assert c.max_velocity == (1.0,) and 2.5 < c.max_acceleration[0] <= 2.5 * (1 + 2e-12)
+
+
+def test_widest_refuses_limits_of_another_arity_naming_both() -> None:
+    with pytest.raises(InvalidInput, match=r"^limits have 1 joints, other limits 2$"):
+        LIM.widest(JointLimits.uniform(2, 1.0, 1.0, 1.0))
+
+
+def test_a_zone_may_be_a_single_point_and_its_errors_name_the_argument() -> None:
+    assert SafeZone((1.0,), (1.0,)).clamp((3.0,)).position == (1.0,)
+    for bad, message in (((), r"^lower must be a non-empty sequence of numbers, got \(\)$"),
+                         (3.0, r"^lower must be a sequence of numbers, got 3.0$")):
+        with pytest.raises(InvalidInput, match=message):
+            SafeZone(bad, (1.0,))  # type: ignore[arg-type]
+    with pytest.raises(InvalidInput, match=r"^target\[0\] must be finite"):
+        SafeZone((0.0,), (1.0,)).clamp((math.nan,))
+
+
+def test_a_states_errors_name_the_field() -> None:
+    with pytest.raises(InvalidInput, match=r"^position\[0\] must be finite"):
+        State.at_rest((math.nan,))
+    with pytest.raises(InvalidInput, match=r"^position must be a non-empty sequence of numbers, got \(\)$"):
+        State.at_rest(())
+    with pytest.raises(InvalidInput, match=r"^acceleration\[0\] must be finite"):
+        State((0.0,), (0.0,), (math.inf,)).validated(1)

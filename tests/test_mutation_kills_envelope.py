@@ -8,6 +8,7 @@ from the limits and the sampled reference.
 from __future__ import annotations
 
 import logging
+import math
 
 import pytest
 
@@ -133,16 +134,29 @@ def test_a_brake_stops_within_the_limits_in_force_not_the_next_goals() -> None:
     assert travelled < 2.0**2 / (2 * 1.0)
 
 
+def exact_edge(edge: float, sign: float) -> float:
+    """A bound b with b + sign·ZONE_TOLERANCE == edge exactly in floating point."""
+    b = edge - sign * ZONE_TOLERANCE
+    for _ in range(64):
+        widened = b + sign * ZONE_TOLERANCE
+        if widened == edge:
+            return b
+        b = math.nextafter(b, math.inf if widened < edge else -math.inf)
+    raise AssertionError(f"no bound b with b + {sign * ZONE_TOLERANCE} == {edge!r}")
+
+
 @pytest.mark.parametrize("side", ["upper", "lower"])
 def test_a_brake_that_leaves_the_zone_in_force_is_logged_and_one_inside_is_not(side: str, caplog) -> None:
     sign = 1.0 if side == "upper" else -1.0
-    for margin, logged in ((+0.5 * ZONE_TOLERANCE, False), (0.0, False), (-1e-6, True)):
+    for margin, logged in ((+0.5 * ZONE_TOLERANCE, False), (0.0, False), (-ZONE_TOLERANCE, False), (-1e-6, True)):
         env = Envelope(FAST, DT, (0.0, 0.0))
         env.start(env.plan_goal((sign * 100.0, 0.0), FAST, SafeZone.unbounded(2), 1.0))
         follow(env, 1500)
         stop = plan_brake(env.state, env.limits).position_extrema()
         edge = stop[1][0] if side == "upper" else stop[0][0]
         bound = edge + sign * margin
+        if margin == -ZONE_TOLERANCE:  # the brake ends exactly on the zone widened by the tolerance
+            bound = exact_edge(edge, sign)
         zone = SafeZone((bound if side == "lower" else -1000.0, -1.0),
                         (bound if side == "upper" else 1000.0, 1.0))
         env.allowed = zone
@@ -157,3 +171,18 @@ def test_a_brake_that_leaves_the_zone_in_force_is_logged_and_one_inside_is_not(s
             assert messages == []
         follow(env, 2000)
         assert env.state.velocity == (0.0, 0.0)
+
+
+def test_a_goal_is_planned_in_its_zone() -> None:
+    """The zone reaches the planner: a target outside it is refused, and a goal that moves too fast
+    toward a bound to stop inside it is marked ``leaves_zone`` (the arm refuses such a goal)."""
+    from trajectories import InvalidInput
+
+    env = Envelope(FAST, DT, (0.0, 0.0))
+    with pytest.raises(InvalidInput, match="outside the safe zone"):
+        env.plan_goal((4.0, 0.0), FAST, ZONE, 1.0)
+    env = cruising()  # 2 rad/s toward +: about 0.3 rad to stop at FAST
+    x = env.state.position[0]
+    near = SafeZone((x - 1.0, -1.0), (x + 0.05, 1.0))
+    assert env.plan_goal((x + 0.01, 0.0), FAST, near, 1.0).plan.leaves_zone
+    assert not env.plan_goal((x + 0.01, 0.0), FAST, SafeZone.unbounded(2), 1.0).plan.leaves_zone

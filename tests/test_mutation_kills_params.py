@@ -267,3 +267,14 @@ def test_load_reads_a_flat_table_or_the_arm_mover_table_and_names_the_file(tmp_p
         p.load(h)
     assert caught.value.__cause__ is None and caught.value.__suppress_context__
     assert p["max_jerk"] == 20.0
+
+
+def test_load_reports_a_missing_or_malformed_file_as_a_parameter_error(tmp_path) -> None:
+    p = Params()
+    with pytest.raises(ParameterError, match=r"nope.toml: no such file$"):
+        p.load(tmp_path / "nope.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("max_jerk = = 3\n")
+    with pytest.raises(ParameterError, match=r"bad.toml: not valid TOML"):
+        p.load(bad)
+    assert p["max_jerk"] == 10.0

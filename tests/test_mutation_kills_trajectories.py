@@ -286,6 +286,8 @@ def test_admits_pushing_away_from_zero_keeps_1e_6_of_room_braking_does_not() -> 
     assert LIM.admits(one(0.999998, 1e-4))
     # braking (a·v < 0): |r| <= 1 is enough
     assert LIM.admits(one(-0.9999995, 1e-4)) and LIM.admits(one(1.0, -1e-4))
+    # a brake whose run-out lands exactly on the limit: r = 0.25 - 2.5·2.5/(2·2.5) = -1.0 (exact in binary)
+    assert JointLimits((1.0,), (3.0,), (2.5,)).admits(one(0.25, -2.5))
     # from rest (a·v = 0) with a run-out a²/(2j) in (1 - 1e-6, 1]: the pushing rule, refused
     soft = JointLimits((1.0,), (2.0,), (0.5,))
     a = 0.9999998  # a² = 0.9999996

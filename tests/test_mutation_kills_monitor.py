@@ -159,7 +159,7 @@ def test_the_admits_rule_and_its_band() -> None:
 @pytest.mark.parametrize("sign", [1.0, -1.0])
 def test_the_references_velocity_and_acceleration_threshold(k: int, what: str, limit: float, sign: float) -> None:
     edge = limit * (1 + SLACK) + ABS
-    for value, bad in ((edge - 0.5e-9, False), (edge + 0.5e-9, True)):
+    for value, bad in ((edge - 0.5e-9, False), (edge, False), (edge + 0.5e-9, True)):
         m = monitor()
         deriv = [(0.0, 0.0), (0.0, 0.0)]
         deriv[k - 1] = (0.0, sign * value)
@@ -174,7 +174,7 @@ def test_the_references_velocity_and_acceleration_threshold(k: int, what: str, l
 def test_the_references_zone_threshold(side: str) -> None:
     edge = TAU if side == "upper" else 0.0
     out = 1.0 if side == "upper" else -1.0
-    for margin, bad in ((0.5e-9, False), (1.5e-9, True)):
+    for margin, bad in ((0.5e-9, False), (ABS, False), (1.5e-9, True)):
         start = at((edge, 1.0))
         m = monitor(start)
         plan(m, Cause.GOAL, snap())
@@ -191,7 +191,7 @@ def test_the_references_zone_threshold(side: str) -> None:
 def test_the_measured_joints_threshold_is_the_zone_widened_by_the_goals_path_tolerance(side: str) -> None:
     edge = TAU if side == "upper" else 0.0
     out = 1.0 if side == "upper" else -1.0
-    for margin, bad in ((0.2 - 1e-6, False), (0.2 + 1e-6, True)):
+    for margin, bad in ((0.2 - 1e-6, False), (0.2, False), (0.2 + 1e-6, True)):
         m = monitor(at((edge, 1.0)))  # attached with path_tolerance 0.1; the goal's is 0.2
         plan(m, Cause.GOAL, snap(path_tolerance=0.2))
         measured = (edge + out * margin, 1.0)
@@ -320,3 +320,72 @@ def test_a_non_finite_reference_is_caught_and_a_diverged_measurement_left_to_the
         p, v, a = ([x, 0.0] for x in bad)
         with caught(r"^t=0\.003 s: the reference is not finite: p="):
             m.on_tick(3, (p, v, a), [0.0, 0.0], [0.0, 0.0], [0.0, 0.0])
+
+
+def test_a_new_monitor_records_by_default_and_checks_nothing_until_attached() -> None:
+    m = SafetyMonitor(DT, JOINTS)
+    assert m.record is True
+    assert m.limits == ((math.inf, math.inf),) * 3 and m.zone == ((-1000.0,) * 2, (1000.0,) * 2)
+    for k in range(1, 6):  # any finite motion inside ±1000 rad: no limits, no tolerance yet
+        tick(m, (10.0 * k, -10.0 * k), (1e6, 0.0), (1e9, 0.0), measured=(0.0, 0.0))
+    assert m.ticks == 5 and len(m.commanded) == 5
+
+
+def test_a_plan_needs_the_monitor_attached_and_a_snapshot() -> None:
+    with pytest.raises(AssertionError):
+        plan(SafetyMonitor(DT, JOINTS), Cause.GOAL, snap())  # never attached: no reference state
+    m = monitor()
+    with pytest.raises(AssertionError):
+        m.on_event(PlanStarted(0, Cause.GOAL, PlanKind.MOVE, 1, None, 1.0, (0.0, 0.0)))
+
+
+def test_a_state_inside_the_admits_band_counts_as_not_admitted() -> None:
+    """A start within ADMIT_BAND (2e-6, relative) of the new limits keeps the old ones too."""
+    m = monitor(params=snap(max_velocity=1.0))
+    v = 0.5 * (1 - 1e-6)
+    tick(m, (v * DT, 0.0), (v, 0.0))
+    plan(m, Cause.GOAL, snap(max_velocity=0.5))
+    assert m.limits[0] == (1.0, 1.0)
+    m = monitor(params=snap(max_velocity=1.0))
+    v = 0.5 * (1 - 3e-6)
+    tick(m, (v * DT, 0.0), (v, 0.0))
+    plan(m, Cause.GOAL, snap(max_velocity=0.5))
+    assert m.limits[0] == (0.5, 0.5)
+
+
+def test_admits_a_brake_whose_run_out_lands_on_the_limit_and_refuses_one_past_it() -> None:
+    # r = 0.25 - 2.5·2.5/(2·2.5) = -1.0 exactly: braking, within v_max itself
+    assert admits(State((0.0,), (0.25,), (-2.5,)), ((1.0,), (3.0,), (2.5,)))
+    # r = 0.05 - 2·2/(2·1) = -1.95: past v_max (braking gets no factor above 1)
+    assert not admits(State((0.0,), (0.05,), (-2.0,)), ((1.0,), (2.0,), (1.0,)))
+
+
+def test_a_smooth_motion_away_from_zero_is_never_flagged() -> None:
+    """Constant velocity from 0.3 rad: every finite difference but the first is 0 (or the velocity),
+    so a slip in a difference's coefficients or indices reads as a huge derivative."""
+    x0, v = 0.3, 0.5
+    m = monitor(at((x0, -x0), (v, -v)))
+    for k in range(1, 21):
+        tick(m, (x0 + v * k * DT, -x0 - v * k * DT), (v, -v), measured=(x0 + v * k * DT, -x0 - v * k * DT))
+    assert m.ticks == 20
+
+
+def test_the_mean_velocity_is_the_last_step_after_a_full_window() -> None:
+    m = monitor()
+    for _ in range(3):
+        tick(m, (0.0, 0.0))
+    with caught("j1 mean velocity"):  # the velocity rule is checked before the acceleration's
+        tick(m, (1.1 * DT, 0.0))
+
+
+def test_the_rounding_room_follows_the_last_four_positions_only() -> None:
+    """Before attach the monitor has no limits: the reference may sit at 999 rad; four ticks later
+    that position has left the window, so the rounding room is 64 ulps of 1 rad, not of 999."""
+    m = SafetyMonitor(DT, JOINTS)
+    tick(m, (999.0, 0.0))
+    for _ in range(3):
+        tick(m, (0.0, 0.0))
+    plan(m, Cause.COMMAND, snap())  # now 1 rad/s
+    value = 1.0 * (1 + SLACK) + 2e-9  # past 1 + 1e-9 + 64 ulps/dt, inside 1 + 1e-9 + 999·64 ulps/dt
+    with caught("j1 mean velocity"):
+        tick(m, (value * DT, 0.0))

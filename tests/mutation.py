@@ -121,7 +121,13 @@ def _verdicts(module: str) -> dict[str, int | None]:
     meta = WORK / _slug(module) / "mutants" / (module + ".meta")
     if not meta.exists():
         return {}
-    data: dict[str, int | None] = json.loads(meta.read_text())["exit_code_by_key"]
+    try:
+        data: dict[str, int | None] = json.loads(meta.read_text())["exit_code_by_key"]
+    except (ValueError, KeyError):
+        # mutmut rewrites this file after each mutant: a run killed mid-write leaves it cut short
+        print(f"  {module}: {meta} is unreadable (a run stopped mid-write): delete {WORK / _slug(module) / 'mutants'} "
+              "and run the module again")
+        return {}
     return data
 
 

@@ -38,3 +38,17 @@ async def test_a_goal_time_tolerance_lowered_under_a_running_goal_does_not_abort
         arm.params.update(goal_time_tolerance=0.0, goal_tolerance=1e-4, stopped_velocity=1e-4)
         result = await handle.wait()
         assert result.status is GoalStatus.SUCCEEDED, result.message
+
+
+@pytest.mark.parametrize("speed", [1e-6, 1e-4])
+async def test_a_goal_speed_below_the_floor_moves_at_the_0_001_floor(speed: float) -> None:
+    """docs/safety.md: a goal's speed scales its limits, never below 0.001 (rad/s, rad/s², rad/s³)."""
+    from trajectories import JointLimits, State, plan_move
+
+    async with sim_arm() as arm:
+        start = arm.joint_state.position
+        target = (start[0] + 0.001, start[1])
+        handle = await arm.start_move(*target, speed=speed)
+        floor = plan_move(State.at_rest(start), target, JointLimits.uniform(2, 1e-3, 1e-3, 1e-3)).duration
+        assert handle.planned_duration == pytest.approx(floor, rel=1e-6)
+        assert handle.cancel()

@@ -70,7 +70,11 @@ MODULES: dict[str, tuple[str, ...]] = {
     ),
     "arm_async/testing/monitor.py": ("tests/test_mutation_kills_monitor.py",),
     "arm_async/nodes.py": ("tests/test_nodes.py",),
-    "arm_async/remote/wire.py": ("tests/test_remote_wire.py", "tests/test_mutation_kills_wire.py"),
+    "arm_async/remote/wire.py": (
+        "tests/test_remote_wire.py",
+        "tests/test_mutation_kills_wire.py",
+        "tests/test_mutation_kills_wire_fields.py",
+    ),
     # the remote client's goal and parameter paths
     "arm_async/remote/client.py": ("tests/test_remote_api.py", "tests/test_remote_faults.py"),
 }

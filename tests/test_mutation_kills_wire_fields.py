@@ -1,0 +1,213 @@
+"""The wire (docs/wire.md), field by field: each decoder refuses a bad value of each field with a
+message that names that field and the payload (so a peer can tell what it sent wrong), and accepts
+each size bound itself. Written for the mutants of ``arm_async/remote/wire.py`` that the first
+mutmut run left alive (the field names and bounds of frames, joint states, cancel replies,
+results and feedback).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+
+import numpy as np
+import pytest
+
+from arm_async import Feedback, Frame, GoalStatus, JointState, MoveResult
+from arm_async.remote import ProtocolError, wire
+
+GOAL = "0123456789abcdef0123456789abcdef"
+
+
+def refused(pattern: str):
+    return pytest.raises(ProtocolError, match=pattern)
+
+
+def body(payload: bytes) -> dict:
+    return json.loads(payload)
+
+
+def again(obj: dict) -> bytes:
+    return json.dumps(obj).encode()
+
+
+# -- frames ----------------------------------------------------------------------------------------
+
+
+def frame_of(h: int, w: int) -> bytes:
+    return wire.FRAME_HEADER.pack(wire.FRAME_MAGIC, 1, 1, 0, h, w, w * 3, 7, 2.5) + bytes(h * w * 3)
+
+
+@pytest.mark.parametrize("h, w", [(1, 1), (4096, 1), (1, 4096)])
+def test_a_frame_of_1_to_4096_rows_and_columns_is_read(h: int, w: int) -> None:
+    f = wire.decode_frame(frame_of(h, w))
+    assert f.image.shape == (h, w, 3) and (f.seq, f.stamp) == (7, 2.5)
+    assert not f.image.flags.writeable
+    with pytest.raises(ValueError):
+        f.image[0, 0, 0] = 1
+
+
+@pytest.mark.parametrize("h, w", [(0, 1), (1, 0), (4097, 1), (1, 4097)])
+def test_a_frame_outside_1_to_4096_is_refused(h: int, w: int) -> None:
+    with refused(rf"^frame: encoding 1, {w}x{h}, step {w * 3} is not an RGB8 image$"):
+        wire.decode_frame(frame_of(h, w))
+
+
+def test_a_frame_round_trips_into_a_reused_buffer() -> None:
+    image = np.arange(2 * 3 * 3, dtype=np.uint8).reshape(2, 3, 3)
+    buffer = bytearray(36 + 18)
+    out = wire.encode_frame(Frame(1.5, 9, image), buffer)
+    assert out is buffer
+    f = wire.decode_frame(bytes(out))
+    assert (f.image == image).all() and (f.stamp, f.seq) == (1.5, 9)
+
+
+# -- joint states ----------------------------------------------------------------------------------
+
+
+def joint_state(n: int = 2, **changes: object) -> bytes:
+    s = JointState(1.0, tuple(f"j{i}" for i in range(n)), (0.0,) * n, (0.0,) * n, (0.0,) * n)
+    return again({**body(wire.encode_joint_state(s)), **changes})
+
+
+def test_a_joint_state_of_1_to_64_joints_with_names_up_to_256_characters_is_read() -> None:
+    assert len(wire.decode_joint_state(joint_state(64)).name) == 64
+    assert wire.decode_joint_state(joint_state(1)).name == ("j0",)
+    long = "x" * 256
+    assert wire.decode_joint_state(joint_state(1, name=[long])).name == (long,)
+
+
+@pytest.mark.parametrize("names", [[], [f"j{i}" for i in range(65)], "j0", None])
+def test_a_joint_state_with_0_or_more_than_64_names_is_refused(names: object) -> None:
+    n = len(names) if isinstance(names, list) else 1
+    bad = again({**body(joint_state(max(n, 1))), "name": names})
+    with refused(r"^joint state name must be a list of 1 to 64 joint names$"):
+        wire.decode_joint_state(bad)
+
+
+@pytest.mark.parametrize("field, value, pattern", [
+    ("stamp", "x", r"^stamp must be a number, got 'x'$"),
+    ("name", ["x" * 257, "b"], r"^name must be a string of at most 256 characters"),
+    ("position", [0.0], r"^position must have 2 values, got 1$"),
+    ("velocity", [0.0, "v"], r"^velocity\[1\] must be a number, got 'v'$"),
+    ("effort", [0.0, 0.0, 0.0], r"^effort must have 2 values, got 3$"),
+])
+def test_a_joint_state_names_its_bad_field(field: str, value: object, pattern: str) -> None:
+    with refused(pattern):
+        wire.decode_joint_state(joint_state(2, **{field: value}))
+
+
+def test_a_joint_state_payload_is_named() -> None:
+    obj = body(joint_state())
+    del obj["effort"]
+    with refused(r"^joint state: missing field\(s\) effort$"):
+        wire.decode_joint_state(again(obj))
+
+
+# -- cancel replies --------------------------------------------------------------------------------
+
+
+def test_a_cancel_reply_of_as_many_goals_as_fit_in_64_kib_is_read_and_a_non_list_refused() -> None:
+    # 4096 ids would take 143 KB: past load's 64 KiB limit before the list bound is reached
+    ids = [f"{i:032x}" for i in range(1800)]
+    assert wire.decode_cancel_reply(wire.encode_cancel_reply(1, ids, 2.0)) == (1, ids, 2.0)
+    with refused(r"^goals_canceling must be a list of goal ids$"):
+        wire.decode_cancel_reply(again({**body(wire.encode_cancel_reply(1, [], 2.0)), "goals_canceling": GOAL}))
+
+
+@pytest.mark.parametrize("field, value, pattern", [
+    ("goals_canceling", ["nope"], r"^goal_id must be 32 lowercase hex digits \(a UUID\), got 'nope'$"),
+    ("stamp", None, r"^stamp must be a number, got None$"),
+    ("return_code", 4, r"^return_code must be an integer in \[0, 3\], got 4$"),
+])
+def test_a_cancel_reply_names_its_bad_field(field: str, value: object, pattern: str) -> None:
+    good = body(wire.encode_cancel_reply(0, [GOAL], 1.0))
+    with refused(pattern):
+        wire.decode_cancel_reply(again({**good, field: value}))
+    del good["stamp"]
+    with refused(r"^cancel_goal reply: missing field\(s\) stamp$"):
+        wire.decode_cancel_reply(again(good))
+
+
+# -- results ---------------------------------------------------------------------------------------
+
+RESULT = MoveResult(3, GoalStatus.SUCCEEDED, (1.0, 2.0), (1.0, 1.5), (False, True), (1.0, 1.5), 2.0, 1.9, "ok", 1.25)
+
+
+def result(**changes: object) -> bytes:
+    obj = body(wire.encode_result(GOAL, RESULT))
+    obj["result"] = {**obj["result"], **changes}
+    return again(obj)
+
+
+@pytest.mark.parametrize("field, value, pattern", [
+    ("goal_id", "x", r"^result goal_id must be an integer"),
+    ("requested", [1.0], r"^requested must have 2 values, got 1$"),
+    ("target", [1.0, "t"], r"^target\[1\] must be a number, got 't'$"),
+    ("clamped", [False, 1], r"^clamped must be true or false, got 1$"),
+    ("position", [1.0, 2.0, 3.0], r"^position must have 2 values, got 3$"),
+    ("time_elapsed", "x", r"^time_elapsed must be a number, got 'x'$"),
+    ("planned_duration", None, r"^planned_duration must be a number, got None$"),
+    ("message", "m" * 4097, r"^message must be a string of at most 4096 characters"),
+    ("lesson_time_elapsed", "x", r"^lesson_time_elapsed must be a number, got 'x'$"),
+    ("status", 3, r"^status must be one of "),
+])
+def test_a_result_names_its_bad_field(field: str, value: object, pattern: str) -> None:
+    with refused(pattern):
+        wire.decode_result(result(**{field: value}), 2)
+
+
+def test_a_result_payload_and_goal_id_are_named() -> None:
+    assert wire.decode_result(result(), 2) == (GOAL, RESULT)
+    obj = body(result())
+    obj["goal_id"] = "x"
+    with refused(r"^goal_id must be 32 lowercase hex digits"):
+        wire.decode_result(again(obj), 2)
+    del obj["result"]
+    with refused(r"^get_result reply: missing field\(s\) result$"):
+        wire.decode_result(again(obj), 2)
+    for status in GoalStatus:
+        if status.terminal:
+            assert wire.decode_result(result(status=status.name), 2)[1].status is status
+        else:
+            with refused(rf"^a result's status must be terminal, got {status.name}$"):
+                wire.decode_result(result(status=status.name), 2)
+
+
+# -- feedback --------------------------------------------------------------------------------------
+
+FEEDBACK = Feedback(1.0, GoalStatus.EXECUTING, (0.5, 0.25), (0.1, 0.2), (0.5, 0.3), 0.05, 0.5, 1.0)
+
+
+def feedback(**changes: object) -> bytes:
+    obj = body(wire.encode_feedback(GOAL, FEEDBACK))
+    obj["feedback"] = {**obj["feedback"], **changes}
+    return again(obj)
+
+
+@pytest.mark.parametrize("field, value, pattern", [
+    ("stamp", "x", r"^stamp must be a number, got 'x'$"),
+    ("status", "NOPE", r"^status must be one of .*, got 'NOPE'$"),
+    ("position", "p", r"^position must be a list of numbers, got str$"),
+    ("position", [0.0] * 65, r"^position must have at most 64 values, got 65$"),
+    ("velocity", [0.0], r"^velocity must have 2 values, got 1$"),
+    ("desired", [0.0, None], r"^desired\[1\] must be a number, got None$"),
+    ("tracking_error", "e", r"^tracking_error must be a number, got 'e'$"),
+    ("progress", None, r"^progress must be a number, got None$"),
+    ("time_remaining", [], r"^time_remaining must be a number, got \[\]$"),
+])
+def test_feedback_names_its_bad_field(field: str, value: object, pattern: str) -> None:
+    with refused(pattern):
+        wire.decode_feedback(feedback(**{field: value}))
+
+
+def test_a_feedback_payload_and_goal_id_are_named() -> None:
+    assert wire.decode_feedback(feedback()) == (GOAL, FEEDBACK)
+    assert wire.decode_feedback(feedback(position=[0.0] * 64, velocity=[0.0] * 64, desired=[0.0] * 64))
+    obj = body(feedback())
+    obj["goal_id"] = 3
+    with refused(r"^goal_id must be 32 lowercase hex digits \(a UUID\), got 3$"):
+        wire.decode_feedback(again(obj))
+    del obj["feedback"]
+    with refused(re.escape("feedback: missing field(s) feedback") + "$"):
+        wire.decode_feedback(again(obj))

@@ -45,6 +45,7 @@ _TRAJ = (
     "tests/test_trajectories_stepper.py",
     "tests/test_trajectories_limits.py",
     "tests/test_mutation_kills_trajectories.py",
+    "tests/test_mutation_kills_plan.py",
 )
 MODULES: dict[str, tuple[str, ...]] = {
     "trajectories/plan.py": _TRAJ,

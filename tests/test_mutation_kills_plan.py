@@ -6,9 +6,11 @@ on the end, past it). Its one-segment fast path is only speed. Written for the m
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
-from trajectories import JointLimits, State, plan_move, plan_pass
+from trajectories import InvalidInput, JointLimits, PlanKind, State, plan_hold, plan_move, plan_pass
 
 FAST = JointLimits((2.0, 2.0), (8.0, 8.0), (80.0, 80.0))
 SLOW = JointLimits((0.5, 0.5), (1.0, 1.0), (10.0, 10.0))
@@ -42,3 +44,56 @@ def test_samples_is_sample_at_each_time(name: str) -> None:
 def test_a_two_segment_plan_is_two_segments() -> None:
     plan = plans()["two segments"]
     assert len(plan._segments) == 2  # the premise of the test above
+
+
+# -- plan_pass: the pass velocity each joint can reach (its docstring's rule) ------------------------
+
+WIDE = JointLimits((4.0, 4.0), (2.0, 2.0), (50.0, 50.0))
+
+
+def test_a_pass_velocity_is_cut_to_what_each_joint_can_reach_by_the_target() -> None:
+    """v² <= v0² + a_max·|d|, with v0 counted only when it points toward the target."""
+    rest = State.at_rest((0.5, 0.0))
+    plan = plan_pass(rest, (1.0, -0.5), (1.5, -3.0), WIDE)  # d = 0.5 and -0.5 from rest: cap 1.0
+    assert plan.kind is PlanKind.PASS and plan.end_velocity == pytest.approx((1.0, -1.0))
+    plan = plan_pass(rest, (1.0, -0.5), (0.5, -0.25), WIDE)  # within the cap: kept
+    assert plan.end_velocity == (0.5, -0.25)
+    toward = State((0.5, 0.0), (1.0, -1.0), (0.0, 0.0))  # moving at 1 rad/s toward each target
+    plan = plan_pass(toward, (1.0, -0.5), (3.0, -3.0), WIDE)
+    assert plan.end_velocity == pytest.approx((math.sqrt(2.0), -math.sqrt(2.0)))
+    away = State((0.5, 0.0), (-1.0, 1.0), (0.0, 0.0))  # moving away: v0 does not help
+    plan = plan_pass(away, (1.0, -0.5), (3.0, -3.0), WIDE)
+    assert plan.end_velocity == pytest.approx((1.0, -1.0))
+
+
+def test_a_pass_velocity_pointing_away_from_the_target_or_on_it_is_zero() -> None:
+    start = State((0.0, 0.0), (0.0, -0.5), (0.0, 0.0))
+    # joint 0 is asked to pass 1.0 going backwards: 0; joint 1 is on its target, moving: 0
+    plan = plan_pass(start, (1.0, 0.0), (-0.5, 0.3), WIDE)
+    assert plan.end_velocity == (0.0, 0.0) and plan.kind is PlanKind.MOVE  # nothing to pass: a move
+    plan = plan_pass(start, (1.0, 0.5), (-0.5, 0.3), WIDE)  # one joint away, the next one passes
+    assert plan.kind is PlanKind.PASS and plan.end_velocity == (0.0, 0.3)
+
+
+def test_a_pass_from_a_state_its_limits_do_not_admit_brakes_at_the_goals_speed() -> None:
+    moving = State((0.0, 0.0), (1.9, 0.0), (0.0, 0.0))
+    plan = plan_pass(moving, (3.0, 0.0), (0.1, 0.0), FAST, 0.5, brake_limits=FAST)
+    expected = plan_move(moving, (3.0, 0.0), FAST, None, 0.5, brake_limits=FAST)
+    assert plan.duration == pytest.approx(expected.duration) and plan.kind is PlanKind.MOVE
+
+
+def test_a_pass_names_its_bad_argument() -> None:
+    rest = State.at_rest((0.0, 0.0))
+    with pytest.raises(InvalidInput, match=r"^velocity\[1\] = 3.0 exceeds max_velocity\[1\] = 2.0$"):
+        plan_pass(rest, (1.0, 1.0), (0.0, 3.0), FAST)
+    with pytest.raises(InvalidInput, match=r"^target\[0\] must be finite"):
+        plan_pass(rest, (math.nan, 1.0), (0.0, 0.5), FAST)
+    with pytest.raises(InvalidInput, match=r"^velocity\[0\] must be finite"):
+        plan_pass(rest, (1.0, 1.0), (math.inf, 0.5), FAST)
+
+
+def test_a_hold_stays_at_its_position() -> None:
+    plan = plan_hold((0.5, -0.25))
+    assert plan.kind is PlanKind.HOLD and plan.duration == 0.0 and plan.sample(3.0)[0] == [0.5, -0.25]
+    with pytest.raises(InvalidInput, match=r"^position\[1\] must be finite"):
+        plan_hold((0.5, math.nan))

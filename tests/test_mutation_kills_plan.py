@@ -10,7 +10,7 @@ import math
 
 import pytest
 
-from trajectories import InvalidInput, JointLimits, PlanKind, State, plan_hold, plan_move, plan_pass
+from trajectories import InvalidInput, JointLimits, PlanKind, State, plan_brake, plan_hold, plan_move, plan_pass
 
 FAST = JointLimits((2.0, 2.0), (8.0, 8.0), (80.0, 80.0))
 SLOW = JointLimits((0.5, 0.5), (1.0, 1.0), (10.0, 10.0))
@@ -97,3 +97,13 @@ def test_a_hold_stays_at_its_position() -> None:
     assert plan.kind is PlanKind.HOLD and plan.duration == 0.0 and plan.sample(3.0)[0] == [0.5, -0.25]
     with pytest.raises(InvalidInput, match=r"^position\[1\] must be finite"):
         plan_hold((0.5, math.nan))
+
+
+def test_a_brake_from_rest_holds_and_one_from_an_accelerating_stop_brakes() -> None:
+    assert plan_brake(State.at_rest((0.5, 0.0)), FAST).kind is PlanKind.HOLD
+    pushing = State((0.5, 0.0), (0.0, 0.0), (0.0, 4.0))  # still, but accelerating: it must brake
+    plan = plan_brake(pushing, FAST)
+    assert plan.kind is PlanKind.BRAKE and plan.duration > 0.0
+    p, vel, acc = plan.sample(plan.duration)
+    assert vel == pytest.approx([0.0, 0.0], abs=1e-9) and acc == pytest.approx([0.0, 0.0], abs=1e-9)
+    assert p[1] > 0.0  # it moved on while the acceleration was cut

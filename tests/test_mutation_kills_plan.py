@@ -10,7 +10,18 @@ import math
 
 import pytest
 
-from trajectories import InvalidInput, JointLimits, PlanKind, State, plan_brake, plan_hold, plan_move, plan_pass
+from trajectories import (
+    ZONE_TOLERANCE,
+    InvalidInput,
+    JointLimits,
+    PlanKind,
+    SafeZone,
+    State,
+    plan_brake,
+    plan_hold,
+    plan_move,
+    plan_pass,
+)
 
 FAST = JointLimits((2.0, 2.0), (8.0, 8.0), (80.0, 80.0))
 SLOW = JointLimits((0.5, 0.5), (1.0, 1.0), (10.0, 10.0))
@@ -107,3 +118,69 @@ def test_a_brake_from_rest_holds_and_one_from_an_accelerating_stop_brakes() -> N
     p, vel, acc = plan.sample(plan.duration)
     assert vel == pytest.approx([0.0, 0.0], abs=1e-9) and acc == pytest.approx([0.0, 0.0], abs=1e-9)
     assert p[1] > 0.0  # it moved on while the acceleration was cut
+
+
+def test_a_pass_with_nothing_to_pass_is_a_move_at_the_goals_speed() -> None:
+    start = State.at_rest((0.0, 0.0))
+    plan = plan_pass(start, (1.0, 0.5), (-0.5, -0.3), WIDE, 0.5)  # both point away: a move to rest
+    assert plan.kind is PlanKind.MOVE and plan.end_velocity == (0.0, 0.0)
+    assert plan.duration == pytest.approx(plan_move(start, (1.0, 0.5), WIDE, None, 0.5).duration)
+
+
+# -- plan_move: its errors, its kinds, the zone check at its exact edge ------------------------------
+
+
+def test_plan_move_names_its_bad_argument() -> None:
+    rest = State.at_rest((0.0, 0.0))
+    with pytest.raises(InvalidInput, match=r"^target\[0\] must be finite"):
+        plan_move(rest, (math.nan, 0.0), FAST)
+    with pytest.raises(InvalidInput, match=r"^zone has 1 joints, limits have 2$"):
+        plan_move(rest, (0.0, 0.0), FAST, SafeZone((0.0,), (1.0,)))
+    with pytest.raises(InvalidInput, match=r"outside the safe zone .*clamp it with SafeZone\.clamp first$"):
+        plan_move(rest, (2.0, 0.0), FAST, SafeZone((0.0, 0.0), (1.0, 1.0)))
+
+
+def test_a_move_from_a_state_its_limits_do_not_admit_is_a_move_that_says_whether_it_leaves_the_zone() -> None:
+    wide = plan_move(MOVING, (0.0, 0.0), SLOW, SafeZone((-50.0, -50.0), (50.0, 50.0)), brake_limits=FAST)
+    assert wide.kind is PlanKind.MOVE and wide.leaves_zone is False
+    tight = plan_move(MOVING, (0.0, 0.0), SLOW, SafeZone((-0.1, -0.1), (0.1, 0.1)), brake_limits=FAST)
+    assert tight.kind is PlanKind.MOVE and tight.leaves_zone is True
+
+
+def _bound_with(edge: float, sign: float) -> float:
+    """b with b + sign·ZONE_TOLERANCE == edge exactly in floating point."""
+    b = edge - sign * ZONE_TOLERANCE
+    for _ in range(64):
+        widened = b + sign * ZONE_TOLERANCE
+        if widened == edge:
+            return b
+        b = math.nextafter(b, math.inf if widened < edge else -math.inf)
+    raise AssertionError(edge)
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_an_overshoot_that_reaches_the_zone_widened_by_the_tolerance_exactly_is_inside(sign: float) -> None:
+    start = State((0.0, 0.0), (sign * 1.5, 0.0), (0.0, 0.0))
+    target = (sign * 0.05, 0.0)
+    direct = plan_move(start, target, FAST)
+    lo, hi = direct.position_extrema()
+    edge = hi[0] if sign > 0 else lo[0]
+    assert abs(edge) > 0.05  # the premise: it overshoots its target
+    b = _bound_with(edge, sign)
+    zone = SafeZone((b if sign < 0 else -10.0, -10.0), (b if sign > 0 else 10.0, 10.0))
+    plan = plan_move(start, target, FAST, zone)
+    assert len(plan._segments) == 1 and not plan.leaves_zone  # the direct move, not brake-then-move
+
+
+@pytest.mark.parametrize("name", ["one segment", "two segments", "pass"])
+def test_position_extrema_are_the_sampled_extremes(name: str) -> None:
+    plan = plans()[name]
+    reversing = plan_move(State((0.0, 0.0), (1.9, -1.9), (5.0, -5.0)), (-0.5, 0.5), FAST)
+    for p in (plan, reversing):
+        lo, hi = p.position_extrema()
+        n = 20000
+        xs = [p.sample(p.duration * k / n)[0] for k in range(n + 1)]
+        for j in range(2):
+            seen_lo, seen_hi = min(x[j] for x in xs), max(x[j] for x in xs)
+            assert lo[j] <= seen_lo + 1e-12 and hi[j] >= seen_hi - 1e-12
+            assert lo[j] >= seen_lo - 1e-6 and hi[j] <= seen_hi + 1e-6

@@ -46,6 +46,7 @@ _TRAJ = (
     "tests/test_trajectories_limits.py",
     "tests/test_mutation_kills_trajectories.py",
     "tests/test_mutation_kills_plan.py",
+    "tests/test_mutation_kills_plan_jerk.py",
 )
 MODULES: dict[str, tuple[str, ...]] = {
     "trajectories/plan.py": _TRAJ,

@@ -184,3 +184,24 @@ def test_position_extrema_are_the_sampled_extremes(name: str) -> None:
             seen_lo, seen_hi = min(x[j] for x in xs), max(x[j] for x in xs)
             assert lo[j] <= seen_lo + 1e-12 and hi[j] >= seen_hi - 1e-12
             assert lo[j] >= seen_lo - 1e-6 and hi[j] <= seen_hi + 1e-6
+
+
+def test_a_direct_move_does_not_leave_its_zone_and_a_fallback_is_a_move() -> None:
+    assert plan_move(State.at_rest((0.0, 0.0)), (1.0, 0.0), FAST).leaves_zone is False
+    moving = State((0.0, 0.0), (2.0, 0.0), (0.0, 0.0))  # the direct move would overshoot 0.15
+    fallback = plan_move(moving, (0.1, 0.0), FAST, SafeZone((-1.0, -1.0), (0.15, 1.0)))
+    assert len(fallback._segments) == 2 and fallback.kind is PlanKind.MOVE
+
+
+def test_a_plan_longer_than_an_hour_is_refused_before_ruckig_or_by_its_duration() -> None:
+    from trajectories import PlanningError
+
+    slow = JointLimits((0.001, 0.001), (1.0, 1.0), (10.0, 10.0))
+    rest = State.at_rest((2.0, 0.0))
+    with pytest.raises(PlanningError, match=r"^moving joint 0 from 2 to -2 rad at 0.001 rad/s takes at least 4000 s; "
+                                            r"plans are limited to 3600 s$"):
+        plan_pass(rest, (-2.0, 0.0), (-0.0005, 0.0), slow)
+    # exactly 3600 s at full speed passes the first check; with its ramps ruckig's plan is longer
+    half = JointLimits((0.5, 0.5), (1.0, 1.0), (10.0, 10.0))
+    with pytest.raises(PlanningError, match=r"^the pass through .* would take 360\d s \(limit 3600 s\)$"):
+        plan_pass(State.at_rest((-900.0, 0.0)), (900.0, 0.0), (0.1, 0.0), half)

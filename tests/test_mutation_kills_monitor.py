@@ -146,8 +146,10 @@ def test_the_admits_rule_and_its_band() -> None:
     assert not admits(State((0.0,), (0.9999995,), (1e-4,)), lim)  # pushing: r > 1 - 1e-6
     assert admits(State((0.0,), (-0.9999995,), (1e-4,)), lim)  # braking: r = 0.9999995 <= 1
     # the band makes every test stricter by that relative amount
-    assert admits(State((0.0,), (0.999,), (0.0,)), lim, 1e-3) and not admits(State((0.0,), (0.9991,), (0.0,)), lim, 1e-3)
-    assert admits(State((0.0,), (0.0,), (1.998,)), lim, 1e-3) and not admits(State((0.0,), (0.0,), (1.9981,)), lim, 1e-3)
+    assert admits(State((0.0,), (0.999,), (0.0,)), lim, 1e-3)
+    assert not admits(State((0.0,), (0.9991,), (0.0,)), lim, 1e-3)
+    assert admits(State((0.0,), (0.0,), (1.998,)), lim, 1e-3)
+    assert not admits(State((0.0,), (0.0,), (1.9981,)), lim, 1e-3)
     assert not admits(State((0.0,), (0.99,), (0.05,)), lim, 1e-2)  # r = 0.990125 > 0.99 (1 - 1e-6)
     assert admits(State((0.0,), (0.98,), (0.05,)), lim, 1e-2)
 

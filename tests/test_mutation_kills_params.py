@@ -139,7 +139,8 @@ def test_a_per_joint_list_is_checked_entry_by_entry_against_the_spec(name: str) 
 
 def test_a_single_value_parameter_refuses_a_list_and_a_string_is_never_a_list() -> None:
     p = Params()
-    with pytest.raises(ParameterError, match=r"^goal_tolerance must be a number in \[0.0001, 1\] rad, got \[0.1, 0.1\]"):
+    with pytest.raises(ParameterError,
+                       match=r"^goal_tolerance must be a number in \[0.0001, 1\] rad, got \[0.1, 0.1\]"):
         p["goal_tolerance"] = [0.1, 0.1]
     with pytest.raises(ParameterError, match=r"^max_velocity must be a number in \[0.01, 1\] rad/s, got '11' \(str\)$"):
         p["max_velocity"] = "11"

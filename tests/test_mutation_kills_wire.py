@@ -308,7 +308,7 @@ def test_frame_refusals() -> None:
 
     def frame(**fields: object) -> bytes:
         names = ("magic", "version", "encoding", "reserved", "h", "w", "step", "seq", "stamp")
-        values = [fields.get(n, v) for n, v in zip(names, header)]
+        values = [fields.get(n, v) for n, v in zip(names, header, strict=True)]
         return wire.FRAME_HEADER.pack(*values) + good[36:]
 
     with refused("frame: encoding 2, 3x2, step 9 is not an RGB8 image"):

@@ -1,8 +1,9 @@
 """The safety monitor's own thresholds (arm_async/testing/monitor.py's docstring): for each rule, a
 reference (or measured joint) just past the threshold is caught with the message that names it, and
-one just inside is not. The monitor is fed by hand, as the arm feeds it (``on_attach``, ``on_event``,
-``on_tick``), so each threshold is computed here from the documented rule and public inputs: the
-parameters (docs/safety.md), a goal's speed, the 1e-9 relative and absolute slack, and 64 ulps of
+one just inside is not. The monitor is fed by hand, as the arm feeds it (``on_attach``,
+``on_request`` at a goal's ``start_move`` call, ``on_event``, ``on_tick``), so each threshold is
+computed here from the documented rule and public inputs: the parameters (docs/safety.md), a goal's
+speed, the 1e-9 relative and absolute slack on the limits, the zone's 1e-10 rad, and 64 ulps of
 rounding room on the finite differences. Written for the mutants mutmut left alive in
 ``arm_async/testing/monitor.py`` (tests/mutation_triage.toml).
 """
@@ -15,15 +16,16 @@ from types import SimpleNamespace
 import pytest
 
 from arm_async import GoalStatus, Params
-from arm_async.events import Cause, GoalChanged, PlanStarted
+from arm_async.events import Cause, GoalChanged, GoalRequested, PlanStarted
 from arm_async.testing.monitor import SafetyMonitor, SafetyViolation, admits, limits_of, zone_of
-from trajectories import PlanKind, State
+from trajectories import JointLimits, PlanKind, SafeZone, State
 
 DT = 0.001
 JOINTS = ("j1", "j2")
 TAU = 2 * math.pi
 SLACK = 1e-9  # relative, on every kinematic limit
-ABS = 1e-9  # absolute, on the reference's velocity, acceleration and position
+ABS = 1e-9  # absolute, on the reference's velocity and acceleration
+ZONE_SLACK = 1e-10  # absolute, on the reference's position in the zone (docs/safety.md: trajectories.ZONE_TOLERANCE)
 ULPS = 64 * 2.2e-16  # rounding room of the finite differences, times max(1, |x|)
 
 
@@ -44,9 +46,25 @@ def monitor(start: State = REST, params=None, record: bool = True) -> SafetyMoni
     return m
 
 
-def plan(m: SafetyMonitor, cause: Cause, params=None, speed: float = 1.0) -> None:
-    m.on_event(PlanStarted(m.ticks, cause, PlanKind.MOVE, 1, None if cause is Cause.BRAKE else params or snap(),
-                           speed, (0.0, 0.0)))
+#: What the stepping task tells in a plan's event (its limits and zone in force, a goal's snapshot
+#: and speed): deliberately wrong, as tests/test_harness.py's TOLD, since the monitor must ignore it.
+TOLD = (JointLimits.uniform(2, 99.0, 99.0, 99.0), SafeZone.unbounded(2))
+TOLD_GOAL = snap(max_velocity=0.75, max_acceleration=9.0, max_jerk=90.0, path_tolerance=0.9)
+
+
+def plan(m: SafetyMonitor, cause: Cause, params=None, speed: float = 1.0) -> PlanStarted:
+    """A plan starting now. A goal's parameters and speed reach the monitor at its ``start_move``
+    call (``on_request``), its event claiming others (``TOLD_GOAL`` at full speed); a command or a
+    stream end takes the snapshot in its event (a monitor fed by hand), a brake none."""
+    params = params or snap()
+    if cause is Cause.GOAL:
+        m.on_request(GoalRequested(1, (0.0, 0.0), True, speed, params, m.ticks * DT))
+        told, told_speed = TOLD_GOAL, 1.0
+    else:
+        told, told_speed = (None if cause is Cause.BRAKE else params), 1.0
+    event = PlanStarted(m.ticks, cause, PlanKind.MOVE, 1, told, told_speed, (0.0, 0.0), *TOLD)
+    m.on_event(event)
+    return event
 
 
 def tick(m: SafetyMonitor, p, v=(0.0, 0.0), a=(0.0, 0.0), measured=None) -> None:
@@ -70,14 +88,17 @@ def test_attach_takes_the_live_limits_and_keeps_the_1000_rad_bound_as_the_zone()
 
 def test_attach_registers_the_monitor_as_an_observer_of_the_arm() -> None:
     seen = []
-    arm = SimpleNamespace(dt=0.002, joint_names=("a", "b", "c"), add_observer=seen.append)
+    live = Params({"max_velocity": [0.5, 0.25]})
+    arm = SimpleNamespace(dt=0.002, joint_names=("a", "b"), params=live, add_observer=seen.append)
     m = SafetyMonitor.attach(arm)
-    assert seen == [m] and (m.dt, m.joints, m.record) == (0.002, ("a", "b", "c"), True)
+    assert seen == [m] and (m.dt, m.joints, m.record) == (0.002, ("a", "b"), True)
+    m.on_attach(0, REST, snap())  # told the defaults: it reads arm.params itself
+    assert m.limits[0] == (0.5, 0.25)
     assert SafetyMonitor.attach(arm, record=False).record is False
 
 
 def test_limits_of_scales_by_the_speed_never_below_the_floor() -> None:
-    p = snap(max_velocity=[0.5, 1.0], max_acceleration=2.0, max_jerk=10.0)
+    p = snap(max_velocity=[0.5, 1.0], max_acceleration=2.0, max_jerk=10.0).values
     assert limits_of(p, 2) == ((0.5, 1.0), (2.0, 2.0), (10.0, 10.0))
     assert limits_of(p, 2, 0.5) == ((0.25, 0.5), (1.0, 1.0), (5.0, 5.0))
     assert limits_of(p, 2, 1e-4) == ((1e-3, 1e-3), (1e-3, 1e-3), (1e-3, 1e-3))
@@ -85,17 +106,17 @@ def test_limits_of_scales_by_the_speed_never_below_the_floor() -> None:
 
 
 def test_zone_of_is_the_min_and_max_joint_angles() -> None:
-    p = snap(min_joint_1_angle=0.25, max_joint_1_angle=0.5, min_joint_2_angle=-1.0, max_joint_2_angle=3.0)
+    p = snap(min_joint_1_angle=0.25, max_joint_1_angle=0.5, min_joint_2_angle=-1.0, max_joint_2_angle=3.0).values
     assert zone_of(p, 2) == ((0.25, -1.0), (0.5, 3.0))
 
 
 def test_a_goal_brings_its_limits_and_its_zone_widened_to_the_start() -> None:
     m = monitor(at((-0.5, 7.0)))
     goal = snap(max_velocity=0.5, path_tolerance=0.2)
-    plan(m, Cause.GOAL, goal, 0.5)
+    event = plan(m, Cause.GOAL, goal, 0.5)
     assert m.limits == ((0.25, 0.25), (1.0, 1.0), (5.0, 5.0))
     assert m.zone == ((-0.5, 0.0), (TAU, 7.0))
-    assert m.plans[-1].params is goal
+    assert m.plans[-1] is event
     plan(m, Cause.COMMAND, snap(max_acceleration=4.0))
     assert m.limits == ((1.0, 1.0), (4.0, 4.0), (10.0, 10.0)) and m.zone == ((-1000.0,) * 2, (1000.0,) * 2)
     plan(m, Cause.GOAL, goal)
@@ -176,7 +197,7 @@ def test_the_references_velocity_and_acceleration_threshold(k: int, what: str, l
 def test_the_references_zone_threshold(side: str) -> None:
     edge = TAU if side == "upper" else 0.0
     out = 1.0 if side == "upper" else -1.0
-    for margin, bad in ((0.5e-9, False), (ABS, False), (1.5e-9, True)):
+    for margin, bad in ((0.5e-10, False), (ZONE_SLACK, False), (1.5e-10, True)):
         start = at((edge, 1.0))
         m = monitor(start)
         plan(m, Cause.GOAL, snap())
@@ -334,11 +355,14 @@ def test_a_new_monitor_records_by_default_and_checks_nothing_until_attached() ->
 
 
 def test_a_plan_needs_the_monitor_attached_and_a_snapshot() -> None:
-    with pytest.raises(AssertionError):
+    # A bare AssertionError, not a SafetyViolation (its subclass): the monitor's own precondition.
+    with pytest.raises(AssertionError) as raised:
         plan(SafetyMonitor(DT, JOINTS), Cause.GOAL, snap())  # never attached: no reference state
+    assert type(raised.value) is AssertionError
     m = monitor()
-    with pytest.raises(AssertionError):
-        m.on_event(PlanStarted(0, Cause.GOAL, PlanKind.MOVE, 1, None, 1.0, (0.0, 0.0)))
+    with pytest.raises(AssertionError) as raised:  # a command fed by hand without its snapshot
+        m.on_event(PlanStarted(0, Cause.COMMAND, PlanKind.MOVE, None, None, 1.0, (0.0, 0.0), *TOLD))
+    assert type(raised.value) is AssertionError
 
 
 def test_a_state_inside_the_admits_band_counts_as_not_admitted() -> None:

@@ -68,7 +68,12 @@ def test_another_arm_gets_its_models_ranges_and_velocity_limits_and_wider_bounds
     assert table["max_joint_1_angle"] == ("rad", 2.0, -1000.0, 1000.0, "upper bound of joint 1's safe zone", False)
     assert table["min_joint_2_angle"][1] == -TAU and table["max_joint_2_angle"][1] == TAU  # unlimited: ±2π
     assert table["max_joint_3_angle"] == ("rad", 0.3, -1000.0, 1000.0, "upper bound of joint 3's safe zone", False)
-    assert table["max_velocity"] == ("rad/s", (1.0, 3.0, 1.0), 0.001, 1000.0, "joint speed limit", True)
+    # joint 2's servo ctrlrange gives its default and bound; joints 1 and 3 state none: 1, up to 1000
+    assert table["max_velocity"] == ("rad/s", (1.0, 3.0, 1.0), 0.001, 1000.0,
+                                     "joint speed limit (the velocity servos' ctrlrange at most)", True)
+    assert specs["max_velocity"].highs == (1000.0, 3.0, 1000.0)
+    assert specs["max_velocity"].source.startswith("the model: ")
+    assert "joint 1, 3 states none" in specs["max_velocity"].source
     assert table["max_acceleration"] == ("rad/s^2", 2.0, 0.001, 1e5, "joint acceleration limit", True)
     assert table["max_jerk"] == ("rad/s^3", 10.0, 0.001, 1e6, "joint jerk limit", True)
     for name in ("goal_tolerance", "stopped_velocity", "path_tolerance", "goal_time_tolerance"):
@@ -162,8 +167,8 @@ def test_the_zone_and_its_order_check() -> None:
     p = Params()
     p.update(min_joint_1_angle=-1.0, max_joint_1_angle=-1.0, min_joint_2_angle=0.5, max_joint_2_angle=0.75)
     assert p.snapshot().zone == SafeZone((-1.0, 0.5), (-1.0, 0.75))  # an empty-width zone is allowed
-    with pytest.raises(ParameterError, match=r"^min_joint_2_angle \(0.8\) must be <= max_joint_2_angle \(0.75\); "
-                                             r"set both at once with params.update\(...\)$"):
+    with pytest.raises(ParameterError, match=r"^min_joint_2_angle \(0.8\) must be <= max_joint_2_angle \(0.75\) "
+                                             r"\(max_joint_2_angle keeps its value: change both together\)$"):
         p["min_joint_2_angle"] = 0.8
     assert p["min_joint_2_angle"] == 0.5
 

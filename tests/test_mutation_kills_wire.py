@@ -86,7 +86,7 @@ def test_every_payload_round_trips() -> None:
     assert wire.decode_cancel_reply(wire.encode_cancel_reply(3, [GOAL], 1.5)) == (3, [GOAL], 1.5)
     assert wire.decode_error(wire.encode_error("Busy", "x" * 5000)) == ("Busy", "x" * 4096)
     assert wire.decode_empty(b'{"v":1}', "get_parameters") is None
-    assert wire.decode_goal(wire.encode_goal(GOAL, CLIENT, (0.5, 0.25), True, 1.0)) == wire.GoalRequest(
+    assert wire.decode_goal(wire.encode_goal(GOAL, CLIENT, (0.5, 0.25), True, 1.0)) == wire.SendGoal(
         GOAL, CLIENT, (0.5, 0.25), True, 1.0)
     defaults = wire.decode_goal(payload(goal_id=GOAL, target=[0.5]))
     assert (defaults.client, defaults.clamp, defaults.speed) == (None, True, 1.0)
@@ -295,8 +295,12 @@ def test_the_info_refusals() -> None:
         wire.decode_info(_info(keys=[]))
     with refused("params must be an object of parameter specs"):
         wire.decode_info(_info(params={}))
-    with refused("the spec of 'x' must have default, unit, low, high, doc, per_joint"):
+    spec = "the spec of 'x' must have default, unit, low, high, doc, per_joint (and may have source, highs)"
+    with refused(spec):
         wire.decode_info(_info(params={"x": {"default": 1}}))
+    with refused(spec):  # a key beyond the optional source and highs
+        wire.decode_info(_info(params={"x": {"default": 1, "unit": "s", "low": 0, "high": 2, "doc": "d",
+                                              "per_joint": False, "extra": 1}}))
     with refused("info: not valid JSON (Expecting value: line 1 column 1 (char 0))"):
         wire.decode_info(b"")
 

@@ -253,6 +253,8 @@ async def test_closing_a_session_whose_peer_froze_is_bounded_and_leaves_the_loop
     finally:
         peer.kill()
         peer.wait()
+        if peer.stdout is not None:
+            peer.stdout.close()
     assert max(late) < LATE, max(late)  # the loop ran on meanwhile
     assert took < getattr(_zenoh, "CLOSE_WAIT", 3.0) + 0.5, took
     if not done:

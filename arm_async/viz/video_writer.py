@@ -16,6 +16,7 @@ file is then incomplete).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import queue
 import subprocess
@@ -131,6 +132,13 @@ class _Writer:
             if self._proc is not None:
                 self._proc.kill()  # the writer's pipe write fails, and it ends
             self._thread.join(1.0)
+            if self._proc is not None:  # reaped, its pipes closed: nothing of it is left open
+                with contextlib.suppress(subprocess.TimeoutExpired):
+                    self._proc.wait(1.0)
+                for pipe in (self._proc.stdin, self._proc.stdout, self._proc.stderr):
+                    if pipe is not None:
+                        with contextlib.suppress(OSError):
+                            pipe.close()
             raise OSError(f"ffmpeg took no frame for {self._wait:g} s: it was killed, and the video is incomplete")
         self._gen.close()  # (imageio-ffmpeg waits ``ffmpeg_timeout`` at most, then kills it)
         code = None

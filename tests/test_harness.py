@@ -46,7 +46,7 @@ async def test_wait_for_and_run_for_read_naturally(arm) -> None:
 DT = 0.001
 #: What a hand-made event says is in force: deliberately wrong, since the oracle must never read it
 #: (it recomputes the limits and the zone in force from the event's public facts).
-TOLD = (JointLimits.uniform(2, 99.0, 99.0, 99.0), SafeZone.unbounded(2))
+TOLD = (JointLimits.uniform(2, 99.0, 99.0, 99.0), SafeZone.widest(2))
 
 
 def params(**values) -> ParamSet:

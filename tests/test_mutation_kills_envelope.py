@@ -33,7 +33,7 @@ def peak(samples, k: int, joint: int = 0) -> float:
 def cruising() -> Envelope:
     """An envelope whose reference cruises at FAST's velocity on joint 0, toward +."""
     env = Envelope(FAST, DT, (0.0, 0.0))
-    env.start(env.plan_goal((100.0, 0.0), FAST, SafeZone.unbounded(2), 1.0))
+    env.start(env.plan_goal((100.0, 0.0), FAST, SafeZone.widest(2), 1.0))
     follow(env, 1500)
     assert env.state.velocity[0] == pytest.approx(2.0) and env.state.acceleration[0] == pytest.approx(0.0)
     return env
@@ -41,9 +41,9 @@ def cruising() -> Envelope:
 
 def test_a_new_envelope_holds_its_position_within_its_limits_and_no_zone() -> None:
     env = Envelope(SLOW, DT, (0.25, -0.5))
-    assert env.limits is SLOW and env.stepper.limits is SLOW and env.stepper.dt == DT
+    assert env.limits is SLOW and env.stepper.default_limits is SLOW and env.stepper.dt == DT
     assert env.state == State((0.25, -0.5), (0.0, 0.0), (0.0, 0.0))
-    assert env.allowed == SafeZone.unbounded(2) == env.unbounded
+    assert env.allowed == SafeZone.widest(2) == env.unbounded
     assert env.plan is env.stepper.plan
 
 
@@ -78,7 +78,7 @@ def test_a_goal_with_lowered_limits_brakes_within_the_limits_in_force_and_says_s
     """Slowed below the motion: the new motion obeys the larger of the old and the new limits, and
     its first part brakes harder than the new limits allow (within the old)."""
     env = cruising()
-    motion = env.plan_goal((100.0, 0.0), SLOW, SafeZone.unbounded(2), 1.0)
+    motion = env.plan_goal((100.0, 0.0), SLOW, SafeZone.widest(2), 1.0)
     assert motion.limits == SLOW.widest(FAST) == FAST
     env.start(motion)
     samples = follow(env, 3000)
@@ -95,9 +95,9 @@ def test_a_command_without_velocity_stops_at_its_aim_and_has_no_zone() -> None:
         env.start(env.plan_goal((1.0, 1.0), FAST, ZONE, 1.0))
         motion = env.plan_command((4.0, -5.0), velocity, SLOW)  # outside ZONE: commands have no zone
         assert motion.plan.kind is PlanKind.MOVE and motion.plan.target == (4.0, -5.0)
-        assert motion.allowed == SafeZone.unbounded(2) and motion.limits == SLOW
+        assert motion.allowed == SafeZone.widest(2) and motion.limits == SLOW
         env.start(motion)
-        assert env.allowed == SafeZone.unbounded(2)
+        assert env.allowed == SafeZone.widest(2)
         samples = follow(env, 20000)
         assert samples[-1][0] == pytest.approx([4.0, -5.0]) and samples[-1][1] == pytest.approx([0.0, 0.0])
         assert peak(samples, 1, 1) <= 0.5 * (1 + REL)
@@ -150,7 +150,7 @@ def test_a_brake_that_leaves_the_zone_in_force_is_logged_and_one_inside_is_not(s
     sign = 1.0 if side == "upper" else -1.0
     for margin, logged in ((+0.5 * ZONE_TOLERANCE, False), (0.0, False), (-ZONE_TOLERANCE, False), (-1e-6, True)):
         env = Envelope(FAST, DT, (0.0, 0.0))
-        env.start(env.plan_goal((sign * 100.0, 0.0), FAST, SafeZone.unbounded(2), 1.0))
+        env.start(env.plan_goal((sign * 100.0, 0.0), FAST, SafeZone.widest(2), 1.0))
         follow(env, 1500)
         stop = plan_brake(env.state, env.limits).position_extrema()
         edge = stop[1][0] if side == "upper" else stop[0][0]
@@ -185,4 +185,4 @@ def test_a_goal_is_planned_in_its_zone() -> None:
     x = env.state.position[0]
     near = SafeZone((x - 1.0, -1.0), (x + 0.05, 1.0))
     assert env.plan_goal((x + 0.01, 0.0), FAST, near, 1.0).plan.leaves_zone
-    assert not env.plan_goal((x + 0.01, 0.0), FAST, SafeZone.unbounded(2), 1.0).plan.leaves_zone
+    assert not env.plan_goal((x + 0.01, 0.0), FAST, SafeZone.widest(2), 1.0).plan.leaves_zone

@@ -48,7 +48,7 @@ def monitor(start: State = REST, params=None, record: bool = True) -> SafetyMoni
 
 #: What the stepping task tells in a plan's event (its limits and zone in force, a goal's snapshot
 #: and speed): deliberately wrong, as tests/test_harness.py's TOLD, since the monitor must ignore it.
-TOLD = (JointLimits.uniform(2, 99.0, 99.0, 99.0), SafeZone.unbounded(2))
+TOLD = (JointLimits.uniform(2, 99.0, 99.0, 99.0), SafeZone.widest(2))
 TOLD_GOAL = snap(max_velocity=0.75, max_acceleration=9.0, max_jerk=90.0, path_tolerance=0.9)
 
 

@@ -235,8 +235,12 @@ def test_number_messages_name_the_interval_and_the_unit() -> None:
         v.number("speed", "fast", 0.0, 2.0, unit="m/s", open_low=True, open_high=True, error=Refused)
     with pytest.raises(InvalidInput, match=r"^speed must be a number in \[0, 2\], got True \(bool\)$"):
         v.number("speed", True, 0.0, 2.0)
-    with pytest.raises(InvalidInput, match=r"^speed must be a number in \[-inf, inf\], got None \(NoneType\)$"):
-        v.number("speed", None)
+    with pytest.raises(InvalidInput, match=r"^speed must be a number, got None$"):
+        v.number("speed", None)  # no bound on either side: none is named
+    with pytest.raises(InvalidInput, match=r"^speed must be finite, got an integer of 401 digits$"):
+        v.number("speed", 10**400)
+    with pytest.raises(InvalidInput, match=r"^speed must be finite and in \[0, 2\], got an integer of 401 digits$"):
+        v.number("speed", 10**400, 0.0, 2.0)
 
 
 def test_integer_is_an_int_in_a_closed_range() -> None:

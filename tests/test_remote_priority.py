@@ -12,7 +12,7 @@ from remote_helpers import served, zenoh  # noqa: F401 - skips without eclipse-z
 from arm_async import GoalStatus
 from arm_async.events import Cause, GoalChanged, PlanStarted
 from arm_async.remote import wire
-from arm_async.remote._zenoh import Bridge, get, open_session, session_config
+from arm_async.remote._zenoh import LoopHandoff, get, open_session, session_config
 
 pytestmark = pytest.mark.anyio
 
@@ -48,7 +48,7 @@ async def test_a_cancel_of_every_goal_overtakes_300_queued_goals_and_the_arm_bra
         arm.add_observer(events)
         session = open_session(session_config("client", connect=[server.endpoints[0]]), RuntimeError)
         try:
-            bridge = Bridge()
+            bridge = LoopHandoff()
             first = get(session, bridge, server.keys.send_goal, _goal((3.0, 1.0)), 10.0)  # a long move
             await first.done.wait()
             assert first.replies and first.replies[0][0], first.replies

@@ -13,7 +13,7 @@ import pytest
 from remote_helpers import endpoint, free_port, zenoh
 
 from arm_async.remote import ConnectionLost, InsecureListenWarning, connect, serve
-from arm_async.remote._zenoh import is_loopback, session_config
+from arm_async.remote._zenoh import is_loopback_endpoint, session_config
 from arm_async.testing import sim_arm
 
 pytestmark = pytest.mark.anyio
@@ -63,7 +63,7 @@ def test_defaults_stay_on_this_machine_and_announce_nothing() -> None:
     import inspect
 
     assert inspect.signature(serve).parameters["listen"].default == "tcp/127.0.0.1:7447"
-    assert [is_loopback(e) for e in ("tcp/127.0.0.1:1", "tls/localhost:2", "tcp/[::1]:3", "tcp/0.0.0.0:4",
+    assert [is_loopback_endpoint(e) for e in ("tcp/127.0.0.1:1", "tls/localhost:2", "tcp/[::1]:3", "tcp/0.0.0.0:4",
                                      "tcp/192.168.1.5:5", "udp/10.0.0.1:6")] == [True, True, True, False, False, False]
     # a configuration file's own choice wins over arm_async's defaults, the endpoints are the arguments'
     mine = session_config("client", connect=["tcp/127.0.0.1:9"], user={"transport/link/tx/lease": 5000})

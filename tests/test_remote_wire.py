@@ -12,7 +12,7 @@ from remote_helpers import served, zenoh  # noqa: F401 - skips without eclipse-z
 
 from arm_async import Feedback, Frame, GoalStatus, JointState, MoveResult
 from arm_async.remote import ProtocolError, wire
-from arm_async.remote._zenoh import Bridge, get, open_session, session_config
+from arm_async.remote._zenoh import LoopHandoff, get, open_session, session_config
 
 pytestmark = pytest.mark.anyio
 
@@ -119,7 +119,7 @@ async def test_malformed_payloads_get_an_error_reply_and_disturb_nothing() -> No
         params = dict(arm.params)
         session = open_session(session_config("client", connect=[server.endpoints[0]]), RuntimeError)
         try:
-            bridge = Bridge()
+            bridge = LoopHandoff()
             for name, payload, error, pattern in MALFORMED:
                 pending = get(session, bridge, getattr(server.keys, name), payload, 5.0)
                 await pending.done.wait()
@@ -151,7 +151,7 @@ async def test_requests_apply_in_the_order_they_were_sent() -> None:
     async with served() as (_arm, server):
         session = open_session(session_config("client", connect=[server.endpoints[0]]), RuntimeError)
         try:
-            bridge = Bridge()
+            bridge = LoopHandoff()
             answered: list[str] = []
             goal = get(session, bridge, server.keys.send_goal, _goal(target=[1.0, 1.0]), 5.0,
                        lambda _: answered.append("goal"))

@@ -137,7 +137,7 @@ class SafeZone:
         object.__setattr__(self, "upper", upper)
 
     @classmethod
-    def unbounded(cls, dofs: int) -> SafeZone:
+    def widest(cls, dofs: int) -> SafeZone:
         """The widest zone there is: ±``MAX_POSITION`` on every joint."""
         return cls((-v.MAX_POSITION,) * dofs, (v.MAX_POSITION,) * dofs)
 

@@ -305,7 +305,7 @@ def plan_move(
     n = limits.dofs
     start = start.validated(n)
     goal = v.position("target", target, n)
-    zone = SafeZone.unbounded(n) if zone is None else zone
+    zone = SafeZone.widest(n) if zone is None else zone
     if zone.dofs != n:
         raise InvalidInput(f"zone has {zone.dofs} joints, limits have {n}")
     if not zone.contains(goal):

@@ -40,8 +40,12 @@ class Stepper:
         return self._dt
 
     @property
-    def limits(self) -> JointLimits:
-        """The default kinematic limits."""
+    def default_limits(self) -> JointLimits:
+        """The limits a plan obeys when its call names none (the ones given at construction).
+
+        Never the limits in force: a caller that passes ``limits`` to ``move_to`` or ``pass_through``
+        owns those (the arm's ``Envelope.limits``).
+        """
         return self._limits
 
     @property

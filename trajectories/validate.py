@@ -62,12 +62,22 @@ def number(
 
     Bools, strings, None and other non-reals are refused as well as NaN, ±inf and values out of
     range; the message names ``name``, the interval and ``unit``, e.g.
-    ``speed must be finite and in (0, 1], got 2.0``.
+    ``speed must be finite and in (0, 1], got 2.0``. With no bound on either side it names none:
+    ``stamp must be a number, got 'x'``, ``stamp must be finite, got inf`` (the wire's messages).
     """
+    unbounded = low == -math.inf and high == math.inf and not unit
     if type(value) is not float and (isinstance(value, bool) or not isinstance(value, Real)):
+        if unbounded:
+            raise error(f"{name} must be a number, got {value!r}")
         span = _interval(low, high, open_low, open_high) + (f" {unit}" if unit else "")
         raise error(f"{name} must be a number in {span}, got {value!r} ({type(value).__name__})")
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:  # an int too large for a float (a JSON number of 400 digits)
+        span = "" if unbounded else f" and in {_interval(low, high, open_low, open_high)}{f' {unit}' if unit else ''}"
+        raise error(f"{name} must be finite{span}, got an integer of {len(str(value))} digits") from None
+    if unbounded and not math.isfinite(x):
+        raise error(f"{name} must be finite, got {x!r}")
     below = x <= low if open_low else x < low
     above = x >= high if open_high else x > high
     if below or above or not math.isfinite(x):

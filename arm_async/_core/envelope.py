@@ -62,7 +62,7 @@ class Envelope:
         self.stepper = Stepper(limits, dt, position)
         self.limits = limits
         """Limits the reference obeys now."""
-        self.unbounded = SafeZone.unbounded(limits.dofs)
+        self.unbounded = SafeZone.widest(limits.dofs)
         self.allowed = self.unbounded
         """Zone the reference stays in now [rad]."""
 

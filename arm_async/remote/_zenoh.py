@@ -30,9 +30,19 @@ import anyio
 from ..errors import ConfigError
 from .errors import ConnectionLost, require_zenoh
 
-__all__ = ("CLOSE_WAIT", "DEFAULTS", "LINKS", "Bridge", "InsecureListenWarning", "aclose_session", "aopen_session",
-           "endpoint_problem", "is_loopback", "open_router",
-           "session_config")
+__all__ = (
+    "CLOSE_WAIT",
+    "DEFAULTS",
+    "LINKS",
+    "InsecureListenWarning",
+    "LoopHandoff",
+    "aclose_session",
+    "aopen_session",
+    "endpoint_problem",
+    "is_loopback_endpoint",
+    "open_router",
+    "session_config",
+)
 
 log = logging.getLogger("arm_async.remote")
 
@@ -74,7 +84,7 @@ def endpoint_problem(endpoint: str) -> str | None:
 _HOST = re.compile(r"^[a-z]+/(\[[^\]]*\]|[^:#]*)")
 
 
-def is_loopback(endpoint: str) -> bool:
+def is_loopback_endpoint(endpoint: str) -> bool:
     """Whether a Zenoh endpoint (``tcp/127.0.0.1:7447``, ``tls/localhost:7448``, ...) stays on this machine."""
     m = _HOST.match(endpoint)
     host = m.group(1).strip("[]") if m else ""
@@ -126,7 +136,7 @@ def _reason(exc: BaseException) -> str:
 def warn_if_exposed(endpoints: Iterable[str]) -> None:
     """Warn (``InsecureListenWarning``) for every endpoint that is not on the loopback interface."""
     for ep in endpoints:
-        if not is_loopback(ep):
+        if not is_loopback_endpoint(ep):
             warnings.warn(
                 f"listening on {ep}: beyond this machine, anyone who reaches this port can drive the arm; "
                 "configure TLS and user/password authentication with --zenoh-config (README: Security)",
@@ -234,7 +244,7 @@ def make_call_soon() -> Callable[..., object]:
     return asyncio.get_running_loop().call_soon_threadsafe
 
 
-class Bridge:
+class LoopHandoff:
     """Hands items from Zenoh's threads to the event loop (see the module docstring).
 
     Create it in the event loop's thread; ``handler(fn)`` gives the Zenoh handler that runs
@@ -329,7 +339,7 @@ class Pending:
             self.finish()
 
 
-def get(session: Any, bridge: Bridge, key: str, payload: bytes, timeout: float,
+def get(session: Any, bridge: LoopHandoff, key: str, payload: bytes, timeout: float,
         on_done: Callable[[Pending], None] | None = None) -> Pending:
     """Send a query (non-blocking); its replies and its end arrive on the loop through ``bridge``
     (``on_done(pending)`` runs there at the end)."""
@@ -359,7 +369,7 @@ class Tokens:
             self.keys.append(str(reply.ok.key_expr))
 
 
-def get_liveliness(session: Any, bridge: Bridge, key: str, timeout: float = 2.0) -> Tokens:
+def get_liveliness(session: Any, bridge: LoopHandoff, key: str, timeout: float = 2.0) -> Tokens:
     """Ask which liveliness tokens match ``key`` (non-blocking; ``await tokens.done.wait()``)."""
     zenoh: Any = require_zenoh()
     tokens = Tokens()

@@ -46,7 +46,7 @@ async def _subscribers(ep: str, key: str, n: int, seconds: float, decode: Any) -
     from . import _zenoh
 
     zenoh: Any = __import__("zenoh")
-    bridge = _zenoh.Bridge()
+    bridge = _zenoh.LoopHandoff()
     sessions = [zenoh.open(_zenoh.session_config("client", connect=[ep])) for _ in range(n)]
     records: list[dict[str, Any]] = [{"stamps": [], "latency": []} for _ in range(n)]
 
@@ -102,7 +102,7 @@ async def _role_goals(ep: str, seconds: float) -> dict[str, Any]:
     async with connect(ep) as arm:
         from . import _zenoh
 
-        bridge = _zenoh.Bridge()
+        bridge = _zenoh.LoopHandoff()
 
         def on(sample: Any) -> None:
             wire.decode_feedback(sample.payload.to_bytes())

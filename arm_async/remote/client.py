@@ -1,7 +1,7 @@
 """``connect(endpoint)``: a ``RemoteArm`` with the API of ``Arm``, over a served arm's Zenoh wire.
 
 The client runs no task of its own: Zenoh's handlers hand each sample and reply to the caller's event
-loop (``_zenoh.Bridge``), where it updates the arm's state (latest joint state, sim time, parameters,
+loop (``_zenoh.LoopHandoff``), where it updates the arm's state (latest joint state, sim time, parameters,
 goal statuses) and feeds the subscriptions; every wait is the caller's own. Inputs are checked here
 with the very rules ``Arm`` uses (``arm_async._inputs``, ``Params``), so a bad value raises the same
 typed error without a round trip; everything else (the safe zone, planning) is decided by the served
@@ -333,7 +333,7 @@ class RemoteArm:
         """Where the server was reached."""
         self.client_id = uuid.uuid4().hex
         """This connection's id on the wire (its liveliness token)."""
-        self._bridge: _zenoh.Bridge | None = None
+        self._bridge: _zenoh.LoopHandoff | None = None
         self._decls: list[Any] = []
         self._lost: BaseException | None = None
         self._closed = False
@@ -361,7 +361,7 @@ class RemoteArm:
 
     async def _start(self) -> None:
         s, k = self._session, self._keys
-        bridge = self._bridge = _zenoh.Bridge()
+        bridge = self._bridge = _zenoh.LoopHandoff()
         live = s.liveliness()
         self._decls.append(live.declare_subscriber(k.server_token, bridge.handler(self._on_server), history=True))
         data = await self._request(k.info, wire.dump({}), "connect", timeout=CONNECT_TIMEOUT)

@@ -159,10 +159,10 @@ def _check_options(args: argparse.Namespace) -> None:
 
 
 def _warn_exposed(command: str, listen: Sequence[str]) -> None:
-    from ._zenoh import is_loopback
+    from ._zenoh import is_loopback_endpoint
 
     for ep in listen:
-        if not is_loopback(ep):
+        if not is_loopback_endpoint(ep):
             print(f"arm-async {command}: warning: listening on {ep}: beyond this machine, anyone who reaches this "
                   "port can drive the arm; configure TLS and a password with --zenoh-config", file=sys.stderr)
 

@@ -19,6 +19,8 @@ from typing import Any
 
 import numpy as np
 
+from trajectories.validate import number as validate_number
+
 from ..goals import Feedback, GoalStatus, MoveResult
 from ..messages import Frame, JointState
 from ..params import ParamSpec, Value
@@ -164,16 +166,9 @@ def load(payload: bytes, what: str, required: tuple[str, ...] = (), optional: tu
 
 
 def number(what: str, value: object) -> float:
-    """A JSON number, finite (an int, a float; not a bool)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ProtocolError(f"{what} must be a number, got {value!r}")
-    try:
-        x = float(value)
-    except OverflowError:
-        raise ProtocolError(f"{what} must be finite, got an integer of {len(str(value))} digits") from None
-    if not math.isfinite(x):
-        raise ProtocolError(f"{what} must be finite, got {x!r}")
-    return x
+    """A JSON number, finite (an int, a float; not a bool): ``trajectories.validate.number``, the
+    one rule that checks every number, unbounded, raising ``ProtocolError``."""
+    return validate_number(what, value, error=ProtocolError)
 
 
 def numbers(what: str, value: object, n: int | None = None, limit: int = 64) -> tuple[float, ...]:

@@ -60,7 +60,7 @@ if TYPE_CHECKING:
     from ..interface import LocalArmLike
 
 __all__ = ("DEFAULT_HOST", "DEFAULT_ORIGINS", "DEFAULT_PORT", "SERVICES", "InsecureListenWarning", "LiveView",
-           "foxglove", "is_loopback")
+           "foxglove", "is_loopback_host")
 
 log = logging.getLogger("arm_async.viz")
 
@@ -95,7 +95,7 @@ NO_CONTROL = ("this connection may watch, not control: it comes from a web page 
 VOUCH = "arm_async/vouch/"
 
 
-def is_loopback(host: str) -> bool:
+def is_loopback_host(host: str) -> bool:
     """Whether ``host`` is reachable only from this machine (127.0.0.0/8, ::1, localhost)."""
     if host == "localhost":
         return True
@@ -579,7 +579,7 @@ async def foxglove(
                  "and set parameters", host, public_port, ", ".join(allowed) or "no origin",
                  " and ".join(SERVICES.values()))
     try:
-        if not is_loopback(host):
+        if not is_loopback_host(host):
             warnings.warn(
                 f"the live view listens on {host}:{public_port}: beyond this machine, anyone who reaches it can watch "
                 "the arm" + (", and any native client among them can move it; serve it with tls=... (--foxglove-tls) "

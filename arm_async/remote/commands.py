@@ -405,7 +405,7 @@ async def _list(args: argparse.Namespace, print_result: Any) -> int:
                 print(f"arm-async list: {exc}; listing the others", file=sys.stderr, flush=True)
         if not sessions:
             raise ConnectionLost(f"cannot reach any of {', '.join(endpoints)}")
-        bridge = _zenoh.Bridge()
+        bridge = _zenoh.LoopHandoff()
         queries = [(ep, session, _zenoh.get_liveliness(session, bridge, "**/_alive/server"))
                    for ep, session in sessions]
         for ep, _, tokens in queries:

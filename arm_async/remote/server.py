@@ -193,7 +193,7 @@ class Server:
         self._session = session
         self._decls: list[Any] = []
         self._token: Any = None
-        self._bridge: _zenoh.Bridge | None = None
+        self._bridge: _zenoh.LoopHandoff | None = None
         self._tg: anyio.abc.TaskGroup | None = None
         self._goals: OrderedDict[str, _Goal] = OrderedDict()
         self._early_cancels: deque[str] = deque(maxlen=1024)
@@ -249,7 +249,7 @@ class Server:
     async def _run(self, *, task_status: anyio.abc.TaskStatus[None] = anyio.TASK_STATUS_IGNORED) -> None:
         zenoh: Any = require_zenoh()
         s, k = self._session, self.keys
-        bridge = self._bridge = _zenoh.Bridge()
+        bridge = self._bridge = _zenoh.LoopHandoff()
         block = zenoh.CongestionControl.BLOCK
         self._pubs = {
             "joint_states": s.declare_publisher(k.joint_states, encoding="application/json"),

@@ -326,10 +326,10 @@ async def test_a_cancel_never_waits_behind_queued_safe_moves(monkeypatch) -> Non
     arrived; released, none of them had started before it (else that goal ends PREEMPTED)."""
     from contextlib import AsyncExitStack
 
-    from arm_async.viz import live as live_module
+    from arm_async.viz import _services
 
     release, held, twenty_five = anyio.Event(), [], anyio.Event()
-    safe_move = live_module._Calls._safe_move
+    safe_move = _services.Services._safe_move
 
     async def holding(self, request, call):  # each queued call waits here, before start_move
         held.append(request)
@@ -338,7 +338,7 @@ async def test_a_cancel_never_waits_behind_queued_safe_moves(monkeypatch) -> Non
         await release.wait()
         return await safe_move(self, request, call)
 
-    monkeypatch.setattr(live_module._Calls, "_safe_move", holding)
+    monkeypatch.setattr(_services.Services, "_safe_move", holding)
     async with (
         open_arm(camera=False, realtime=True, params=PARAMS) as arm,
         foxglove(arm, port=0, control=True) as live,
@@ -368,9 +368,9 @@ async def test_a_cancel_never_waits_behind_queued_safe_moves(monkeypatch) -> Non
 async def test_a_waiting_safe_move_holds_an_sdk_thread_a_bounded_time(monkeypatch) -> None:
     """Issue 21, defect 6: a wait=true safe_move longer than WAIT_BOUND is answered at the bound
     with the goal still running (its end comes on the status channel); the goal goes on."""
-    from arm_async.viz import live as live_module
+    from arm_async.viz import _services
 
-    monkeypatch.setattr(live_module, "WAIT_BOUND", 0.5)
+    monkeypatch.setattr(_services, "WAIT_BOUND", 0.5)
     async with (
         open_arm(camera=False, realtime=True, params={**PARAMS, "max_velocity": 0.2}) as arm,
         foxglove(arm, port=0, control=True) as live,
@@ -391,16 +391,16 @@ async def test_a_waiting_safe_move_holds_an_sdk_thread_a_bounded_time(monkeypatc
 async def test_status_messages_are_published_from_the_event_loop(monkeypatch) -> None:
     """Issue 21, defect 6: the SDK warns against publishing from its callbacks; a refused
     parameter set's status is published on the event loop's thread, not the callback's."""
-    from arm_async.viz import live as live_module
+    from arm_async.viz import _parameters
 
     threads: list[threading.Thread] = []
-    status = live_module._Calls._status
+    status = _parameters.Parameters._status
 
     def watched(self, message: str, level: str) -> None:
         threads.append(threading.current_thread())
         status(self, message, level)
 
-    monkeypatch.setattr(live_module._Calls, "_status", watched)
+    monkeypatch.setattr(_parameters.Parameters, "_status", watched)
     async with open_arm(camera=False, params=PARAMS) as arm, foxglove(arm, port=0, control=True) as live, \
             connect(live.url) as ws:
         client = await open_client(ws)

@@ -3,8 +3,8 @@
 One ``ChannelFeed`` per arm feeds one ``foxglove.Context``; its sinks (a WebSocket server, an MCAP
 writer, or both) receive the same channels. Every message is logged with its sim time stamp as
 the log time [ns of sim time], so a recording and the live view's clock (``broadcast_time``) read
-in sim time. The limits and the zone in force (``/arm_mover/limits``) are the ones the stepping
-task's ``PlanStarted`` events carry: the motion envelope decides them once, nothing here again.
+in sim time. The motion's channels (the reference, plans, the limits and zone in force, goal
+status and feedback) are ``arm_async.viz._motion_feed``'s, from the stepping task's events.
 
 Where the work happens: the stepping task only runs the feed's observer, which appends the
 public events and, every 20th tick, the reference to bounded queues. Everything else runs in the
@@ -18,7 +18,6 @@ from __future__ import annotations
 import io
 import logging
 import math
-from collections import deque
 from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
 from dataclasses import dataclass, field
@@ -28,21 +27,16 @@ import anyio
 import numpy as np
 
 from ..errors import RenderError
-from ..events import Cause, GoalChanged, PlanStarted
-from ..goals import GoalStatus
 from ._deps import need
+from ._motion_feed import MotionFeed
 from .channels import IMAGE_FORMATS, JPEG_QUALITY, SCHEMAS, TOPICS, image_topic, ns
 from .geometry import Kinematics, scene_entities
 
 if TYPE_CHECKING:
     import foxglove
 
-    from trajectories import JointLimits, SafeZone, State
-
-    from ..goals import Feedback
     from ..interface import LocalArmLike
     from ..messages import Frame, JointState
-    from ..params import ParamSet
     from ..topics import Subscription
 
 __all__ = ("ChannelFeed", "FeedStats", "open_feed")
@@ -67,37 +61,6 @@ class FeedStats:
         self.messages[topic] = self.messages.get(topic, 0) + 1
 
 
-class _Tap:
-    """The feed's observer: the stepping task calls it; it only appends to bounded queues."""
-
-    def __init__(self, arm: LocalArmLike, every: int) -> None:
-        self._arm = arm
-        self._every = every
-        self.events: deque[tuple[ParamSet, int] | PlanStarted | GoalChanged] = deque(maxlen=100_000)
-        self.samples: deque[tuple[int, tuple[list[float], list[float], list[float]], list[float] | None]] = deque(
-            maxlen=100_000
-        )
-        self.feedback: list[tuple[int, Subscription[Feedback]]] = []
-        self._last: tuple[list[float], list[float], list[float]] | None = None
-
-    def on_attach(self, tick: int, reference: State, params: ParamSet) -> None:
-        self.events.append((params, tick))
-
-    def on_event(self, event: PlanStarted | GoalChanged) -> None:
-        self.events.append(event)
-        if isinstance(event, GoalChanged) and event.status is GoalStatus.EXECUTING:
-            handle = self._arm.active_goal  # the goal being accepted right now
-            if handle is not None and handle.id == event.goal_id:
-                self.feedback.append((handle.id, handle.feedback(queue_size=256)))
-
-    def on_tick(self, tick: int, reference: tuple[list[float], list[float], list[float]], position: list[float],
-                velocity: list[float], effort: list[float]) -> None:
-        if tick % self._every == 0:
-            last = self._last
-            self.samples.append((tick, reference, None if last is None else last[2]))
-        self._last = reference
-
-
 class _Jpeg:
     """JPEG encoding of camera frames with Pillow, in the caller's thread (the feed's task).
 
@@ -113,11 +76,6 @@ class _Jpeg:
         buf = io.BytesIO()
         self._image.fromarray(frame.image).save(buf, "JPEG", quality=self._quality)
         return buf.getvalue()
-
-
-def _limits_json(limits: JointLimits) -> dict[str, list[float]]:
-    return {"max_velocity": list(limits.max_velocity), "max_acceleration": list(limits.max_acceleration),
-            "max_jerk": list(limits.max_jerk)}
 
 
 def _value(v: Any) -> Any:
@@ -174,11 +132,10 @@ class ChannelFeed:
         self._scene: Any = None
         self._states: Subscription[JointState] | None = None
         self._frames: Subscription[Frame] | None = None
-        self._tap = _Tap(arm, round(0.02 / arm.dt))
+        self._motion = MotionFeed(arm, self._log)
         self._detach: Callable[[], None] | None = None
         self._jpeg = _Jpeg(jpeg_quality) if image == "jpeg" else None
         self._tg: anyio.abc.TaskGroup | None = None
-        self._targets: dict[int, list[float]] = {}
         self._params: Any = None
         self.last_stamp = 0.0
         self.camera_error: RenderError | None = None
@@ -193,7 +150,7 @@ class ChannelFeed:
         self._tg = tg
         arm = self.arm
         self._states = arm.joint_states(queue_size=100)
-        self._detach = arm.add_observer(self._tap)
+        self._detach = arm.add_observer(self._motion.tap)
         self.publish_scene()
         self._log_parameters(arm.time)
         self._watch_images()
@@ -220,8 +177,8 @@ class ChannelFeed:
             while (frame := frames.receive_nowait()) is not None:
                 self._on_frame(frame)
             frames.close()
-        self._drain_tap()
-        self._drain_feedback()
+        self._motion.drain_tap()
+        self._motion.drain_feedback()
 
     # -- the tasks --------------------------------------------------------------------------
 
@@ -292,7 +249,7 @@ class ChannelFeed:
         self._log("scene", self._scene, ns(self.arm.time))
 
     def _on_state(self, state: JointState) -> None:
-        self._drain_tap()
+        self._motion.drain_tap()
         m, t = self._m, ns(state.stamp)
         self.last_stamp = state.stamp
         chans = self.channels
@@ -311,7 +268,7 @@ class ChannelFeed:
                 for parent, child, p, q in kin.frames()
             ]
             self._log("tf", m.FrameTransforms(transforms=transforms), t)
-        self._drain_feedback()
+        self._motion.drain_feedback()
         if self.arm.params.snapshot() is not self._params:
             self._log_parameters(state.stamp)
         self._watch_images()
@@ -322,61 +279,6 @@ class ChannelFeed:
         self._params = snapshot
         values = {k: _value(v) for k, v in snapshot.values.items()}
         self._log("parameters", {"stamp": stamp, "values": values}, ns(stamp))
-
-    def _drain_tap(self) -> None:
-        tap, dt = self._tap, self.dt
-        while tap.events:
-            event = tap.events.popleft()
-            if isinstance(event, PlanStarted):
-                self._on_plan(event)
-            elif isinstance(event, GoalChanged):
-                self._on_goal(event)
-            else:  # attached: the parameters' limits and zone
-                params, tick = event
-                self._log_limits(tick * dt, "attach", None, params.limits, params.zone)
-        names = list(self.joints)
-        while tap.samples:
-            tick, (p, v, a), previous = tap.samples.popleft()
-            jerk = [0.0] * len(a) if previous is None else [(x - y) / dt for x, y in zip(a, previous, strict=True)]
-            t = tick * dt
-            self._log("reference", {"stamp": t, "name": names, "position": list(p), "velocity": list(v),
-                                    "acceleration": list(a), "jerk": jerk}, ns(t))
-
-    def _on_plan(self, event: PlanStarted) -> None:
-        t = event.tick * self.dt
-        self._log("plans", {"stamp": t, "cause": event.cause.value, "kind": event.kind.name.lower(),
-                            "goal_id": event.goal_id, "speed": event.speed, "target": list(event.target),
-                            "message": event.message}, ns(t))
-        if event.goal_id is not None and event.cause is Cause.GOAL:
-            self._targets[event.goal_id] = list(event.target)
-        if event.cause is not Cause.BRAKE:  # a brake keeps the limits and the zone in force
-            self._log_limits(t, event.cause.value, event.goal_id, event.limits, event.zone)
-
-    def _log_limits(self, t: float, cause: str, goal_id: int | None, limits: JointLimits, zone: SafeZone) -> None:
-        self._log("limits", {"stamp": t, "cause": cause, "goal_id": goal_id, **_limits_json(limits),
-                             "zone_min": list(zone.lower), "zone_max": list(zone.upper)}, ns(t))
-
-    def _on_goal(self, event: GoalChanged) -> None:
-        t = event.tick * self.dt
-        message = {"stamp": t, "goal_id": event.goal_id, "status": event.status.name,
-                   "terminal": event.status.terminal, "message": event.message}
-        target = self._targets.get(event.goal_id)
-        if target is not None:
-            message["target"] = target
-        if event.status.terminal:
-            self._targets.pop(event.goal_id, None)
-        self._log("status", message, ns(t))
-
-    def _drain_feedback(self) -> None:
-        subs = self._tap.feedback
-        for goal_id, sub in list(subs):
-            while (fb := sub.receive_nowait()) is not None:
-                self._log("feedback", {
-                    "stamp": fb.stamp, "goal_id": goal_id, "status": fb.status.name, "position": list(fb.position),
-                    "velocity": list(fb.velocity), "desired": list(fb.desired), "tracking_error": fb.tracking_error,
-                    "progress": fb.progress, "time_remaining": fb.time_remaining}, ns(fb.stamp))
-            if sub.closed:
-                subs.remove((goal_id, sub))
 
     def _calibration(self, frame: Frame, stamp: Any) -> Any:
         cam = self.camera

@@ -13,7 +13,7 @@ MUTANTS = [
         "arm_async/_core/loop.py",
         "                    setpoint[:] = p_row + (kv_row + bias - gravcomp) / kp",
         "                    setpoint[:] = p_row",
-        ("tests/test_any_arm.py",),
+        ("tests/test_any_arm.py", "tests/test_any_arm_drive.py"),
     ),
     Mutant(
         "no-setpoint-feedforward-scattered",
@@ -22,7 +22,7 @@ MUTANTS = [
         "arm_async/_core/loop.py",
         "                    ctrl[pos_act] = p_row + (kv_row + bias[dof] - gravcomp[dof]) / kp",
         "                    ctrl[pos_act] = p_row",
-        ("tests/test_any_arm.py",),
+        ("tests/test_any_arm.py", "tests/test_any_arm_drive.py"),
     ),
     Mutant(
         "hot-loop-without-velocity-servos",
@@ -30,7 +30,7 @@ MUTANTS = [
         "arm_async/_core/loop.py",
         "                ctrl[vel_act] = v\n",
         "                pass\n",
-        ("tests/test_any_arm.py",),
+        ("tests/test_any_arm.py", "tests/test_any_arm_drive.py"),
     ),
     Mutant(
         "servo-block-zero-velocity",
@@ -38,7 +38,7 @@ MUTANTS = [
         "arm_async/_core/loop.py",
         "                ctrl[block] = p + v\n",
         "                ctrl[block] = p + [0.0] * len(v)\n",
-        ("tests/test_any_arm.py",),
+        ("tests/test_any_arm.py", "tests/test_any_arm_drive.py"),
     ),
     Mutant(
         "home-ignored",
@@ -46,7 +46,7 @@ MUTANTS = [
         "arm_async/scene.py",
         "        if self.home_key < 0:\n            return (0.0,) * self.dofs",
         "        if True:\n            return (0.0,) * self.dofs",
-        ("tests/test_any_arm.py",),
+        ("tests/test_any_arm.py", "tests/test_any_arm_drive.py"),
     ),
     Mutant(
         "mapping-zeroes-the-rest",
@@ -54,7 +54,7 @@ MUTANTS = [
         "arm_async/arm.py",
         "        current = list(self._core.envelope.plan.target)",
         "        current = [0.0] * len(self.joint_names)",
-        ("tests/test_any_arm.py",),
+        ("tests/test_any_arm.py", "tests/test_any_arm_drive.py"),
     ),
     Mutant(
         "per-joint-limit-first-only",
@@ -62,7 +62,7 @@ MUTANTS = [
         "arm_async/params.py",
         "    return value if isinstance(value, tuple) else (float(value),) * n",
         "    return (value[0],) * n if isinstance(value, tuple) else (float(value),) * n",
-        ("tests/test_any_arm.py",),
+        ("tests/test_any_arm.py", "tests/test_any_arm_drive.py"),
     ),
     Mutant(
         "ball-joint-accepted",
@@ -70,7 +70,7 @@ MUTANTS = [
         "arm_async/scene.py",
         "        if jtype not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)):",
         "        if False:",
-        ("tests/test_any_arm.py",),
+        ("tests/test_any_arm.py", "tests/test_any_arm_drive.py"),
     ),
     Mutant(
         "velocity-servo-as-position",
@@ -80,6 +80,6 @@ MUTANTS = [
         "        return \"velocity\"",
         "    if bias[1] == 0 and bias[0] == 0 and math.isclose(bias[2], -kp, rel_tol=_REL):\n"
         "        return \"position\"",
-        ("tests/test_any_arm.py",),
+        ("tests/test_any_arm.py", "tests/test_any_arm_drive.py"),
     ),
 ]

@@ -45,7 +45,8 @@ MUTANTS = [
         "            if any(abs(x) + _runout(v, limits, i, coast) > MAX_POSITION",
         "            if False and any(abs(x) + _runout(v, limits, i, coast) > MAX_POSITION",
         ("tests/test_safety.py::test_commands_at_the_bound_never_end_the_arm",
-         "tests/test_fuzz.py::test_the_bound_is_never_passed_by_an_ulp", "tests/test_fuzz.py::test_fuzz_at_the_bound"),
+         "tests/test_fuzz_bound.py::test_the_bound_is_never_passed_by_an_ulp",
+         "tests/test_fuzz_bound.py::test_fuzz_at_the_bound"),
     ),
     Mutant(
         "command-runout-without-coast",
@@ -55,7 +56,8 @@ MUTANTS = [
         "    return abs(v) * (abs(v) / a + a / j)",
         ("tests/test_safety.py::test_a_sparse_stream_near_the_bound_counts_the_coast_in_its_run_out",
          "tests/test_safety.py::test_commands_at_the_bound_never_end_the_arm",
-         "tests/test_fuzz.py::test_the_bound_is_never_passed_by_an_ulp", "tests/test_fuzz.py::test_fuzz_at_the_bound"),
+         "tests/test_fuzz_bound.py::test_the_bound_is_never_passed_by_an_ulp",
+         "tests/test_fuzz_bound.py::test_fuzz_at_the_bound"),
     ),
     Mutant(
         "path-tolerance-ignored",
@@ -64,7 +66,7 @@ MUTANTS = [
         "                if error > active.path_tolerance:",
         "                if False:",
         ("tests/test_action.py::test_an_obstructed_arm_aborts_with_the_path_tolerance_reason",
-         "tests/test_cli.py::test_demo_fails_when_the_move_does_not_succeed"),
+         "tests/test_cli_papercuts.py::test_demo_fails_when_the_move_does_not_succeed"),
     ),
     Mutant(
         "path-tolerance-loose",
@@ -73,7 +75,7 @@ MUTANTS = [
         "                if error > active.path_tolerance:",
         "                if error > 10 * active.path_tolerance:",
         ("tests/test_action.py::test_an_obstructed_arm_aborts_with_the_path_tolerance_reason",
-         "tests/test_cli.py::test_demo_fails_when_the_move_does_not_succeed"),
+         "tests/test_cli_papercuts.py::test_demo_fails_when_the_move_does_not_succeed"),
     ),
     Mutant(
         "goal-snapshot-at-decide",

@@ -13,8 +13,10 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from ._zenoh import InsecureListenWarning
-    from .client import RemoteArm, RemoteCancelScope, RemoteGoalHandle, RemoteParams, connect
+    from .client import RemoteArm, connect
     from .errors import Busy, ConnectionLost, MissingExtra, ProtocolError, ServeError, UnknownGoal
+    from .handles import RemoteCancelScope, RemoteGoalHandle
+    from .params import RemoteParams
     from .server import Server, ServerStatistics, serve
     from .wire import WIRE_VERSION
 
@@ -39,8 +41,8 @@ __all__ = (
 
 _MODULES = {
     "InsecureListenWarning": "._zenoh",
-    "RemoteArm": ".client", "RemoteCancelScope": ".client", "RemoteGoalHandle": ".client", "RemoteParams": ".client",
-    "connect": ".client",
+    "RemoteArm": ".client", "connect": ".client",
+    "RemoteCancelScope": ".handles", "RemoteGoalHandle": ".handles", "RemoteParams": ".params",
     **{name: ".errors" for name in ("Busy", "ConnectionLost", "MissingExtra", "ProtocolError", "ServeError",
                                     "UnknownGoal")},
     "Server": ".server", "ServerStatistics": ".server", "serve": ".server",

@@ -48,6 +48,11 @@ _TRAJ = (
     "tests/test_mutation_kills_plan.py",
     "tests/test_mutation_kills_plan_jerk.py",
 )
+_WIRE = (
+    "tests/test_remote_wire.py",
+    "tests/test_mutation_kills_wire.py",
+    "tests/test_mutation_kills_wire_fields.py",
+)
 MODULES: dict[str, tuple[str, ...]] = {
     "trajectories/plan.py": _TRAJ,
     "trajectories/stepper.py": _TRAJ,
@@ -63,22 +68,19 @@ MODULES: dict[str, tuple[str, ...]] = {
     "arm_async/_core/follower.py": (
         "tests/test_stream.py",
         "tests/test_safety.py",
-        "tests/test_mutation_kills_core.py",
     ),
     "arm_async/_core/clock.py": (
         "tests/test_harness.py",
         "tests/test_lifecycle.py",
-        "tests/test_mutation_kills_core.py",
     ),
     "arm_async/testing/monitor.py": ("tests/test_mutation_kills_monitor.py",),
     "arm_async/nodes.py": ("tests/test_nodes.py",),
-    "arm_async/remote/wire.py": (
-        "tests/test_remote_wire.py",
-        "tests/test_mutation_kills_wire.py",
-        "tests/test_mutation_kills_wire_fields.py",
-    ),
+    # the wire: its codec and each group of payload schemas
+    **{f"arm_async/remote/wire/{part}.py": _WIRE
+       for part in ("codec", "keys", "sensors", "action", "requests", "params", "info")},
     # the remote client's goal and parameter paths
-    "arm_async/remote/client.py": ("tests/test_remote_api.py", "tests/test_remote_faults.py"),
+    **{f"arm_async/remote/{part}.py": ("tests/test_remote_api.py", "tests/test_remote_faults.py")
+       for part in ("client", "_link", "_goals", "handles", "params")},
 }
 
 # Casing a string duplicates the `string.wrap` mutant ("x" -> "XXxXX"): a test that pins the string

@@ -43,7 +43,7 @@ MUTANTS = [
     Mutant(
         "remote-render-error-tears-down",
         "a render failure escapes the server's frames task and withdraws the whole server",
-        "arm_async/remote/server.py",
+        "arm_async/remote/_server_streams.py",
         "        except RenderError as exc:\n            # Only the frames end",
         "        except ZeroDivisionError as exc:\n            # Only the frames end",
         ("tests/test_remote_faults.py::test_a_render_process_that_dies_ends_only_the_frames_of_every_client",),
@@ -51,7 +51,7 @@ MUTANTS = [
     Mutant(
         "remote-render-error-unheard",
         "a client ignores the server's camera-failure sample: its frames stream waits for ever",
-        "arm_async/remote/client.py",
+        "arm_async/remote/_streams.py",
         "                self._frames.close(RenderError(",
         "                (RenderError(",
         ("tests/test_remote_faults.py::test_a_render_process_that_dies_ends_only_the_frames_of_every_client",),

@@ -63,7 +63,7 @@ EXTRA = [
     Mutant(
         "viz-set-never-applied",
         "a valid parameter set from the app is answered but never reaches the arm",
-        "arm_async/viz/live.py",
+        "arm_async/viz/_parameters.py",
         "                self.portal.call(self._apply, changes)",
         "                pass",
         ("tests/test_viz_live.py",),
@@ -71,7 +71,7 @@ EXTRA = [
     Mutant(
         "viz-cancel-noop",
         "the cancel service answers without cancelling",
-        "arm_async/viz/live.py",
+        "arm_async/viz/_services.py",
         "        canceled = handle.cancel()",
         "        canceled = handle.status.name in ('ACCEPTED', 'EXECUTING')",
         ("tests/test_viz_live.py",),
@@ -79,7 +79,7 @@ EXTRA = [
     Mutant(
         "viz-safe-move-answers-early",
         "safe_move answers at acceptance even when asked to wait",
-        "arm_async/viz/live.py",
+        "arm_async/viz/_services.py",
         '        if not request.get("wait", True):',
         "        if True:",
         ("tests/test_viz_live.py",),
@@ -133,7 +133,7 @@ CONSENT = [
     Mutant(
         "viz-control-without-token",
         "with control on, every client may move the arm, whether or not the gate vouched for it",
-        "arm_async/viz/live.py",
+        "arm_async/viz/_access.py",
         "        return self.control and client_id in self.controllers\n",
         "        return self.control\n",
         ("tests/test_viz_control.py",),

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from arm_async import CameraConfig, RenderError, open_arm
-from arm_async._core import publishers
+from arm_async._core import camera_feed
 from arm_async._mujoco import mujoco
 from arm_async.scene import load_scene
 from arm_async.testing import sim_arm
@@ -27,7 +27,7 @@ def worker(request, monkeypatch) -> str:
     if request.param == "thread":  # the benchmark's figure 2b's render thread
         from arm_async.bench.render_thread import ThreadRenderer
 
-        monkeypatch.setattr(publishers, "RENDERER", ThreadRenderer)
+        monkeypatch.setattr(camera_feed, "RENDERER", ThreadRenderer)
     return request.param
 
 
@@ -225,7 +225,7 @@ async def test_a_render_process_that_stops_answering_breaks_only_the_frames_stre
     async with sim_arm(camera=SMALL, realtime=realtime) as arm:
         async with arm.frames() as sub:
             await sub.receive()  # the worker has started (its start-up is not a hang)
-            monkeypatch.setattr(publishers, "RENDER_TIMEOUT", 1.0)
+            monkeypatch.setattr(camera_feed, "RENDER_TIMEOUT", 1.0)
             proc = arm._core.camera.processes()[0]
             os.kill(proc.pid, signal.SIGSTOP)  # a GL driver that hangs, as far as the arm can tell
             try:
@@ -243,7 +243,7 @@ async def test_a_render_process_that_stops_answering_breaks_only_the_frames_stre
 async def test_a_render_process_that_stops_answering_does_not_keep_open_arm_from_closing(monkeypatch) -> None:
     import time
 
-    monkeypatch.setattr(publishers, "RENDER_TIMEOUT", 60.0)  # the block must end long before
+    monkeypatch.setattr(camera_feed, "RENDER_TIMEOUT", 60.0)  # the block must end long before
     t0 = time.monotonic()
     async with sim_arm(camera=SMALL) as arm, arm.frames() as sub:
         await sub.receive()

@@ -6,7 +6,8 @@
 * ``envelope``: the limits and zone in force, and the only planner;
 * ``supervisor``: the goal state machine;
 * ``follower``: streamed joint commands;
-* ``publishers``: joint states and camera frames.
+* ``joint_states``: the joint-states topic;
+* ``camera_feed``: the camera's frames (their schedule, latency and hang detection).
 """
 
 from .loop import Core, Statistics

@@ -35,10 +35,11 @@ from ..errors import ArmClosed, SimulationError
 from ..events import Cause, GoalChanged, GoalRequested, Observer, PlanStarted
 from ..params import Params
 from ..scene import Scene
+from .camera_feed import Camera
 from .clock import SimClock
 from .envelope import Envelope
 from .follower import Follower
-from .publishers import Camera, JointStates
+from .joint_states import JointStates
 from .settle import YIELD_EVERY, conductor, runnable_probe
 from .supervisor import GoalRequest, Supervisor
 from .wake import LiveParams, Waker

@@ -41,7 +41,7 @@ async def _render_load(seconds: float) -> dict[str, float]:
 
 
 def camera_designs(seconds: float, reps: int, goals: int = len(WORKLOAD)) -> dict[str, Any]:
-    from .._core import publishers
+    from .._core import camera_feed
     from .._core.render import make_renderer
 
     out: dict[str, Any] = {"how": (
@@ -49,10 +49,10 @@ def camera_designs(seconds: float, reps: int, goals: int = len(WORKLOAD)) -> dic
         "640x480 frames at 30 Hz drained while the arm moves (lateness p99, and a bare sleep loop's p99 right "
         f"after), and the fast-mode camera-on RTF against the bare loop that renders serially ({reps} "
         "alternating repetitions of the 6-goal workload, medians)")}
-    chosen = publishers.RENDERER
+    chosen = camera_feed.RENDERER
     try:
         for kind, worker in (("process", make_renderer), ("thread", ThreadRenderer)):
-            publishers.RENDERER = worker
+            camera_feed.RENDERER = worker
             figures = anyio.run(_render_load, seconds)
             bare, asynced = [], []
             for _ in range(reps):
@@ -63,5 +63,5 @@ def camera_designs(seconds: float, reps: int, goals: int = len(WORKLOAD)) -> dic
             figures["fast_ratio"] = statistics.median(asynced) / statistics.median(bare)
             out[kind] = figures
     finally:
-        publishers.RENDERER = chosen
+        camera_feed.RENDERER = chosen
     return out

@@ -2,7 +2,7 @@
 render process (``arm_async._core.render``).
 
 A thread is cheaper to start, but its Python parts compete for the GIL with the stepping task.
-``fig_camera_designs`` swaps it in through ``arm_async._core.publishers.RENDERER``; nothing else
+``fig_camera_designs`` swaps it in through ``arm_async._core.camera_feed.RENDERER``; nothing else
 uses it.
 """
 
@@ -61,7 +61,7 @@ class _Signal:
 class ThreadRenderer:
     """A render thread: creates its GL context and draws on that thread only.
 
-    A drop-in for ``arm_async._core.publishers.RENDERER`` (``make_renderer``'s signature).
+    A drop-in for ``arm_async._core.camera_feed.RENDERER`` (``make_renderer``'s signature).
     """
 
     def __init__(self, scene: Scene, config: CameraConfig, *, realtime: bool = False) -> None:

@@ -9,10 +9,12 @@ from __future__ import annotations
 import logging
 import os
 from collections.abc import AsyncIterator, Callable, Mapping, Sequence
-from contextlib import asynccontextmanager
+from contextlib import AbstractContextManager, asynccontextmanager
 from typing import TypeVar
 
 import anyio
+import numpy as np
+import numpy.typing as npt
 
 from trajectories import MAX_DURATION
 
@@ -249,6 +251,23 @@ class Arm:
         """Counters and realtime lateness of the stepping task."""
         return self._core.statistics()
 
+    def lateness_mark(self) -> int:
+        """The number of batches whose lateness has been recorded so far: a mark for ``lateness``."""
+        return self._core.pacing.lateness_mark()
+
+    def lateness(self, since: int | None = None) -> npt.NDArray[np.float64]:
+        """How late each batch of control ticks began behind the wall clock [s], oldest first,
+        shape (batches,): those after the mark ``since`` (a ``lateness_mark()``), or with None the
+        whole record (it keeps the newest 100 000). Empty for a fast arm."""
+        return self._core.pacing.lateness(since)
+
+    def paced(self) -> AbstractContextManager[None]:
+        """A context manager: within it a fast arm's sim time keeps to the wall clock, as a
+        realtime arm's does, instead of racing ahead (the clock rule still holds). An arm kept up
+        after its work (``--hold``) waits instead of spinning a core. A realtime arm, or one
+        already paced by an outer block, is left as it is."""
+        return self._core.pacing.held()
+
     def add_observer(self, observer: Observer) -> Callable[[], None]:
         """Watch every control tick and every change of plan (``arm_async.events``).
 
@@ -303,7 +322,7 @@ class Arm:
                     f"command {name} = {x:g} rad is {abs(x - p):g} rad from the reference: at max_velocity "
                     f"{vmax:g} rad/s that takes {least:.4g} s, longer than the longest plan ({MAX_DURATION:g} s)"
                 )
-        core.submit_command(q)
+        core.requests.submit_command(q)
 
     async def start_move(
         self, *target: float | Mapping[str, float], clamp: bool = True, speed: float = 1.0
@@ -350,8 +369,8 @@ class Arm:
         requested = self._targets(target, "start_move", GoalRejected)
         clamp, speed = goal_options(clamp, speed, GoalRejected)
         params = core.params.snapshot()
-        goal_id = core.next_goal_id()
-        core.notify_request(GoalRequested(goal_id, requested, clamp, speed, params, core.time))
+        goal_id = core.requests.next_goal_id()
+        core.observers.notify_request(GoalRequested(goal_id, requested, clamp, speed, params, core.time))
         stamp = {"sim_time": core.time}
         listed = ", ".join(f"j{i + 1}:{x}" for i, x in enumerate(requested))
         log.info("GoToPositionRequest Received - %s", listed, extra=stamp)
@@ -369,7 +388,7 @@ class Arm:
             log.warning("j%d is out of bounds, valid range (%g,%g), clamping to: %g", j + 1, lo, hi, goal[j],
                         extra=stamp)
         request = GoalRequest(goal_id, requested, goal, clamped, speed, params)
-        core.submit_goal(request)
+        core.requests.submit_goal(request)
         return request
 
     async def safe_move(
@@ -398,7 +417,7 @@ class Arm:
         The one sanctioned way to read or change ``MjData`` (apply an external force, inspect
         contacts, ...). ``fn`` must be quick and must not keep references to ``data``.
         """
-        call = self._core.submit_call(fn)
+        call = self._core.requests.submit_call(fn)
         await call.event.wait()
         if call.error is not None:
             raise call.error

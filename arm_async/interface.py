@@ -8,9 +8,10 @@ Write a node, a viewer or a test against ``ArmLike`` and it runs on either arm u
 
 ``LocalArmLike`` adds what only an arm whose stepping task runs in this process can offer: the
 ``MjModel``, observers of every control tick (``arm_async.events``), calls inside the stepping
-task, the goal executing now and the stepping task's statistics. The live view and the recording
-take a ``LocalArmLike``. ``Arm`` satisfies both; ``RemoteArm`` satisfies ``ArmLike`` (mypy checks
-both, and ``tests/test_interface.py`` compares their signatures with these).
+task, the goal executing now, the stepping task's statistics and lateness record, and pacing a
+fast arm to the wall clock. The live view and the recording take a ``LocalArmLike``. ``Arm``
+satisfies both; ``RemoteArm`` satisfies ``ArmLike`` (mypy checks both, and
+``tests/test_interface.py`` compares their signatures with these).
 
 The return types are the common ones: ``Arm.start_move`` returns a ``GoalHandle`` and
 ``RemoteArm.start_move`` a ``RemoteGoalHandle`` (a ``GoalHandle``); their timeout scopes are
@@ -20,9 +21,13 @@ both a ``DeadlineScope``; ``RemoteArm.params`` is a ``RemoteParams`` (a ``Params
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from contextlib import AbstractContextManager
 from typing import TYPE_CHECKING, Protocol, TypeVar
 
 if TYPE_CHECKING:
+    import numpy as np
+    import numpy.typing as npt
+
     from ._core import Statistics
     from ._mujoco import mujoco
     from ._scopes import DeadlineScope
@@ -166,6 +171,19 @@ class LocalArmLike(ArmLike, Protocol):
 
     def statistics(self) -> Statistics:
         """Counters and realtime lateness of the stepping task."""
+        ...
+
+    def lateness_mark(self) -> int:
+        """The number of batches whose lateness has been recorded so far: a mark for ``lateness``."""
+        ...
+
+    def lateness(self, since: int | None = None) -> npt.NDArray[np.float64]:
+        """How late each batch began behind the wall clock [s], oldest first: those after the mark
+        ``since`` (a ``lateness_mark()``), or with None the whole record. Empty for a fast arm."""
+        ...
+
+    def paced(self) -> AbstractContextManager[None]:
+        """A context manager within which a fast arm's sim time keeps to the wall clock."""
         ...
 
     def add_observer(self, observer: Observer) -> Callable[[], None]:

@@ -67,11 +67,11 @@ async def variant(kind: str, seconds: float, port: int) -> dict[str, float]:
                 tg.start_soon(poll)
             await arm.sleep(1.0)  # warm up: connections, first samples
             latencies.clear()
-            lateness0 = len(arm._core._lateness)
+            lateness0 = arm.lateness_mark()
             await arm.sleep(seconds)
             tg.cancel_scope.cancel()
         cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
-        late = np.array(list(arm._core._lateness)[lateness0:]) * 1e3
+        late = arm.lateness(lateness0) * 1e3
         for sub in subs:
             sub.undeclare()
         for s in sessions:

@@ -149,7 +149,7 @@ async def _collect(proc: subprocess.Popen[str]) -> dict[str, Any]:
 
 
 def _lateness(arm: Any, since: int) -> dict[str, float]:
-    late = np.array(list(arm._core._lateness)[since:]) * 1e3
+    late = arm.lateness(since) * 1e3
     return {"p50_ms": float(np.percentile(late, 50)), "p99_ms": float(np.percentile(late, 99)),
             "max_ms": float(late.max())}
 
@@ -184,14 +184,14 @@ async def _bench(seconds: float, camera: bool) -> dict[str, Any]:
         ep = f"tcp/127.0.0.1:{s.getsockname()[1]}"
     out: dict[str, Any] = {"bare_sleep_lateness": await timer_baseline(seconds, 0.005)}
     async with open_arm(realtime=True, camera=camera) as arm, serve(arm, listen=ep):
-        mark = len(arm._core._lateness)
+        mark = arm.lateness_mark()
         await arm.sleep(seconds)
         out["lateness_no_clients"] = _lateness(arm, mark)
         out["local_accept"] = await _local_accept(arm, 50 if seconds < 5 else 300)
         states, goals = _spawn("states", ep, seconds + 1.5), _spawn("goals", ep, seconds)
         sleeper = _spawn("sleeper", ep, seconds)
         await arm.sleep(1.5)  # the clients' start-up (imports, sessions) is not measured
-        mark = len(arm._core._lateness)
+        mark = arm.lateness_mark()
         await arm.sleep(seconds)
         out["lateness_states_and_goals"] = _lateness(arm, mark)
         out["joint_states"], out["goals"] = await _collect(states), await _collect(goals)
@@ -199,7 +199,7 @@ async def _bench(seconds: float, camera: bool) -> dict[str, Any]:
         if camera:
             frames, states = _spawn("frames", ep, seconds + 1.5), _spawn("states", ep, seconds + 1.5)
             await arm.sleep(1.5)
-            mark = len(arm._core._lateness)
+            mark = arm.lateness_mark()
             await arm.sleep(seconds)
             out["lateness_with_frames"] = _lateness(arm, mark)
             out["frames"], out["joint_states_with_frames"] = await _collect(frames), await _collect(states)

@@ -130,14 +130,8 @@ async def hold(args: argparse.Namespace, arm: Arm) -> None:
         [] if arm.realtime else ["fast mode: sim time paced to the wall clock meanwhile"])
     print(f"  holding: the arm and its views stay up {span}" + (f" ({'; '.join(notes)})" if notes else ""),
           flush=True)
-    core = arm._core
-    if not arm.realtime:
-        core.pace(True)  # nobody waits on sim time any more: do not race ahead for nothing
-    try:
+    with arm.paced():  # nobody waits on sim time any more: do not race ahead for nothing
         await _held(arm, seconds)
-    finally:
-        if not arm.realtime:
-            core.pace(False)
 
 
 async def _held(arm: Arm, seconds: float) -> None:

@@ -1,0 +1,111 @@
+"""The servo setpoints: the reference written into ``ctrl`` each control tick, then ``mj_step``.
+
+Each arm joint has a position servo (stiffness ``kp``, damping ``kv``). With a velocity servo as
+well, the reference position ``p`` [rad] goes to the position servo and its velocity ``v`` [rad/s]
+to the velocity servo. Without one (``Scene.feedforward``), the velocity feed-forward and the bias
+go through the position setpoint: ``p + (kv·v + qfrc_bias − qfrc_gravcomp) / kp``, so that the
+servo's force is what holds the reference against gravity and damping, as with a velocity servo.
+
+``Servos._write`` is the general, slow form (one tick, any scene); ``Servos.advance`` steps a
+batch of ticks with as little Python per tick as there can be, and the same setpoints.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from trajectories import Stepper
+
+from .._mujoco import mujoco
+from ..events import Observer
+from ..scene import Scene
+from .clock import SimClock
+
+__all__ = ("Servos",)
+
+
+class Servos:
+    """The servo setpoints of one arm's ``MjData``, from its reference.
+
+    Args:
+        scene: The arm's scene (its servos' indices and gains).
+        data: The stepping task's ``MjData``.
+        position: The reference position at rest at the start [rad].
+    """
+
+    __slots__ = ("_servo_block", "data", "desired", "model", "scene")
+
+    def __init__(self, scene: Scene, data: mujoco.MjData, position: tuple[float, ...]) -> None:
+        self.scene, self.model, self.data = scene, scene.model, data
+        self._servo_block = scene.servo_block
+        self._write(position, (0.0,) * scene.dofs)
+        self.desired: list[float] = list(position)
+        """The reference position of the last tick stepped [rad]."""
+
+    def _write(self, p: list[float] | tuple[float, ...], v: list[float] | tuple[float, ...]) -> None:
+        """Write the servo setpoints for reference position ``p`` and velocity ``v`` (the slow,
+        general form of what ``advance`` does each tick)."""
+        s, d = self.scene, self.data
+        if s.feedforward:
+            bias = d.qfrc_bias[s.dof] - d.qfrc_gravcomp[s.dof]
+            d.ctrl[s.position_actuators] = np.asarray(p) + (s.kv * np.asarray(v) + bias) / s.kp
+        else:
+            d.ctrl[s.position_actuators] = p
+            d.ctrl[s.velocity_actuators] = v
+
+    def advance(self, n: int, stepper: Stepper, observers: list[Observer], clock: SimClock) -> None:
+        """Step ``n`` control ticks of ``clock``: ``stepper``'s reference, servo setpoints,
+        ``mj_step``; each tick's reference and measured joints go to the ``observers``."""
+        m, d = self.model, self.data
+        if stepper.done and not observers:
+            mujoco.mj_step(m, d, n)  # holding still: setpoints are already written
+            clock.tick += n
+            return
+        ctrl = d.ctrl
+        scene = self.scene
+        pos_act, vel_act = scene.position_actuators, scene.velocity_actuators
+        step, mj_step = stepper.step, mujoco.mj_step
+        p: list[float] = []
+        if observers:
+            for _ in range(n):
+                p, v, a = step()
+                self._write(p, v)
+                mj_step(m, d)
+                clock.tick += 1
+                q, qd = d.qpos[scene.qpos].tolist(), d.qvel[scene.dof].tolist()
+                effort = d.qfrc_actuator[scene.dof].tolist()
+                for observer in observers:
+                    observer.on_tick(clock.tick, (p, v, a), q, qd, effort)
+            self.desired = p
+            return
+        block = self._servo_block
+        samples = stepper.advance(n)
+        if block is not None:  # the hot loop: as little Python per tick as there can be
+            for p, v, _ in samples:
+                ctrl[block] = p + v
+                mj_step(m, d)
+        elif vel_act is not None:
+            for p, v, _ in samples:
+                ctrl[pos_act] = p
+                ctrl[vel_act] = v
+                mj_step(m, d)
+        else:  # the velocity feed-forward and the bias go through the setpoint
+            dof, kp = scene.dof, scene.kp
+            # The batch's references in two arrays, kv * v for all its ticks at once: per tick only
+            # the bias (which mj_step changes) is left, on views of MjData when the joints lie in a
+            # block. The same operations in the same order as ``_write``: the same setpoints.
+            ps = np.array([sample[0] for sample in samples])
+            kvs = scene.kv * np.array([sample[1] for sample in samples])
+            if isinstance(dof, slice) and isinstance(pos_act, slice):
+                bias, gravcomp, setpoint = d.qfrc_bias[dof], d.qfrc_gravcomp[dof], ctrl[pos_act]
+                for p_row, kv_row in zip(ps, kvs, strict=True):
+                    setpoint[:] = p_row + (kv_row + bias - gravcomp) / kp
+                    mj_step(m, d)
+            else:
+                bias, gravcomp = d.qfrc_bias, d.qfrc_gravcomp
+                for p_row, kv_row in zip(ps, kvs, strict=True):
+                    ctrl[pos_act] = p_row + (kv_row + bias[dof] - gravcomp[dof]) / kp
+                    mj_step(m, d)
+            p = samples[-1][0]
+        self.desired = p
+        clock.tick += n

@@ -6,7 +6,6 @@ through synchronous, non-blocking requests; only the waits are async.
 
 from __future__ import annotations
 
-import logging
 import os
 from collections.abc import AsyncIterator, Callable, Mapping, Sequence
 from contextlib import AbstractContextManager, asynccontextmanager
@@ -16,17 +15,15 @@ import anyio
 import numpy as np
 import numpy.typing as npt
 
-from trajectories import MAX_DURATION
-
 from ._core import Core, GoalRequest, Statistics
 from ._core.clock import SimCancelScope
 from ._core.wake import LiveParams
-from ._inputs import goal_options, targets, vector
 from ._inputs import seconds as _seconds
+from ._inputs import vector
+from ._intake import Intake
 from ._mujoco import mujoco
 from .camera import CameraConfig
 from .errors import (
-    GoalRejected,
     InvalidCommand,
     MoveAborted,
     MoveCanceled,
@@ -34,7 +31,7 @@ from .errors import (
     MovePreempted,
     RenderError,
 )
-from .events import GoalRequested, Observer
+from .events import Observer
 from .goals import GoalHandle, GoalStatus, MoveResult
 from .messages import Frame, JointState
 from .params import Params, specs_for
@@ -42,8 +39,6 @@ from .scene import LESSON, load_scene
 from .topics import Subscription
 
 __all__ = ("Arm", "open_arm")
-
-log = logging.getLogger("arm_async.arm_mover")
 
 T = TypeVar("T")
 
@@ -128,6 +123,7 @@ class Arm:
 
     def __init__(self, core: Core) -> None:
         self._core = core
+        self._intake = Intake(core)
 
     def __repr__(self) -> str:
         mode = "realtime" if self._core.realtime else "fast"
@@ -285,17 +281,6 @@ class Arm:
 
     # -- commands and goals --------------------------------------------------------------------
 
-    def _targets(self, values: tuple[object, ...], what: str, error: type[ValueError]) -> tuple[float, ...]:
-        """Joint targets from N positional values, one sequence of N, or a mapping by name (the
-        joints it does not name keep the reference's current target)."""
-        checked = targets(values, self.joint_names, what, error)
-        if isinstance(checked, tuple):
-            return checked
-        current = list(self._core.envelope.plan.target)
-        for name, x in checked.items():
-            current[self.joint_names.index(name)] = x
-        return tuple(current)
-
     def command(self, *target: float | Mapping[str, float]) -> None:
         """Stream a position target [rad] (the lesson's ``joint_N_position_controller/command``).
 
@@ -310,19 +295,7 @@ class Arm:
                 reach within the longest plan at the live ``max_velocity``, or the previous
                 command's planning failure. Nothing is changed.
         """
-        core = self._core
-        core.check_open()
-        q = self._targets(target, "command", InvalidCommand)
-        reference = core.envelope.state.position
-        limits = core.params.snapshot().limits
-        for name, x, p, vmax in zip(self.joint_names, q, reference, limits.max_velocity, strict=True):
-            least = abs(x - p) / vmax
-            if least > 0.99 * MAX_DURATION:
-                raise InvalidCommand(
-                    f"command {name} = {x:g} rad is {abs(x - p):g} rad from the reference: at max_velocity "
-                    f"{vmax:g} rad/s that takes {least:.4g} s, longer than the longest plan ({MAX_DURATION:g} s)"
-                )
-        core.requests.submit_command(q)
+        self._intake.command(target)
 
     async def start_move(
         self, *target: float | Mapping[str, float], clamp: bool = True, speed: float = 1.0
@@ -347,49 +320,14 @@ class Arm:
 
     async def _decided(self, request: GoalRequest) -> GoalHandle:
         """``start_move``'s waiting half: the handle once the stepping task accepted the goal."""
-        try:
-            await request.decided.wait()
-        except BaseException:
-            request.withdrawn = True
-            if request.handle is not None:  # accepted while this task was being cancelled
-                request.handle.cancel()
-            raise
-        if request.error is not None:
-            raise request.error
-        assert request.handle is not None
-        return request.handle
+        return await self._intake.decided(request)
 
     def _submit_move(
         self, target: tuple[float | Mapping[str, float], ...], clamp: object, speed: object
     ) -> GoalRequest:
         """``start_move``'s synchronous half: validate, clamp, snapshot the parameters and queue the
         goal (the remote server keeps the request, to withdraw it when a cancel overtakes it)."""
-        core = self._core
-        core.check_open()
-        requested = self._targets(target, "start_move", GoalRejected)
-        clamp, speed = goal_options(clamp, speed, GoalRejected)
-        params = core.params.snapshot()
-        goal_id = core.requests.next_goal_id()
-        core.observers.notify_request(GoalRequested(goal_id, requested, clamp, speed, params, core.time))
-        stamp = {"sim_time": core.time}
-        listed = ", ".join(f"j{i + 1}:{x}" for i, x in enumerate(requested))
-        log.info("GoToPositionRequest Received - %s", listed, extra=stamp)
-        zone = params.zone
-        goal, clamped = zone.clamp(requested)
-        for j, was in enumerate(clamped):
-            if not was:
-                continue
-            lo, hi = zone.lower[j], zone.upper[j]
-            if not clamp:
-                raise GoalRejected(
-                    f"{self.joint_names[j]} target {requested[j]:g} rad is outside the safe zone "
-                    f"[{lo:g}, {hi:g}] rad (clamp=False)"
-                )
-            log.warning("j%d is out of bounds, valid range (%g,%g), clamping to: %g", j + 1, lo, hi, goal[j],
-                        extra=stamp)
-        request = GoalRequest(goal_id, requested, goal, clamped, speed, params)
-        core.requests.submit_goal(request)
-        return request
+        return self._intake.move(target, clamp, speed)
 
     async def safe_move(
         self, *target: float | Mapping[str, float], clamp: bool = True, speed: float = 1.0

@@ -53,7 +53,8 @@ class Physics:
 
     def effort(self) -> list[float]:
         """The arm's actuator efforts now [N·m or N]."""
-        return self._effort[self.scene.dof].tolist()
+        effort: list[float] = self._effort[self.scene.dof].tolist()
+        return effort
 
     def measured(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """``joints()`` as tuples (what the supervisor measures a goal's tracking with)."""

@@ -3,8 +3,9 @@
 Each arm joint has a position servo (stiffness ``kp``, damping ``kv``). With a velocity servo as
 well, the reference position ``p`` [rad] goes to the position servo and its velocity ``v`` [rad/s]
 to the velocity servo. Without one (``Scene.feedforward``), the velocity feed-forward and the bias
-go through the position setpoint: ``p + (kv·v + qfrc_bias − qfrc_gravcomp) / kp``, so that the
-servo's force is what holds the reference against gravity and damping, as with a velocity servo.
+go through the position setpoint: ``p + (kv·v + qfrc_bias − qfrc_gravcomp) / kp``, so the servo's
+force is ``kp·(p − q) + kv·(v − q̇)`` plus the bias (gravity, Coriolis: what gravity compensation
+does not already cover), a PD on the reference's position and velocity.
 
 ``Servos._write`` is the general, slow form (one tick, any scene); ``Servos.advance`` steps a
 batch of ticks with as little Python per tick as there can be, and the same setpoints.

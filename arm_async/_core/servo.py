@@ -8,7 +8,10 @@ force is ``kp·(p − q) + kv·(v − q̇)`` plus the bias (gravity, Coriolis: w
 does not already cover), a PD on the reference's position and velocity.
 
 ``Servos._write`` is the general, slow form (one tick, any scene); ``Servos.advance`` steps a
-batch of ticks with as little Python per tick as there can be, and the same setpoints.
+batch of ticks with as little Python per tick as there can be, and the same setpoints: one loop
+per servo layout (a servo block written at once; position and velocity servos apart; the
+feed-forward, on views of ``MjData`` when the joints lie in a block). One indexed write for the
+first two layouts measured 2-3 % slower on the second, so they stay apart.
 """
 
 from __future__ import annotations

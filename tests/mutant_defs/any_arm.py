@@ -10,7 +10,7 @@ MUTANTS = [
     Mutant(
         "no-setpoint-feedforward",
         "an arm without velocity servos gets the bare position setpoint (no kv·v + bias feed-forward)",
-        "arm_async/_core/loop.py",
+        "arm_async/_core/servo.py",
         "                    setpoint[:] = p_row + (kv_row + bias - gravcomp) / kp",
         "                    setpoint[:] = p_row",
         ("tests/test_any_arm.py", "tests/test_any_arm_drive.py"),
@@ -19,7 +19,7 @@ MUTANTS = [
         "no-setpoint-feedforward-scattered",
         "an arm without velocity servos whose joints do not lie in one block of MjData gets the bare "
         "position setpoint",
-        "arm_async/_core/loop.py",
+        "arm_async/_core/servo.py",
         "                    ctrl[pos_act] = p_row + (kv_row + bias[dof] - gravcomp[dof]) / kp",
         "                    ctrl[pos_act] = p_row",
         ("tests/test_any_arm.py", "tests/test_any_arm_drive.py"),
@@ -27,7 +27,7 @@ MUTANTS = [
     Mutant(
         "hot-loop-without-velocity-servos",
         "the hot loop writes the position servos but not the velocity servos (not in one block)",
-        "arm_async/_core/loop.py",
+        "arm_async/_core/servo.py",
         "                ctrl[vel_act] = v\n",
         "                pass\n",
         ("tests/test_any_arm.py", "tests/test_any_arm_drive.py"),
@@ -35,7 +35,7 @@ MUTANTS = [
     Mutant(
         "servo-block-zero-velocity",
         "the one-write servo block (simple_arm) sets the velocity servos to zero",
-        "arm_async/_core/loop.py",
+        "arm_async/_core/servo.py",
         "                ctrl[block] = p + v\n",
         "                ctrl[block] = p + [0.0] * len(v)\n",
         ("tests/test_any_arm.py", "tests/test_any_arm_drive.py"),
@@ -51,7 +51,7 @@ MUTANTS = [
     Mutant(
         "mapping-zeroes-the-rest",
         "a target by joint name sends the joints it does not name to 0",
-        "arm_async/arm.py",
+        "arm_async/_intake.py",
         "        current = list(self._core.envelope.plan.target)",
         "        current = [0.0] * len(self.joint_names)",
         ("tests/test_any_arm.py", "tests/test_any_arm_drive.py"),

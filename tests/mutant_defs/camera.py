@@ -11,7 +11,7 @@ MUTANTS = [
     Mutant(
         "realtime-hang-unnoticed",
         "realtime mode never notices a render worker that stopped answering (its frames just stop)",
-        "arm_async/_core/publishers.py",
+        "arm_async/_core/camera_feed.py",
         "        if realtime and due and self._overdue(due[0][0]):",
         "        if False:",
         ("tests/test_camera.py::test_a_render_process_that_stops_answering_breaks_only_the_frames_stream",),
@@ -27,7 +27,7 @@ MUTANTS = [
     Mutant(
         "render-wait-unbounded",
         "the stepping task waits for a hung render worker without a time limit",
-        "arm_async/_core/publishers.py",
+        "arm_async/_core/camera_feed.py",
         "        with anyio.move_on_after(RENDER_TIMEOUT) as scope:",
         "        with anyio.CancelScope() as scope:",
         ("tests/test_camera.py::test_a_render_process_that_stops_answering_breaks_only_the_frames_stream",),
@@ -92,7 +92,7 @@ MUTANTS = [
     Mutant(
         "frame-delivered-when-ready",
         "fast mode publishes a frame as soon as it is ready, not at its stamp plus the latency",
-        "arm_async/_core/publishers.py",
+        "arm_async/_core/camera_feed.py",
         "            if seq not in ready or (not realtime and due_tick > tick):",
         "            if seq not in ready:",
         ("tests/test_camera.py", "tests/test_determinism.py"),
@@ -100,7 +100,7 @@ MUTANTS = [
     Mutant(
         "latency-in-rounded-ticks",
         "the default latency is one period rounded to ticks, not the next camera period's tick",
-        "arm_async/_core/publishers.py",
+        "arm_async/_core/camera_feed.py",
         "self.next_tick if self.latency is None else tick + self.latency",
         "tick + round(1 / (rate * dt)) if self.latency is None else tick + self.latency",
         ("tests/test_camera.py::test_each_frame_shows_the_state_at_its_stamp_and_arrives_one_period_later",),
@@ -124,7 +124,7 @@ MUTANTS = [
     Mutant(
         "joint-state-latest-stale",
         "arm.joint_state keeps the first joint state when nobody subscribes to joint_states",
-        "arm_async/_core/publishers.py",
+        "arm_async/_core/joint_states.py",
         "        raw = self._raw\n        if raw is not None:",
         "        raw = self._raw\n        if raw is not None and self.topic.subscribed:",
         ("tests/test_accessors.py", "tests/test_action.py"),
@@ -140,7 +140,7 @@ MUTANTS = [
     Mutant(
         "finite-check-blind",
         "the stepping task's finiteness check of qpos and qvel always passes",
-        "arm_async/_core/loop.py",
+        "arm_async/_core/physics.py",
         "        return math.isfinite(sum(self._qpos.tolist()) + sum(self._qvel.tolist()))",
         "        return True",
         ("tests/test_reliability.py", "tests/test_lifecycle.py"),
@@ -198,7 +198,7 @@ MUTANTS = [
     Mutant(
         "stream-end-skipped",
         "a boundary never checks whether the command stream stopped (it never comes to rest on its last sample)",
-        "arm_async/_core/loop.py",
+        "arm_async/_core/requests.py",
         "        if follower.active:\n            self._note(follower.check_stopped(",
         "        if False:\n            self._note(follower.check_stopped(",
         ("tests/test_arm.py", "tests/test_action.py", "tests/test_safety.py"),
@@ -206,7 +206,7 @@ MUTANTS = [
     Mutant(
         "camera-never-working",
         "the stepping task believes the camera has no worker, so it never hands over a frame",
-        "arm_async/_core/publishers.py",
+        "arm_async/_core/camera_feed.py",
         "        return self._worker is not None\n\n    @property\n    def wanted",
         "        return False\n\n    @property\n    def wanted",
         ("tests/test_arm.py",),
@@ -214,7 +214,7 @@ MUTANTS = [
     Mutant(
         "joint-states-unheard",
         "joint states are counted but never handed to their subscribers",
-        "arm_async/_core/publishers.py",
+        "arm_async/_core/joint_states.py",
         "        if self.topic.subscribed:\n            self.topic.publish(self.latest)",
         "        if False:\n            self.topic.publish(self.latest)",
         ("tests/test_arm.py",),
@@ -222,7 +222,7 @@ MUTANTS = [
     Mutant(
         "render-without-subscribers",
         "the camera renders every period, subscribed or not",
-        "arm_async/_core/publishers.py",
+        "arm_async/_core/camera_feed.py",
         "        if self.topic.subscribed and tick == period_tick:",
         "        if tick == period_tick:",
         ("tests/test_arm.py::test_no_rendering_without_a_frame_subscriber",),
@@ -230,7 +230,7 @@ MUTANTS = [
     Mutant(
         "renderer-failure-kills-the-arm",
         "a failed render worker raises into the stepping task",
-        "arm_async/_core/publishers.py",
+        "arm_async/_core/camera_feed.py",
         "        self.error = error\n        self._forget()",
         "        raise error\n        self._forget()",
         ("tests/test_camera.py",),
@@ -238,7 +238,7 @@ MUTANTS = [
     Mutant(
         "skip-without-a-settle",
         "fast mode skips the yield whenever nothing looks runnable, even right after a yield",
-        "arm_async/_core/loop.py",
+        "arm_async/_core/pacing.py",
         "        return self._settled and time.perf_counter() - self._yielded < YIELD_EVERY and not self._runnable()",
         "        return time.perf_counter() - self._yielded < YIELD_EVERY and not self._runnable()",
         ("tests/test_determinism.py",),

@@ -20,7 +20,7 @@ GOALS = [
     Mutant(
         "clamp-off",
         "safe_move does not clamp its target into the safe zone",
-        "arm_async/arm.py",
+        "arm_async/_intake.py",
         "goal, clamped = zone.clamp(requested)",
         "goal, clamped = requested, (False,) * len(requested)",
         ("tests/test_action.py::test_the_lessons_story",),
@@ -152,7 +152,7 @@ GOALS = [
     Mutant(
         "command-unchecked",
         "arm.command accepts a target it cannot reach within the longest plan",
-        "arm_async/arm.py",
+        "arm_async/_intake.py",
         "            if least > 0.99 * MAX_DURATION:",
         "            if False:",
         ("tests/test_safety.py",),

@@ -80,7 +80,7 @@ MUTANTS = [
     Mutant(
         "goal-snapshot-at-decide",
         "a goal is planned with the parameters live at the tick that decides it, not those of its call",
-        "arm_async/_core/loop.py",
+        "arm_async/_core/requests.py",
         "            if kind is RequestKind.GOAL:\n                supervisor.submit(payload)\n"
         "                woke = supervisor.apply() or woke",
         "            if kind is RequestKind.GOAL:\n                payload.params = self.params.snapshot()\n"

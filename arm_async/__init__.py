@@ -38,6 +38,7 @@ if TYPE_CHECKING:
     )
     from .goals import Feedback, GoalHandle, GoalStatus, MoveResult
     from .interface import ArmLike, LocalArmLike
+    from .keep_out import KeepOut
     from .messages import Frame, JointState
     from .nodes import look_away, simple_mover
     from .params import PARAMS, Params
@@ -63,6 +64,7 @@ __all__ = (
     "InvalidCommand",
     "InvalidInput",
     "JointState",
+    "KeepOut",
     "LaunchConfig",
     "LocalArmLike",
     "MoveAborted",
@@ -100,6 +102,7 @@ _MODULES: dict[str, str] = {
     **{name: ".errors" for name in _ERRORS},
     "Feedback": ".goals", "GoalHandle": ".goals", "GoalStatus": ".goals", "MoveResult": ".goals",
     "ArmLike": ".interface", "LocalArmLike": ".interface",
+    "KeepOut": ".keep_out",
     "Frame": ".messages", "JointState": ".messages",
     "look_away": ".nodes", "simple_mover": ".nodes",
     "PARAMS": ".params", "Params": ".params",

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import logging
 import os
-from collections.abc import AsyncIterator, Callable, Mapping, Sequence
+from collections.abc import AsyncIterator, Callable, Iterable, Mapping, Sequence
 from contextlib import asynccontextmanager
 from typing import TypeVar
 
@@ -34,6 +34,7 @@ from .errors import (
 )
 from .events import GoalRequested, Observer
 from .goals import GoalHandle, GoalStatus, MoveResult
+from .keep_out import KeepOut, keep_outs
 from .messages import Frame, JointState
 from .params import Params, specs_for
 from .scene import LESSON, load_scene
@@ -61,6 +62,7 @@ async def open_arm(
     camera: bool | CameraConfig = True,
     params: Mapping[str, object] | None = None,
     start: Sequence[float] | None = None,
+    keep_out: Iterable[KeepOut] = (),
 ) -> AsyncIterator[Arm]:
     """Open a simulated arm; its stepping task runs exactly as long as the block.
 
@@ -75,6 +77,9 @@ async def open_arm(
             needed).
         params: Initial arm_mover parameters (``arm.params.specs`` lists them for the scene).
         start: Initial joint positions [rad or m]; default the scene's ``home`` keyframe, else zeros.
+        keep_out: Keep-out boxes (``arm_async.KeepOut``, world frame [m]) no collision geom of the arm
+            may come closer to than ``collision_margin`` (Safety rule 8); they need an MJCF ``.xml``
+            scene (``ConfigError`` otherwise, or when the start pose is within the margin of one).
 
     Leaving the block cancels every goal, brakes the arm to a stop, then stops the physics,
     whether the block ends normally, by an exception or by cancellation. If the stepping task
@@ -86,7 +91,8 @@ async def open_arm(
     loaded = load_scene(scene, joints)
     live = LiveParams(params, specs_for(loaded))
     first = None if start is None else vector("start", start, loaded.joints, InvalidCommand)
-    core = Core(loaded, params=live, realtime=bool(realtime), camera=cam, start=first)
+    core = Core(loaded, params=live, realtime=bool(realtime), camera=cam, start=first,
+                keep_out=keep_outs(keep_out))  # rule 8
     core.start_camera()
     body_error: BaseException | None = None
     after_crash = False  # the block failed because the stepping task already had
@@ -222,6 +228,11 @@ class Arm:
         arm's own ``MjData`` belongs to its stepping task (reach it with ``call_in_sim``).
         """
         return self._core.model
+
+    @property
+    def keep_out(self) -> tuple[KeepOut, ...]:
+        """The keep-out boxes of Safety rule 8 (``open_arm(keep_out=...)``), world frame [m]."""
+        return self._core.keep_out
 
     @property
     def active_goal(self) -> GoalHandle | None:

@@ -71,6 +71,10 @@ DEFAULT_ACCELERATION = 2.0
 DEFAULT_JERK = 10.0
 
 
+#: Safety rule 8's default ``collision_margin`` and its largest value [m].
+COLLISION_MARGIN = 0.005
+MAX_COLLISION_MARGIN = 0.1
+
 #: The source of a value the model does not give: the caller owns it.
 CALLER_OWNS = "arm_async's default and bounds; the model states none: the caller owns it"
 
@@ -85,6 +89,8 @@ def _tolerances(unit: str) -> dict[str, ParamSpec]:
         "path_tolerance": ParamSpec(0.1, unit, 1e-3, 10.0, "abort when tracking error exceeds this", source=own),
         "goal_time_tolerance": ParamSpec(1.0, "s", 0.0, 60.0, "abort when not at the goal this long after the plan",
                                          source=own),
+        "collision_margin": ParamSpec(COLLISION_MARGIN, "m", 0.0, MAX_COLLISION_MARGIN,
+                                      "Safety rule 8: closest two collision geoms may come", source=own),
     }
 
 

@@ -181,6 +181,15 @@ class Plan:
                 hi[i] = max(hi[i], b)
         return tuple(lo), tuple(hi)
 
+    def max_speed(self) -> tuple[float, ...]:
+        """Largest |commanded velocity| per joint over the whole plan, its continuation past the end
+        included (a pass goes on at ``end_velocity``) [rad/s]: exact, from the constant-jerk pieces."""
+        top = [abs(x) for x in self.end_velocity]
+        for seg in self._segments:
+            for i, (lo, hi) in enumerate(_segment_velocity_extrema(seg)):
+                top[i] = max(top[i], -lo, hi)
+        return tuple(top)
+
     def _jerk(self, t: float) -> tuple[float, ...]:
         if t >= self.duration or not self._segments:
             return (0.0,) * self.dofs
@@ -253,6 +262,30 @@ def _segment_extrema(seg: ruckig.Trajectory) -> list[tuple[float, float]]:
                 if 0.0 < tau < d:
                     x = p0 + tau * (v0 + tau * (a0 / 2.0 + tau * j / 6.0))
                     lo, hi = min(lo, x), max(hi, x)
+        out.append((lo, hi))
+    return out
+
+
+def _segment_velocity_extrema(seg: ruckig.Trajectory) -> list[tuple[float, float]]:
+    """Exact velocity extrema per joint: at every piece boundary (ruckig's own boundary states),
+    and where the acceleration crosses zero inside a piece (velocity is quadratic in time there)."""
+    out = []
+    for profile in seg.profiles[0]:
+        lo = hi = profile.v[7]
+        brake = profile.brake
+        parts = [(profile.v, profile.a, profile.j, profile.t, 7)]
+        if brake.duration > 0.0:
+            parts.append((brake.v, brake.a, brake.j, brake.t, 2))
+        for vs, accs, js, ts, n in parts:
+            for k in range(n):
+                v0, a0, j = vs[k], accs[k], js[k]
+                lo, hi = min(lo, v0), max(hi, v0)
+                if j != 0.0 and 0.0 < -a0 / j < ts[k]:
+                    x = v0 - a0 * a0 / (2.0 * j)
+                    lo, hi = min(lo, x), max(hi, x)
+            if n == 2:  # the brake pre-profile's end: where the main profile starts
+                end = vs[1] + ts[1] * (accs[1] + ts[1] * js[1] / 2.0)
+                lo, hi = min(lo, end), max(hi, end)
         out.append((lo, hi))
     return out
 

@@ -17,7 +17,7 @@ brake (cancel, abort, shutdown), is made here, so the README's "Safety rules" ha
 from __future__ import annotations
 
 import logging
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 from trajectories import (
     MAX_POSITION,
@@ -31,6 +31,9 @@ from trajectories import (
     plan_move,
     plan_pass,
 )
+
+if TYPE_CHECKING:
+    from .guard import Guard
 
 __all__ = ("Envelope", "Motion")
 
@@ -54,11 +57,13 @@ class Envelope:
         limits: Limits in force at the start (the parameters' limits when the arm opens).
         dt: Control period [s].
         position: Initial position at rest [rad].
+        guard: Safety rule 8's check of every plan that starts (``_core.guard``), or None.
     """
 
-    __slots__ = ("allowed", "limits", "stepper", "unbounded")
+    __slots__ = ("allowed", "guard", "limits", "stepper", "unbounded")
 
-    def __init__(self, limits: JointLimits, dt: float, position: tuple[float, ...]) -> None:
+    def __init__(self, limits: JointLimits, dt: float, position: tuple[float, ...], guard: Guard | None = None) -> None:
+        self.guard = guard
         self.stepper = Stepper(limits, dt, position)
         self.limits = limits
         """Limits the reference obeys now."""
@@ -105,6 +110,8 @@ class Envelope:
     def start(self, motion: Motion) -> Plan:
         """Follow ``motion`` from the next tick; its envelope is now in force."""
         self.stepper.run(motion.plan)
+        if self.guard is not None:  # rule 8: the plan was checked; it is the one to stop from now
+            self.guard.started(motion.plan)
         self.limits = motion.limits
         self.allowed = motion.allowed
         return motion.plan
@@ -119,6 +126,11 @@ class Envelope:
             # Cannot happen from a reference that obeyed the envelope; braking is still the
             # least overshoot there is, so brake anyway and say so.
             log.error("the brake from %s leaves the zone in force %s", self.state, zone)
+        if self.guard is not None:  # rule 8: a brake that is not clear stops later, along the checked plan
+            plan = self.guard.stop(self, plan)
+            self.stepper.run(plan)
+            self.guard.started(plan)
+            return plan
         return self.stepper.run(plan)
 
     @staticmethod

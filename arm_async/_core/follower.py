@@ -21,7 +21,9 @@ from trajectories import MAX_POSITION, JointLimits, PlanKind, TrajectoryError
 from ..errors import InvalidCommand
 from ..events import Cause, PlanStarted
 from ..params import ParamSet
+from .clearance import Hit
 from .envelope import Envelope
+from .guard import margin_of
 
 __all__ = ("STREAM_GAP", "VELOCITY_MARGIN", "CommandStream", "Follower")
 
@@ -86,7 +88,7 @@ def _runout(v: float, lim: JointLimits, i: int, seconds: float) -> float:
 class Follower:
     """The command stream of one arm, and the plans that follow it."""
 
-    __slots__ = ("_dt", "_error", "_stream", "active", "errors")
+    __slots__ = ("_checked_until", "_dt", "_error", "_halted", "_stream", "active", "collision_brakes", "errors")
 
     def __init__(self, dt: float) -> None:
         self._dt = dt
@@ -96,6 +98,10 @@ class Follower:
         """Whether the reference follows a command (until a goal takes over)."""
         self.errors = 0
         """Commands that could not be planned."""
+        self.collision_brakes = 0
+        """Commands and stream ends Safety rule 8 refused (the arm braked instead), once per stop."""
+        self._halted = False  # stopped by rule 8: later refusals keep that stop (no new brake, no warning)
+        self._checked_until = 0  # rule 8: the tick up to which the pass being followed is checked (0: none)
 
     def take_error(self) -> InvalidCommand | None:
         """The last planning failure not yet raised to the user (and forget it)."""
@@ -106,6 +112,8 @@ class Follower:
     def next_tick(self) -> int | None:
         """The tick a batch must stop at to notice that the stream stopped, or None."""
         if self.active and self._stream.last is not None and self._stream.deadline > 0:
+            if 0 < self._checked_until < self._stream.deadline:  # rule 8: check the pass further there
+                return self._checked_until
             return self._stream.deadline
         return None
 
@@ -114,6 +122,7 @@ class Follower:
         self.active = False
         self._stream.restart()
         self._stream.deadline = 0
+        self._halted, self._checked_until = False, 0
 
     def follow(self, tick: int, target: tuple[float, ...], ps: ParamSet, envelope: Envelope) -> PlanStarted | None:
         """Follow the sample ``target`` [rad] from ``tick`` within the live parameters ``ps``."""
@@ -136,6 +145,11 @@ class Follower:
     def check_stopped(self, tick: int, ps: ParamSet, envelope: Envelope) -> PlanStarted | None:
         """When the stream has stopped by ``tick``, come to rest on its last sample."""
         stream = self._stream
+        if self.active and 0 < self._checked_until <= tick < stream.deadline and envelope.plan.kind is PlanKind.PASS:
+            hit = envelope.guard.extend(envelope, stream.deadline - tick) if envelope.guard is not None else None
+            if hit is not None:  # rule 8: the pass goes on no further than it was checked
+                return self._refuse(tick, hit, margin_of(ps), envelope)
+            self._checked_until = stream.deadline
         if not self.active or stream.last is None or stream.deadline == 0 or tick < stream.deadline:
             return None
         stream.deadline = 0
@@ -151,9 +165,9 @@ class Follower:
         ps: ParamSet,
         envelope: Envelope,
         cause: Cause,
-    ) -> PlanStarted:
+    ) -> PlanStarted | None:
         try:
-            plan = envelope.start(envelope.plan_command(aim, velocity, ps.limits))
+            motion = envelope.plan_command(aim, velocity, ps.limits)
         except TrajectoryError as exc:
             self.errors += 1
             self._error = InvalidCommand(
@@ -164,4 +178,29 @@ class Follower:
             plan = envelope.brake()
             return PlanStarted(tick, Cause.BRAKE, plan.kind, None, None, 1.0, plan.target, envelope.limits,
                                envelope.allowed, "command failed")
+        guard = envelope.guard
+        if guard is not None:  # rule 8: a pass is checked up to the stream's deadline, and its brake from there
+            horizon = self._stream.deadline - tick if velocity is not None else None
+            hit = guard.check_command(motion, margin_of(ps), horizon)
+            if hit is not None:
+                return self._refuse(tick, hit, margin_of(ps), envelope)
+            self._checked_until = tick + max(horizon or 0, 1) if motion.plan.kind is PlanKind.PASS else 0
+        self._halted = False
+        plan = envelope.start(motion)
         return PlanStarted(tick, cause, plan.kind, None, ps, 1.0, plan.target, envelope.limits, envelope.allowed)
+
+    def _refuse(self, tick: int, hit: Hit, margin: float, envelope: Envelope) -> PlanStarted | None:
+        """Safety rule 8 refused the motion: brake (once per stop), warn and count."""
+        self._checked_until = 0
+        if self._halted:
+            log.debug("Safety rule 8 still refuses the command stream: %s", hit.describe(margin),
+                      extra={"sim_time": tick * self._dt})
+            return None
+        self._halted = True
+        self.collision_brakes += 1
+        why = f"Safety rule 8: {hit.first} and {hit.second}"
+        log.warning("the command stream would break Safety rule 8: %s; braking", hit.describe(margin),
+                    extra={"sim_time": tick * self._dt})
+        plan = envelope.brake()
+        return PlanStarted(tick, Cause.BRAKE, plan.kind, None, None, 1.0, plan.target, envelope.limits,
+                           envelope.allowed, why)

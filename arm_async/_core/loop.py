@@ -33,11 +33,14 @@ from .._mujoco import mujoco
 from ..camera import CameraConfig
 from ..errors import ArmClosed, SimulationError
 from ..events import Cause, GoalChanged, GoalRequested, Observer, PlanStarted
+from ..keep_out import KeepOut
 from ..params import Params
 from ..scene import Scene
+from .clearance import Clearance
 from .clock import SimClock
 from .envelope import Envelope
 from .follower import Follower
+from .guard import Guard, margin_of
 from .publishers import Camera, JointStates
 from .settle import YIELD_EVERY, conductor, runnable_probe
 from .supervisor import GoalRequest, Supervisor
@@ -75,6 +78,8 @@ class Statistics:
         busy_waits: Fast-mode boundaries where a task that never blocked held the clock back for
             ``settle.MAX_WAIT`` of wall time (0 in a well-behaved program).
         command_errors: Commands that could not be planned (the arm braked instead).
+        collision_brakes: Commands and stream ends refused by Safety rule 8 (the arm braked short of
+            the collision instead), counted once per stop.
     """
 
     ticks: int
@@ -90,6 +95,7 @@ class Statistics:
     resyncs: int
     busy_waits: int
     command_errors: int
+    collision_brakes: int = 0
 
 
 class RequestKind(enum.Enum):
@@ -122,6 +128,7 @@ class Core:
         realtime: bool,
         camera: CameraConfig | None,
         start: tuple[float, ...] | None,
+        keep_out: tuple[KeepOut, ...] = (),
     ) -> None:
         self.scene = scene
         self.model = scene.model
@@ -143,7 +150,10 @@ class Core:
         self._qpos, self._qvel, self._effort = data.qpos, data.qvel, data.qfrc_actuator
         self._servo_block = scene.servo_block
         self._write(q0, (0.0,) * scene.dofs)
-        self.envelope = Envelope(params.snapshot().limits, self.clock.dt, q0)
+        self.keep_out = keep_out  # rule 8: the checker on its own model and MjData, and the guard of every plan
+        self.guard = Guard(Clearance(scene, keep_out, q0, margin_of(params.snapshot())), self.clock.dt,
+                           margin_of(params.snapshot()))
+        self.envelope = Envelope(params.snapshot().limits, self.clock.dt, q0, self.guard)
         self._desired: list[float] = list(q0)  # the reference position of the last tick stepped
         self.joint_states = JointStates(scene, data)
         self.camera = Camera(scene, camera)
@@ -290,6 +300,7 @@ class Core:
             resyncs=self._resyncs,
             busy_waits=self._busy_waits,
             command_errors=self.follower.errors,
+            collision_brakes=self.follower.collision_brakes,  # rule 8
         )
 
     # -- the task --------------------------------------------------------------------------------

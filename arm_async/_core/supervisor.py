@@ -24,6 +24,7 @@ from ..goals import Feedback, GoalHandle, GoalStatus, MoveResult
 from ..params import ParamSet
 from .clock import SimClock
 from .envelope import Envelope
+from .guard import check_goal, margin_of
 
 __all__ = ("LESSON_TOLERANCE", "GoalRequest", "Supervisor")
 
@@ -173,6 +174,9 @@ class Supervisor:
                     f"goal #{request.id}: the arm is moving too fast toward a bound of this goal's safe "
                     "zone to stop inside it; retry once it has slowed down (the current motion goes on)"
                 )
+            elif (hit := check_goal(self._envelope, motion, ps)) is not None:  # rule 8, beside rule 3
+                request.error = GoalRejected(f"goal #{request.id} to {request.target} breaks Safety rule 8: "
+                                             f"{hit.describe(margin_of(ps))}; the current motion goes on")
         if request.error is not None:
             log.warning("%s", request.error, extra={"sim_time": clock.time})
             request.decided.set()

@@ -14,7 +14,10 @@ force, and checks, on every control tick:
   velocity and acceleration within the limits in force; and, by finite differences of the
   commanded positions alone, the mean velocity, acceleration and jerk over the last ticks within
   them too (which also proves continuity);
-* the measured joints: finite, and inside the zone widened by the motion's ``path_tolerance``.
+* the measured joints: finite, and inside the zone widened by the motion's ``path_tolerance``;
+* rule 8 (attached with ``attach``): no two collision geoms closer than the motion's
+  ``collision_margin`` at the commanded reference, by MuJoCo's own collision pipeline on the
+  monitor's own model and ``MjData`` (``testing._collisions``), not the core's pairs or distances.
 
 It never reads the stepping task's own bookkeeping (its limits, zone or plans). At each call it
 also checks that the goal's snapshot (``GoalHandle.params``) is the parameters set at the call.
@@ -37,6 +40,7 @@ if TYPE_CHECKING:
 
     from ..arm import Arm
     from ..params import ParamSet, Value
+    from ._collisions import CollisionOracle
 
 __all__ = ("SafetyMonitor", "SafetyViolation")
 
@@ -57,6 +61,8 @@ BOUND = MAX_POSITION
 FLOOR = 1e-3
 #: Relative band around the "admits" rule in which the monitor accepts either reading.
 ADMIT_BAND = 2e-6
+#: The README's default ``collision_margin`` [m] (rule 8), for parameter values without one.
+COLLISION_MARGIN = 0.005
 
 Limits = tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]
 
@@ -84,6 +90,11 @@ def limits_of(values: Mapping[str, Value], n: int, speed: float = 1.0) -> Limits
         tuple(max(x * speed, FLOOR) if speed != 1.0 else x for x in _per_joint(values[key], n))
         for key in ("max_velocity", "max_acceleration", "max_jerk")
     )
+
+
+def margin_of(values: Mapping[str, Value]) -> float:
+    """Rule 8's ``collision_margin`` of parameter values [m] (the documented default when absent)."""
+    return _number(values.get("collision_margin", COLLISION_MARGIN))
 
 
 def zone_of(values: Mapping[str, Value], n: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
@@ -146,11 +157,16 @@ class SafetyMonitor:
         a monitor fed by hand, which takes the values of the events it is given."""
         self._calls: dict[int, tuple[Mapping[str, Value], float]] = {}
         """Per goal id: the parameters set at its ``start_move`` call, and the call's speed."""
+        self.collisions: CollisionOracle | None = None
+        """Rule 8's check (``attach`` makes it; a monitor fed by hand has none)."""
 
     @classmethod
     def attach(cls, arm: Arm, record: bool = True) -> SafetyMonitor:
         """A new monitor watching ``arm`` from its next tick (attach it before sending goals)."""
+        from ._collisions import CollisionOracle
+
         monitor = cls(arm.dt, arm.joint_names, record, arm.params)
+        monitor.collisions = CollisionOracle(arm)  # rule 8
         arm.add_observer(monitor)
         return monitor
 
@@ -180,6 +196,8 @@ class SafetyMonitor:
         self._limits = limits_of(values, self._n)
         self._tolerance = _number(values["path_tolerance"])
         self._history = [(list(reference.position), self._limits)]
+        if self.collisions is not None:  # rule 8: the pairs already that close here are left out
+            self.collisions.start(list(reference.position), margin_of(values))
 
     def on_request(self, request: GoalRequested) -> None:
         """A ``start_move`` call: what its goal may do is fixed now, by the parameters set now."""
@@ -221,6 +239,8 @@ class SafetyMonitor:
         else:
             self._zone = ((-BOUND,) * self._n, (BOUND,) * self._n)
         self._tolerance = _number(values["path_tolerance"])
+        if self.collisions is not None:
+            self.collisions.set_margin(margin_of(values))
 
     # -- the checks ------------------------------------------------------------------------------
 
@@ -287,6 +307,15 @@ class SafetyMonitor:
                 third = xs[-1] - 3 * xs[-2] + 3 * xs[-3] - xs[-4]
                 self._bound(t, name, "mean jerk", third / dt**3, jmax_w, eps / dt**3)
         self._state = State(tuple(p), tuple(v), tuple(a))
+        collisions = self.collisions
+        if collisions is not None:
+            hit = collisions.closest(p)
+            if hit is not None:
+                d, g1, g2 = hit
+                raise SafetyViolation(
+                    f"t={t:.3f} s: rule 8: {collisions.name(g1)} and {collisions.name(g2)} are {d:.6f} m apart at "
+                    f"the commanded {tuple(p)}, closer than collision_margin {collisions.margin:g} m"
+                )
 
     @staticmethod
     def _bound(t: float, name: str, what: str, value: float, limit: float, rounding: float = 1e-9) -> None:

@@ -1,0 +1,212 @@
+"""Safety rule 8's checker: how close the arm's collision geoms come to each other and the world.
+
+It works on a private copy of the arm's model (with the keep-out boxes, ``rule8_model``) and a
+private ``MjData``: kinematics and one pair's distance at a time (``mj_kinematics``, then
+``mj_geomDistance``), never the stepping task's data, never dynamics.
+
+The pairs it watches are ``rule8_model.candidate_pairs`` minus those already closer than
+``collision_margin`` at the start pose (the base on its floor). A pair's distance shrinks no
+faster than the joints between its two geoms move them: with ``reach[g, j]`` (``reach_table``),
+between configurations ``q`` and ``q'`` it changes by at most
+``sum_j |q'_j - q_j| * reach[g, j]``, summed for each geom over its joints that do not move the
+other one too (``Clearance.coefficients``).
+
+Checking a plan (``first_hit``) is conservative advancement: each joint moves at most at its
+largest speed on the plan, so from a checked tick where every pair ``p`` is at least ``d_p`` apart
+the next checked tick is the farthest at which ``coefficients[p] @ speed * time`` stays within
+``d_p - collision_margin`` for every pair: every tick in between is proven clear, and ticks come
+close together only where the arm is close to something. Lower bounds carry from one checked tick
+to the next (each shrunk by its pair's bound); a pair's distance is computed again only when its
+bound decides the next step or falls below the margin, so a check costs a few distances, not all.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+
+from trajectories import Plan
+
+from .._mujoco import mujoco
+from ..errors import ConfigError
+from ..keep_out import KeepOut
+from ..scene import Scene
+from .rule8_model import candidate_pairs, moved_by, private_model, reach_table
+
+__all__ = ("CLEARANCE_EPSILON", "FARTHEST", "Clearance", "Hit", "end_tick")
+
+#: A clearance within this of ``collision_margin`` counts as too close [m]: every commanded tick
+#: is at least ``collision_margin + CLEARANCE_EPSILON`` clear by the checker's distances, so the
+#: rounding of distance computations (MuJoCo's convex solver works to 1e-6 m) never decides a violation.
+CLEARANCE_EPSILON = 1e-5
+#: Distances are computed up to this [m]; a pair farther apart counts as this far.
+FARTHEST = 1.0
+#: A reach without bound (a plane on the arm, an unlimited slide joint under a hinge) counts as this
+#: [m/rad]: every tick is checked while that joint moves.
+UNBOUNDED = 1e9
+
+
+class Hit(NamedTuple):
+    """Where a plan breaks rule 8: the first tick found closer than the margin."""
+
+    tick: int
+    """Ticks into the plan."""
+    time: float
+    """Time into the plan [s]."""
+    position: tuple[float, ...]
+    """The configuration [rad or m]."""
+    first: str
+    """One geom of the pair (its name, or its body's)."""
+    second: str
+    """The other geom, or the keep-out box."""
+    distance: float
+    """Their distance [m] (negative: they overlap by that much)."""
+
+    def describe(self, margin: float) -> str:
+        """The pair and where, for messages."""
+        q = ", ".join(f"{x:.4g}" for x in self.position)
+        gap = (f"overlap by {-self.distance * 1e3:.1f} mm" if self.distance < 0
+               else f"come within {self.distance * 1e3:.1f} mm")
+        return (f"{self.first} and {self.second} {gap} (collision_margin {margin * 1e3:g} mm) "
+                f"at t={self.time:.3f} s into the plan, at ({q})")
+
+
+def end_tick(plan: Plan, dt: float) -> int:
+    """The first tick [ticks into the plan] at or after its end, as ``Stepper`` counts it."""
+    return int(-(-plan.duration // dt)) if plan.duration > 0 else 0
+
+
+class Clearance:
+    """Rule 8's checker for one arm: clearances of its configurations, and of plans.
+
+    Args:
+        scene: The arm's scene.
+        keep_out: The keep-out boxes.
+        start: The start pose [rad or m]: pairs closer than ``margin`` there are left out.
+        margin: ``collision_margin`` when the arm opens [m].
+
+    Raises:
+        ConfigError: a box needs an MJCF scene, or the start pose is within ``margin`` of a box.
+    """
+
+    def __init__(self, scene: Scene, keep_out: Sequence[KeepOut], start: Sequence[float], margin: float) -> None:
+        model = private_model(scene, keep_out)
+        self.model = model
+        self.data = mujoco.MjData(model)
+        if scene.home_key >= 0:  # the other joints where the stepping task starts them
+            mujoco.mj_resetDataKeyframe(model, self.data, scene.home_key)
+        self._qpos = scene.qpos
+        self.boxes = tuple(keep_out)
+        self._first_box = scene.model.ngeom
+        self.checks = 0
+        """Configurations checked so far."""
+        self.distances = 0
+        """Pair distances computed so far."""
+        self.bounds: tuple[int, np.ndarray] = (0, np.zeros(0))
+        """After ``first_hit``: the last tick it checked, and lower bounds of each pair's distance there."""
+        arm = [int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)) for name in scene.joints]
+        moved = moved_by(model, arm)
+        pairs = candidate_pairs(model, moved)
+        self.pairs = pairs
+        self._pose(start)
+        at_start = [self._distance(i) for i in range(len(pairs))]
+        for (g1, g2), d in zip(pairs, at_start, strict=True):
+            if d < margin and g2 >= self._first_box:
+                raise ConfigError(
+                    f"the start pose {tuple(start)} puts {self.name(g1)} within collision_margin {margin:g} m "
+                    f"of {self.name(g2)} (at {d:.4f} m): move the box or start elsewhere"
+                )
+        self.pairs = [p for p, d in zip(pairs, at_start, strict=True) if d >= margin]
+        """The pairs rule 8 watches, as geom ids ``(g1, g2)``, ``g1 < g2``."""
+        g1s = np.array([p[0] for p in self.pairs], dtype=np.int64)
+        g2s = np.array([p[1] for p in self.pairs], dtype=np.int64)
+        m1, m2 = moved[model.geom_bodyid[g1s]], moved[model.geom_bodyid[g2s]]
+        reach = reach_table(model, arm)
+        self.coefficients: np.ndarray = reach[g1s] * (m1 & ~m2) + reach[g2s] * (m2 & ~m1)
+        """Per pair and arm joint: how fast their distance can shrink per unit of joint speed
+        [m/rad, or 1 for a slide joint]."""
+        self._coefficients = np.minimum(self.coefficients, UNBOUNDED)  # (finite: a joint at rest moves nothing)
+
+    def name(self, g: int) -> str:
+        """Geom ``g`` for messages: its name or its body's, or the keep-out box."""
+        m = self.model
+        if g >= self._first_box:
+            return f"keep-out box {g - self._first_box + 1} ({self.boxes[g - self._first_box]})"
+        body = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[g])) or f"body {m.geom_bodyid[g]}"
+        own = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g)
+        return f"{own} ({body})" if own and own != body else own or f"{body} (geom {g})"
+
+    def _pose(self, q: Sequence[float]) -> None:
+        self.data.qpos[self._qpos] = q
+        mujoco.mj_kinematics(self.model, self.data)
+
+    def _distance(self, i: int) -> float:
+        g1, g2 = self.pairs[i]
+        self.distances += 1
+        return float(mujoco.mj_geomDistance(self.model, self.data, g1, g2, FARTHEST, None))
+
+    def clearances(self, q: Sequence[float]) -> list[float]:
+        """Each watched pair's distance at configuration ``q`` [m], at most ``FARTHEST``."""
+        self.checks += 1
+        self._pose(q)
+        return [self._distance(i) for i in range(len(self.pairs))]
+
+    def rates(self, speeds: Sequence[float]) -> np.ndarray:
+        """Per pair, how fast its distance can shrink [m/s] with each joint at most at ``speeds`` [rad/s]."""
+        rates: np.ndarray = self._coefficients @ np.asarray(speeds, dtype=float)
+        return rates
+
+    def first_hit(self, plan: Plan, first: int, last: int, margin: float, dt: float,
+                  speeds: Sequence[float] | None = None,
+                  known: tuple[int, np.ndarray] | None = None) -> Hit | None:
+        """The first tick of ``plan`` in ``first..last`` [ticks into it] closer than ``margin`` [m]
+        (within ``CLEARANCE_EPSILON``), or None: every tick in between was checked or proven clear.
+
+        ``speeds`` bound each joint's |velocity| on the plan [rad/s] (default: its exact largest,
+        ``Plan.max_speed``); ``known``, a tick before ``first`` and lower bounds of every pair's
+        distance there, saves computing them again; ``bounds`` holds them at the last tick checked.
+        """
+        n = len(self.pairs)
+        self.bounds = (last, np.full(n, FARTHEST))
+        if not n:
+            return None
+        rates = self.rates(plan.max_speed() if speeds is None else speeds)
+        inverse = 1.0 / np.maximum(rates, 1e-300)  # (a pair the plan does not move: a step without end)
+        limit = margin + CLEARANCE_EPSILON
+        k = first
+        low: np.ndarray | None = None
+        if known is not None:
+            low = known[1] - rates * ((first - known[0]) * dt)
+        while True:
+            q = plan.sample(k * dt)[0]
+            self.checks += 1
+            self._pose(q)
+            if low is None:
+                low = np.array([self._distance(i) for i in range(n)])
+                ratio = (low - limit) * inverse
+            else:
+                fresh = np.zeros(n, dtype=bool)
+                ratio = (low - limit) * inverse
+                stale = low < limit  # below the margin by its bound: look again
+                stale[int(np.argmin(ratio))] = True  # and the pair that decides the step
+                while stale.any():
+                    for i in np.flatnonzero(stale).tolist():
+                        low[i], fresh[i] = self._distance(i), True
+                        ratio[i] = (low[i] - limit) * inverse[i]
+                    # every pair whose bound could decide the step, until those that do are real distances
+                    decide = float(np.min(ratio[fresh]))
+                    stale = ~fresh & (ratio < decide)
+            worst = int(np.argmin(low))
+            if low[worst] < limit:
+                g1, g2 = self.pairs[worst]
+                self.bounds = (k, low)
+                return Hit(k, k * dt, tuple(q), self.name(g1), self.name(g2), float(low[worst]))
+            if k >= last:
+                self.bounds = (k, low)
+                return None
+            seconds = float(np.min(ratio))  # (every low >= limit here)
+            after = last if seconds >= (last - k) * dt else min(k + max(int(seconds / dt), 1), last)
+            low = low - rates * ((after - k) * dt)
+            k = after

@@ -2,8 +2,9 @@
 
 Every command that opens an arm (``demo``, ``move``, ``mover``, ``serve``) takes ``arm_options``:
 ``--config``, ``--scene``, ``--camera/--no-camera``, ``--realtime/--fast``, ``--param NAME=VALUE``
-(repeatable), ``--log-level`` and ``--log-file``; every other command takes ``log_options``. Building
-the parsers imports argparse only (no MuJoCo, no anyio): ``arm-async --help`` works without OpenGL.
+(repeatable), ``--keep-out CX,CY,CZ,HX,HY,HZ`` (repeatable), ``--log-level`` and ``--log-file``;
+every other command takes ``log_options``. Building the parsers imports argparse only (no MuJoCo,
+no anyio): ``arm-async --help`` works without OpenGL.
 """
 
 from __future__ import annotations
@@ -11,11 +12,13 @@ from __future__ import annotations
 import argparse
 import math
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import TYPE_CHECKING, Any, NoReturn
 
 if TYPE_CHECKING:
     from .camera import CameraConfig
     from .config import LaunchConfig
+    from .keep_out import KeepOut
     from .params import Value
 
 __all__ = (
@@ -24,6 +27,7 @@ __all__ = (
     "arm_options",
     "camera_of",
     "configure_logging",
+    "keep_out_of",
     "launch_config",
     "log_options",
     "parse_params",
@@ -81,6 +85,10 @@ def arm_options(p: argparse.ArgumentParser, *, camera: str, realtime: str) -> No
     g.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="set an arm_mover parameter (repeatable), as rosparam set; VALUE is a number, or "
                    "one per joint separated by commas (max_velocity=0.5,0.8)")
+    g.add_argument("--keep-out", action="append", default=[], metavar="CX,CY,CZ,HX,HY,HZ",
+                   help="a keep-out box (repeatable; with the config's [[keep_out]]): center and half sizes "
+                   "[m], world frame; no collision geom of the arm comes closer than collision_margin (Safety "
+                   "rule 8). Needs an MJCF .xml scene")
     log_options(p)
 
 
@@ -99,6 +107,17 @@ def parse_params(items: Sequence[str]) -> dict[str, Value]:
                              "commas)") from None
         values[name] = numbers[0] if len(numbers) == 1 else numbers
     return values
+
+
+def keep_out_of(text: str) -> KeepOut:
+    """One ``--keep-out CX,CY,CZ,HX,HY,HZ`` option as a box, or a one-line error naming it."""
+    from .errors import ConfigError
+    from .keep_out import parse_keep_out
+
+    try:
+        return parse_keep_out(text)
+    except ConfigError as exc:
+        raise UsageError(f"--keep-out {text}: {exc}") from None
 
 
 def launch_config(args: argparse.Namespace) -> LaunchConfig:
@@ -120,6 +139,9 @@ def launch_config(args: argparse.Namespace) -> LaunchConfig:
                 cfg = cfg.with_scene(scene)
             except ConfigError as exc:
                 raise UsageError(f"--scene {scene} with --config {args.config or cfg.source}: {exc}") from None
+    boxes = getattr(args, "keep_out", ())
+    if boxes:  # rule 8
+        cfg = replace(cfg, keep_out=cfg.keep_out + tuple(keep_out_of(text) for text in boxes))
     params = parse_params(getattr(args, "param", ()))
     if params:
         try:

@@ -2,8 +2,9 @@
 
 Tables: ``[arm]`` (scene, realtime, start), ``[camera]`` (enabled, width, height, rate, fov, shadows),
 ``[arm_mover]`` (the parameters, see ``arm_async.params.PARAMS``), ``[nodes]`` (look_away,
-simple_mover) and ``[look_away]`` (target, tolerance). Every key is optional; an unknown table or
-key, or a value of the wrong type, raises ``ConfigError`` naming the file and the key.
+simple_mover), ``[look_away]`` (target, tolerance) and any number of ``[[keep_out]]`` (center,
+half_size: Safety rule 8's keep-out boxes, world frame [m]). Every key is optional; an unknown
+table or key, or a value of the wrong type, raises ``ConfigError`` naming the file and the key.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from ._toml import read_toml
 from .camera import FIELDS as CAMERA_FIELDS
 from .camera import CameraConfig, field_problem
 from .errors import ConfigError, ParameterError, SceneError
+from .keep_out import KeepOut
 from .params import Params, Value, specs_for
 
 if TYPE_CHECKING:
@@ -35,6 +37,7 @@ _KEYS: dict[str, tuple[str, ...]] = {
     "arm_mover": (),  # the scene's parameters (arm_async.params.specs_for): checked against the scene
     "nodes": ("look_away", "simple_mover"),
     "look_away": ("target", "tolerance"),
+    "keep_out": ("center", "half_size"),  # an array of tables: [[keep_out]]
 }
 
 
@@ -52,6 +55,7 @@ class LaunchConfig:
     simple_mover: bool = False
     look_away_target: tuple[float, ...] | None = None
     look_away_tolerance: int = 0
+    keep_out: tuple[KeepOut, ...] = ()
     source: str = "<defaults>"
 
     def with_scene(self, scene: str) -> LaunchConfig:
@@ -83,6 +87,8 @@ class LaunchConfig:
         for table, value in data.items():
             if table not in _KEYS:
                 raise ConfigError(f"{name}: unknown table [{table}]; valid tables: {', '.join(_KEYS)}")
+            if table == "keep_out":
+                continue  # [[keep_out]]: checked below
             if not isinstance(value, dict):
                 raise ConfigError(f"{name}: [{table}] must be a table")
             for key in value:
@@ -129,10 +135,34 @@ class LaunchConfig:
             simple_mover=_bool(get("nodes", "simple_mover", False), where("nodes", "simple_mover")),
             look_away_target=_angles(get("look_away", "target", None), where("look_away", "target")),
             look_away_tolerance=_tolerance(get("look_away", "tolerance", 0), where("look_away", "tolerance")),
+            keep_out=_boxes(data.get("keep_out", []), name),
             source=name,
         )
         arm = _arm_of(arm_scene, config.joints, where("arm", "scene"))
         return replace(config, params=_checked(config, arm, arm_scene))
+
+
+def _boxes(value: object, name: str) -> tuple[KeepOut, ...]:
+    """The ``[[keep_out]]`` tables: each ``center = [x, y, z]`` and ``half_size = [hx, hy, hz]`` [m]."""
+    if not isinstance(value, list):
+        raise ConfigError(f"{name}: keep_out must be an array of tables [[keep_out]] with center and half_size, "
+                          f"got {value!r}")
+    boxes = []
+    for i, table in enumerate(value, 1):
+        where = f"{name}: [[keep_out]] #{i}"
+        if not isinstance(table, dict):
+            raise ConfigError(f"{where} must be a table with center and half_size, got {table!r}")
+        for key in table:
+            if key not in _KEYS["keep_out"]:
+                raise ConfigError(f"{where}: unknown key {key!r}; valid keys: center, half_size")
+        missing = [key for key in _KEYS["keep_out"] if key not in table]
+        if missing:
+            raise ConfigError(f"{where} needs {' and '.join(missing)} (three numbers [m] each)")
+        try:
+            boxes.append(KeepOut(center=table["center"], half_size=table["half_size"]))
+        except ConfigError as exc:
+            raise ConfigError(f"{where}: {exc}") from None
+    return tuple(boxes)
 
 
 def _bool(value: object, where: str) -> bool:

@@ -249,20 +249,31 @@ async def test_speed_scales_the_limits_for_one_goal() -> None:
 
 
 def obstacle_scene(tmp_path) -> str:
+    """simple_arm with a wall that starts far away (a mocap body): Safety rule 8 plans around the
+    scene as it starts, so the wall stepping into the path afterwards (``wall_in_the_way``) is an
+    obstruction only tracking can find."""
     robot = scenes_folder() / "simple_arm" / "simple_arm.xml"
     path = tmp_path / "obstacle.xml"
     path.write_text(f"""<mujoco>
   <include file="{robot}"/>
   <worldbody>
-    <geom name="wall" type="box" size="0.05 0.05 0.4" pos="0.35 0.55 1.1" rgba="1 0 0 1"/>
+    <body name="wall" mocap="true" pos="5 5 1.1">
+      <geom name="wall" type="box" size="0.05 0.05 0.4" rgba="1 0 0 1"/>
+    </body>
   </worldbody>
 </mujoco>""")
     return str(path)
 
 
+async def wall_in_the_way(arm) -> None:
+    """Move the wall into the path of the goal to (1.5, 1.57) from (0, 1.57)."""
+    await arm.call_in_sim(lambda m, d: d.mocap_pos.__setitem__(0, (0.35, 0.55, 1.1)))
+
+
 async def test_an_obstructed_arm_aborts_with_the_path_tolerance_reason(tmp_path) -> None:
     async with sim_arm(scene=obstacle_scene(tmp_path), start=(0.0, 1.57)) as arm:
         handle = await arm.start_move(1.5, 1.57)
+        await wall_in_the_way(arm)
         result = await handle.wait()
         assert result.status is GoalStatus.ABORTED
         assert "exceeds path_tolerance 0.1 rad: the arm is obstructed" in result.message
@@ -272,7 +283,9 @@ async def test_an_obstructed_arm_aborts_with_the_path_tolerance_reason(tmp_path)
 async def test_a_goal_not_reached_in_time_aborts(tmp_path) -> None:
     params = {"path_tolerance": 10.0, "goal_time_tolerance": 0.5}
     async with sim_arm(scene=obstacle_scene(tmp_path), start=(0.0, 1.57), params=params) as arm:
-        result = await (await arm.start_move(1.5, 1.57)).wait()
+        handle = await arm.start_move(1.5, 1.57)
+        await wall_in_the_way(arm)
+        result = await handle.wait()
         assert result.status is GoalStatus.ABORTED
         assert "0.5 s after the planned end" in result.message
         assert result.time_elapsed == pytest.approx(result.planned_duration + 0.5, abs=0.05)

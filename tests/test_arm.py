@@ -230,7 +230,7 @@ def test_public_surface_is_explicit() -> None:
         "MoveAborted", "MoveCanceled", "MoveError", "MovePreempted", "MoveResult", "PARAMS",
         "ParameterError", "Params", "PlanningError", "RenderError", "SceneError", "SimulationError",
         "Statistics", "Subscription", "open_arm", "simple_mover", "look_away", "LaunchConfig",
-        "serve", "connect", "RemoteArm", "ConnectionLost", "ArmLike", "LocalArmLike",
+        "serve", "connect", "RemoteArm", "ConnectionLost", "ArmLike", "LocalArmLike", "KeepOut",
     ])
     for name in arm_async.__all__:
         value = getattr(arm_async, name)

@@ -33,6 +33,7 @@ LESSON = {
     "stopped_velocity": ("rad/s", 0.01, 1e-4, 1.0, "success/cancel: every joint slower than this", False),
     "path_tolerance": ("rad", 0.1, 1e-3, 10.0, "abort when tracking error exceeds this", False),
     "goal_time_tolerance": ("s", 1.0, 0.0, 60.0, "abort when not at the goal this long after the plan", False),
+    "collision_margin": ("m", 0.005, 0.0, 0.1, "Safety rule 8: closest two collision geoms may come", False),
 }
 
 
@@ -55,7 +56,7 @@ def test_simple_arms_table_is_the_documented_one_in_order() -> None:
 def test_the_lesson_scene_keeps_the_lessons_table() -> None:
     assert specs_for(scene([(0.0, 1.0)] * 2, [None, None], [False, False], name="simple_arm")) is PARAMS
     # simple_arm's name with another number of joints: the general table
-    assert len(specs_for(scene([(0.0, 1.0)] * 3, [None] * 3, [False] * 3, name="simple_arm"))) == 3 * 2 + 7
+    assert len(specs_for(scene([(0.0, 1.0)] * 3, [None] * 3, [False] * 3, name="simple_arm"))) == 3 * 2 + 8
 
 
 def test_another_arm_gets_its_models_ranges_and_velocity_limits_and_wider_bounds() -> None:
@@ -63,7 +64,7 @@ def test_another_arm_gets_its_models_ranges_and_velocity_limits_and_wider_bounds
     table = as_table(specs)
     assert list(specs) == [f"{m}_joint_{j}_angle" for j in (1, 2, 3) for m in ("min", "max")] + [
         "max_velocity", "max_acceleration", "max_jerk",
-        "goal_tolerance", "stopped_velocity", "path_tolerance", "goal_time_tolerance"]
+        "goal_tolerance", "stopped_velocity", "path_tolerance", "goal_time_tolerance", "collision_margin"]
     assert table["min_joint_1_angle"] == ("rad", -1.0, -1000.0, 1000.0, "lower bound of joint 1's safe zone", False)
     assert table["max_joint_1_angle"] == ("rad", 2.0, -1000.0, 1000.0, "upper bound of joint 1's safe zone", False)
     assert table["min_joint_2_angle"][1] == -TAU and table["max_joint_2_angle"][1] == TAU  # unlimited: ±2π
@@ -76,7 +77,7 @@ def test_another_arm_gets_its_models_ranges_and_velocity_limits_and_wider_bounds
     assert "joint 1, 3 states none" in specs["max_velocity"].source
     assert table["max_acceleration"] == ("rad/s^2", 2.0, 0.001, 1e5, "joint acceleration limit", True)
     assert table["max_jerk"] == ("rad/s^3", 10.0, 0.001, 1e6, "joint jerk limit", True)
-    for name in ("goal_tolerance", "stopped_velocity", "path_tolerance", "goal_time_tolerance"):
+    for name in ("goal_tolerance", "stopped_velocity", "path_tolerance", "goal_time_tolerance", "collision_margin"):
         assert table[name] == LESSON[name]
 
 
@@ -189,7 +190,8 @@ def test_the_mapping_reads_and_refuses_as_documented() -> None:
     p["max_velocity"] = [0.5, 0.25]
     assert repr(p) == ("Params(min_joint_1_angle=0, max_joint_1_angle=6.28319, min_joint_2_angle=0, "
                        "max_joint_2_angle=6.28319, max_velocity=[0.5, 0.25], max_acceleration=2, max_jerk=10, "
-                       "goal_tolerance=0.01, stopped_velocity=0.01, path_tolerance=0.1, goal_time_tolerance=1)")
+                       "goal_tolerance=0.01, stopped_velocity=0.01, path_tolerance=0.1, goal_time_tolerance=1, "
+                       "collision_margin=0.005)")
 
 
 def test_initial_values_are_checked_like_an_update_and_the_specs_are_kept() -> None:

@@ -140,7 +140,7 @@ async def _move(args: argparse.Namespace, cfg: LaunchConfig) -> int:
     start = tuple(args.start) if args.start else cfg.start
     camera = camera_of(args, cfg, default=False)
     async with open_arm(cfg.scene, joints=cfg.joints, realtime=realtime_of(args, cfg), camera=camera or False,
-                        params=cfg.params, start=start) as arm, views(args, arm):
+                        params=cfg.params, start=start, keep_out=cfg.keep_out) as arm, views(args, arm):
         try:
             result = await arm.safe_move(*args.target, clamp=not args.no_clamp, speed=args.speed)
         except MoveError as exc:
@@ -161,7 +161,7 @@ async def _mover(args: argparse.Namespace, cfg: LaunchConfig) -> int:
     camera = camera_of(args, cfg, default=False)
     async with (
         open_arm(cfg.scene, joints=cfg.joints, realtime=realtime_of(args, cfg), camera=camera or False,
-                 params=cfg.params, start=cfg.start) as arm,
+                 params=cfg.params, start=cfg.start, keep_out=cfg.keep_out) as arm,
         views(args, arm),
     ):
         async with anyio.create_task_group() as tg:
@@ -196,7 +196,7 @@ async def _demo(args: argparse.Namespace, cfg: LaunchConfig) -> int:
           f"arm_mover: {zone or 'defaults'}")
     wall = time.perf_counter()
     async with open_arm(cfg.scene, joints=cfg.joints, realtime=realtime, camera=camera or False,
-                        params=cfg.params, start=cfg.start) as arm, views(args, arm):
+                        params=cfg.params, start=cfg.start, keep_out=cfg.keep_out) as arm, views(args, arm):
         start = ", ".join(f"{n}={q:g}" for n, q in zip(arm.joint_names, arm.joint_state.position, strict=True))
         print(f"  t={arm.time:.3f} s  start at {start}")
         results: list[MoveResult] = []

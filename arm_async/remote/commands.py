@@ -199,7 +199,7 @@ async def _serve(
         warnings.simplefilter("ignore", InsecureListenWarning)  # said above, on one line
         async with (
             open_arm(cfg.scene, joints=cfg.joints, realtime=realtime, camera=camera or False,
-                     params=cfg.params, start=cfg.start) as arm,
+                     params=cfg.params, start=cfg.start, keep_out=cfg.keep_out) as arm,  # rule 8
             serve(arm, prefix=args.prefix, listen=listen, connect=args.connect or (),
                   zenoh_config=args.zenoh_config) as server,
             views(args, arm) if views is not None else nullcontext(),

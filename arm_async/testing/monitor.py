@@ -166,7 +166,8 @@ class SafetyMonitor:
         from ._collisions import CollisionOracle
 
         monitor = cls(arm.dt, arm.joint_names, record, arm.params)
-        monitor.collisions = CollisionOracle(arm)  # rule 8
+        if getattr(arm, "model", None) is not None:  # rule 8 (on the arm's own model)
+            monitor.collisions = CollisionOracle(arm)
         arm.add_observer(monitor)
         return monitor
 

@@ -88,7 +88,8 @@ def arm_options(p: argparse.ArgumentParser, *, camera: str, realtime: str) -> No
     g.add_argument("--keep-out", action="append", default=[], metavar="CX,CY,CZ,HX,HY,HZ",
                    help="a keep-out box (repeatable; with the config's [[keep_out]]): center and half sizes "
                    "[m], world frame; no collision geom of the arm comes closer than collision_margin (Safety "
-                   "rule 8). Needs an MJCF .xml scene")
+                   "rule 8). Needs an MJCF .xml scene. A first coordinate below 0 takes the = form: "
+                   "--keep-out=-0.5,0,1,0.1,0.1,0.1")
     log_options(p)
 
 

@@ -131,6 +131,18 @@ async def test_open_arm_lists_its_boxes_and_refuses_them_on_a_compiled_model_or_
             pass
 
 
+async def test_a_box_by_the_first_moving_link_is_an_obstacle_to_it() -> None:
+    """link_1's parent, base_link, is welded to the world, and so are the boxes: MuJoCo's parent filter
+    spares pairs with the world, so link_1's square corners turning into a box beside it count."""
+    beside = KeepOut(center=(0.2, 0.0, 0.7), half_size=(0.065, 0.3, 0.3))  # 3.5 cm from link_1's face
+    geometry = Geometry("simple_arm", (beside,))
+    assert ("box", "link_1") in geometry.contacts((0.785, 0.0)) and ("box", "link_1") not in geometry.contacts((0, 0))
+    async with sim_arm(keep_out=[beside]) as arm:
+        with pytest.raises(GoalRejected, match=r"Safety rule 8: link_1 and keep-out box 1"):
+            await arm.safe_move(0.785, 0.0)
+        assert (await arm.safe_move(0.3, 0.0)).succeeded  # a quarter of the way there is clear
+
+
 def test_the_launch_config_reads_keep_out_tables_and_names_a_bad_one(tmp_path) -> None:
     from arm_async import LaunchConfig
 

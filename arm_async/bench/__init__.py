@@ -8,10 +8,10 @@ One module a figure (``fig_*``): ``fig_overhead`` (1), ``fig_realtime`` (2), ``f
 (2b, with ``render_thread``, the render thread it measures), ``fig_scaling`` (2c), ``fig_oracle_and_clock``
 (2d), ``fig_optimality`` (3), ``fig_cancel`` (4), ``fig_per_goal`` (5), ``fig_lesson_vs_ours`` (6),
 ``fig_render_cost`` (7), ``fig_planning`` (8), ``fig_extras`` (9 and 10, measured by
-``arm_async.remote.bench`` and ``arm_async.viz.bench``). Beside them: ``lesson_servo`` (the
-lesson's ROS servo as Gazebo runs it), ``workload`` (the moves the figures share), ``host``
-(this machine), ``runner`` (``run``: every figure in order), ``text_table`` (the printed
-table) and ``cli`` (the command).
+``arm_async.remote.bench`` and ``arm_async.viz.bench``), ``fig_rule8`` (11, Safety rule 8's
+checks). Beside them: ``lesson_servo`` (the lesson's ROS servo as Gazebo runs it), ``workload``
+(the moves the figures share), ``host`` (this machine), ``runner`` (``run``: every figure in
+order), ``text_table`` (the printed table) and ``cli`` (the command).
 """
 
 from __future__ import annotations

@@ -19,6 +19,7 @@ from .fig_per_goal import per_goal
 from .fig_planning import planning_cost
 from .fig_realtime import realtime
 from .fig_render_cost import render_cost
+from .fig_rule8 import rule8_cost
 from .fig_scaling import arms, subscribers
 from .host import machine
 from .workload import WORKLOAD
@@ -29,7 +30,7 @@ __all__ = ("FIGURES", "run")
 #: Keys of the JSON report, one per figure.
 FIGURES = (
     "overhead", "realtime", "camera_designs", "subscribers", "arms", "oracle_and_clock", "time_optimality",
-    "cancel_latency", "per_goal", "lesson_vs_ours", "render", "planning", "remote", "viz",
+    "cancel_latency", "per_goal", "lesson_vs_ours", "render", "planning", "remote", "viz", "rule8",
 )
 
 
@@ -68,6 +69,7 @@ def run(quick: bool = False, camera: bool = True, progress: Callable[[str], None
         ("planning", "planning cost", lambda: planning_cost(2000 if quick else 20_000)),
         ("remote", "the arm served over Zenoh", lambda: remote(quick, camera)),
         ("viz", "live view and recording (the viz extra)", lambda: viz_cost(quick, camera)),
+        ("rule8", "Safety rule 8's checks", lambda: rule8_cost(quick)),
     ]
     steps = [step for step in steps if not only or step[0] in only]
     for k, (key, what, measure) in enumerate(steps, 1):

@@ -118,6 +118,19 @@ def table(report: dict[str, Any]) -> str:
                 first = False
             for case, rtf in v["fast_rtf"].items():
                 add("", f"fast {case}", rtf, "real-time factor")
+    if "rule8" in report:
+        r8 = report["rule8"]
+        first = True
+        for scene in ("simple_arm", "ur5e"):
+            f = r8.get(scene, {})
+            if "goal_ms_median" not in f:
+                continue
+            add("11 rule 8" if first else "", f"{scene}: check per goal [ms] (median)", f["goal_ms_median"],
+                "goal <= 2 ms" if scene == "ur5e" else "")
+            add("", f"{scene}: check per goal [ms] (max)", f["goal_ms_max"])
+            add("", f"{scene}: mover RTF with / without", f"{f['rtf_with_rule8']:.4g} / {f['rtf_without']:.4g}")
+            add("", f"{scene}: mover RTF cost", f["rtf_cost"], "goal <= 0.10" if scene == "ur5e" else "")
+            first = False
     rows.append("How each figure was measured:")
     for key in FIGURES:
         if key in report:

@@ -173,3 +173,19 @@ def test_the_check_of_a_plan_finds_its_first_tick_too_close_exactly(front: float
     assert hit is not None and hit.tick == first and "keep-out box 1" in hit.second
     assert hit.distance == pytest.approx(distance(first), abs=1e-9)
     assert clearance.checks < n / 10  # and it checked a few ticks, not all
+
+
+@settings(max_examples=60)
+@given(state=states)
+def test_the_guards_brake_is_plan_brakes_tick_for_tick(state) -> None:
+    """The stream check plans its brakes on one ruckig instance: they are ``plan_brake``'s own."""
+    from arm_async._core.guard import Brakes
+
+    start = State(*(tuple(x[i] for x in state) for i in range(3)))
+    if not LIMITS.admits(start) or not (any(start.velocity) or any(start.acceleration)):
+        return
+    ours, theirs = Brakes(3).plan(start, LIMITS), plan_brake(start, LIMITS)
+    assert ours is not None and ours.kind is theirs.kind and ours.target == theirs.target
+    assert ours.duration == theirs.duration
+    for k in range(end_tick(theirs, 0.001) + 3):
+        assert ours.sample(k * 0.001) == theirs.sample(k * 0.001)

@@ -22,6 +22,8 @@ bound decides the next step or falls below the margin, so a check costs a few di
 
 from __future__ import annotations
 
+import heapq
+from collections import deque
 from collections.abc import Sequence
 from typing import NamedTuple
 
@@ -43,6 +45,8 @@ __all__ = ("CLEARANCE_EPSILON", "FARTHEST", "Clearance", "Hit", "end_tick")
 CLEARANCE_EPSILON = 1e-5
 #: Distances are computed up to this [m]; a pair farther apart counts as this far.
 FARTHEST = 1.0
+#: How many configurations checked before the checker keeps, to start the next check from.
+ANCHORS = 16
 #: A reach without bound (a plane on the arm, an unlimited slide joint under a hinge) counts as this
 #: [m/rad]: every tick is checked while that joint moves.
 UNBOUNDED = 1e9
@@ -106,6 +110,8 @@ class Clearance:
         """Pair distances computed so far."""
         self.bounds: tuple[int, np.ndarray] = (0, np.zeros(0))
         """After ``first_hit``: the last tick it checked, and lower bounds of each pair's distance there."""
+        self._anchors: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=ANCHORS)
+        """The last configurations checked, each with lower bounds of every pair's distance there."""
         arm = [int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)) for name in scene.joints]
         moved = moved_by(model, arm)
         pairs = candidate_pairs(model, moved)
@@ -153,6 +159,14 @@ class Clearance:
         self._pose(q)
         return [self._distance(i) for i in range(len(self.pairs))]
 
+    def _from_anchors(self, q: np.ndarray) -> np.ndarray:
+        """Lower bounds of every pair's distance at ``q`` from the configurations checked before: the
+        best, pair by pair, of each one's bounds less its pair's ``coefficients @ |q - there|``."""
+        places = np.array([a[0] for a in self._anchors])
+        bounds = np.array([a[1] for a in self._anchors])
+        best: np.ndarray = (bounds - np.abs(q - places) @ self._coefficients.T).max(axis=0)
+        return best
+
     def rates(self, speeds: Sequence[float]) -> np.ndarray:
         """Per pair, how fast its distance can shrink [m/s] with each joint at most at ``speeds`` [rad/s]."""
         rates: np.ndarray = self._coefficients @ np.asarray(speeds, dtype=float)
@@ -172,41 +186,45 @@ class Clearance:
         self.bounds = (last, np.full(n, FARTHEST))
         if not n:
             return None
-        rates = self.rates(plan.max_speed() if speeds is None else speeds)
-        inverse = 1.0 / np.maximum(rates, 1e-300)  # (a pair the plan does not move: a step without end)
+        rates = self.rates(plan.max_speed() if speeds is None else speeds).tolist()
+        inverse = [1.0 / max(r, 1e-300) for r in rates]  # (a pair the plan does not move: a step without end)
         limit = margin + CLEARANCE_EPSILON
+        distance = self._distance
         k = first
-        low: np.ndarray | None = None
+        low: list[float] | None = None
         if known is not None:
-            low = known[1] - rates * ((first - known[0]) * dt)
-        while True:
+            span = (first - known[0]) * dt
+            low = [x - r * span for x, r in zip(known[1].tolist(), rates, strict=True)]
+        while True:  # (small lists: plain Python is faster than NumPy here)
             q = plan.sample(k * dt)[0]
             self.checks += 1
             self._pose(q)
-            if low is None:
-                low = np.array([self._distance(i) for i in range(n)])
-                ratio = (low - limit) * inverse
+            if low is None and not self._anchors:  # every distance, once
+                low = [distance(i) for i in range(n)]
+                fresh = [True] * n
             else:
-                fresh = np.zeros(n, dtype=bool)
-                ratio = (low - limit) * inverse
-                stale = low < limit  # below the margin by its bound: look again
-                stale[int(np.argmin(ratio))] = True  # and the pair that decides the step
-                while stale.any():
-                    for i in np.flatnonzero(stale).tolist():
-                        low[i], fresh[i] = self._distance(i), True
-                        ratio[i] = (low[i] - limit) * inverse[i]
-                    # every pair whose bound could decide the step, until those that do are real distances
-                    decide = float(np.min(ratio[fresh]))
-                    stale = ~fresh & (ratio < decide)
-            worst = int(np.argmin(low))
-            if low[worst] < limit:
-                g1, g2 = self.pairs[worst]
-                self.bounds = (k, low)
-                return Hit(k, k * dt, tuple(q), self.name(g1), self.name(g2), float(low[worst]))
+                if low is None:  # from configurations checked before: each pair moved by at most sum |dq_j| * reach
+                    low = self._from_anchors(np.asarray(q)).tolist()
+                fresh = [False] * n
+            # The pair with the least time left [s] decides: when its bound is not its real distance
+            # yet, compute that, until the one that decides is a real distance. A bound below the
+            # limit has a negative time: it comes first.
+            heap = [((x - limit) * w, i) for i, (x, w) in enumerate(zip(low, inverse, strict=True))]
+            heapq.heapify(heap)
+            while not fresh[heap[0][1]]:
+                i = heap[0][1]
+                low[i], fresh[i] = distance(i), True
+                heapq.heapreplace(heap, ((low[i] - limit) * inverse[i], i))
+            seconds, i = heap[0]
+            self._anchors.append((np.asarray(q), np.array(low)))
+            if low[i] < limit:
+                g1, g2 = self.pairs[i]
+                self.bounds = (k, np.array(low))
+                return Hit(k, k * dt, tuple(q), self.name(g1), self.name(g2), low[i])
             if k >= last:
-                self.bounds = (k, low)
+                self.bounds = (k, np.array(low))
                 return None
-            seconds = float(np.min(ratio))  # (every low >= limit here)
             after = last if seconds >= (last - k) * dt else min(k + max(int(seconds / dt), 1), last)
-            low = low - rates * ((after - k) * dt)
+            span = (after - k) * dt
+            low = [x - r * span for x, r in zip(low, rates, strict=True)]
             k = after

@@ -21,8 +21,19 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
+import ruckig
 
-from trajectories import JointLimits, Plan, PlanKind, State, TrajectoryError, plan_brake, plan_hold
+from trajectories import (
+    MAX_DURATION,
+    MAX_POSITION,
+    JointLimits,
+    Plan,
+    PlanKind,
+    State,
+    TrajectoryError,
+    plan_brake,
+    plan_hold,
+)
 
 from .clearance import Clearance, Hit, end_tick
 from .spliced import Spliced
@@ -48,7 +59,7 @@ class Guard:
         margin: ``collision_margin`` at the start [m].
     """
 
-    __slots__ = ("_cleared", "_dt", "_stop", "_unchecked", "clearance", "margin")
+    __slots__ = ("_brakes", "_cleared", "_dt", "_stop", "_unchecked", "clearance", "margin")
 
     def __init__(self, clearance: Clearance, dt: float, margin: float) -> None:
         self.clearance = clearance
@@ -61,6 +72,7 @@ class Guard:
         the checked brake from there)."""
         self._unchecked = False
         self._cleared: tuple[Plan, float, tuple[int, Plan] | None] | None = None
+        self._brakes = Brakes(clearance.coefficients.shape[1])
 
     def _hit(self, plan: Plan, first: int, last: int, margin: float, speeds: Sequence[float] | None = None,
              known: tuple[int, np.ndarray] | None = None) -> Hit | None:
@@ -129,11 +141,16 @@ class Guard:
         return round(envelope.stepper.elapsed / self._dt)
 
     def _brake_from(self, state: tuple[list[float], list[float], list[float]], limits: JointLimits) -> Plan | None:
+        """The brake ``Envelope.brake`` plans from ``state`` within ``limits`` (``plan_brake``'s), or
+        None when it cannot be planned; the cases ``plan_brake`` treats apart go through it."""
         p, v, a = state
-        try:
-            return plan_brake(State(tuple(p), tuple(v), tuple(a)), limits)
-        except TrajectoryError:
-            return None
+        start = State(tuple(p), tuple(v), tuple(a))
+        if not limits.admits(start) or not (any(v) or any(a)):
+            try:  # (a state beyond the limits brakes within limits that cover it; a state at rest holds)
+                return plan_brake(start, limits)
+            except TrajectoryError:
+                return None
+        return self._brakes.plan(start, limits)
 
     def stop(self, envelope: Envelope, brake: Plan) -> Plan:
         """The stop to follow now instead of ``brake`` (planned from the current state): ``brake``
@@ -206,3 +223,46 @@ def _speeds(state: tuple[list[float], list[float], list[float]], limits: JointLi
     if not limits.admits(State(tuple(p), tuple(v), tuple(a))):
         return list(plan.max_speed())  # it first brakes within the limits before it: the exact bound
     return [max(vmax, abs(e)) * _ROOM for vmax, e in zip(limits.max_velocity, plan.end_velocity, strict=True)]
+
+
+class Brakes:
+    """``plan_brake`` for states the limits admit, on one ruckig instance: the same ruckig input, so
+    the same trajectory, tick for tick, at a small part of the cost (the stream check plans one
+    brake per command sample)."""
+
+    __slots__ = ("_input", "_ruckig")
+
+    def __init__(self, dofs: int) -> None:
+        self._ruckig = ruckig.Ruckig(dofs)
+        inp = ruckig.InputParameter(dofs)
+        inp.control_interface = ruckig.ControlInterface.Velocity
+        inp.synchronization = ruckig.Synchronization.No
+        inp.target_velocity = [0.0] * dofs
+        inp.target_acceleration = [0.0] * dofs
+        self._input = inp
+
+    def plan(self, start: State, limits: JointLimits) -> Plan | None:
+        """The brake from ``start`` (which ``limits`` admit), or None when ruckig cannot plan it."""
+        n = limits.dofs
+        inp = self._input
+        inp.current_position = list(start.position)
+        inp.current_velocity = list(start.velocity)
+        inp.current_acceleration = list(start.acceleration)
+        inp.max_velocity = list(limits.max_velocity)
+        inp.max_acceleration = list(limits.max_acceleration)
+        inp.max_jerk = list(limits.max_jerk)
+        traj = ruckig.Trajectory(n)
+        try:
+            result = self._ruckig.calculate(inp, traj)
+        except ruckig.RuckigError:
+            return None
+        if result not in (ruckig.Result.Working, ruckig.Result.Finished) or not traj.duration <= MAX_DURATION:
+            return None
+        end = traj.at_time(traj.duration)[0]
+        if any(abs(x) + traj.duration * vmax >= MAX_POSITION - 1e-6
+               for x, vmax in zip(start.position, limits.max_velocity, strict=True)):
+            try:  # (near the ±MAX_POSITION bound plan_brake clips its samples: let it)
+                return plan_brake(start, limits)
+            except TrajectoryError:
+                return None
+        return Plan([traj], tuple(end), kind=PlanKind.BRAKE)

@@ -169,7 +169,7 @@ def test_the_check_of_a_plan_finds_its_first_tick_too_close_exactly(front: float
     n = end_tick(plan, dt)
     first = next(k for k in range(1, n + 1) if distance(k) < margin + CLEARANCE_EPSILON)
     assert 600 < first < n - 100  # it meets the box on its way, not at its end
-    hit = clearance.first_hit(plan, 1, n, margin, dt)
+    hit = clearance.first_hit(plan, 1, n, margin, dt, limits.max_jerk)
     assert hit is not None and hit.tick == first and "keep-out box 1" in hit.second
     assert hit.distance == pytest.approx(distance(first), abs=1e-9)
     assert clearance.checks < n / 10  # and it checked a few ticks, not all
@@ -189,3 +189,17 @@ def test_the_guards_brake_is_plan_brakes_tick_for_tick(state) -> None:
     assert ours.duration == theirs.duration
     for k in range(end_tick(theirs, 0.001) + 3):
         assert ours.sample(k * 0.001) == theirs.sample(k * 0.001)
+
+
+@settings(max_examples=60)
+@given(state=states, at=st.floats(0.0, 1.0))
+def test_from_any_tick_of_a_brake_on_its_speed_stays_within_that_ticks_bound(state, at: float) -> None:
+    """The check of a brake bounds its speed from each checked tick on by the state there (a brake
+    slows down, so its steps grow): the rest of a brake is the brake from its state."""
+    start = State(*(tuple(x[i] for x in state) for i in range(3)))
+    brake = plan_brake(start, LIMITS)
+    t0 = at * brake.duration
+    here = brake.sample(t0)
+    bound = np.array(_stop_speeds(here, LIMITS))
+    rest = np.abs(np.array([brake.sample(t)[1] for t in np.linspace(t0, brake.duration + 0.1, 2000)])).max(axis=0)
+    assert (rest <= bound + 1e-12).all()

@@ -11,20 +11,23 @@ between configurations ``q`` and ``q'`` it changes by at most
 ``sum_j |q'_j - q_j| * reach[g, j]``, summed for each geom over its joints that do not move the
 other one too (``Clearance.coefficients``).
 
-Checking a plan (``first_hit``) is conservative advancement: each joint moves at most at its
-largest speed on the plan, so from a checked tick where every pair ``p`` is at least ``d_p`` apart
-the next checked tick is the farthest at which ``coefficients[p] @ speed * time`` stays within
-``d_p - collision_margin`` for every pair: every tick in between is proven clear, and ticks come
-close together only where the arm is close to something. Lower bounds carry from one checked tick
-to the next (each shrunk by its pair's bound); a pair's distance is computed again only when its
-bound decides the next step or falls below the margin, so a check costs a few distances, not all.
+Checking a plan (``first_hit``) is conservative advancement. From a checked tick where every pair
+``p`` is at least ``d_p`` apart, the next checked tick is the farthest at which no pair's bound
+can have reached ``d_p - (collision_margin + CLEARANCE_EPSILON)``, each joint moving at most
+``min(speed·t, |v|·t + |a|·t²/2 + j_max·t³/6)`` in ``t`` from its state at the checked tick
+(``speed`` its largest on the plan, or, on a brake, from that tick on; ``j_max`` the jerk limit in
+force): every tick in between is proven clear without being checked, and checks come close
+together only where the arm is close to something. Lower bounds carry from one checked tick to
+the next (each less its pair's ``coefficients @ |dq|``), also from one check to the next (the
+last ``ANCHORS`` configurations checked); a pair's distance is computed again only when its bound
+decides the step or falls below the margin, so a check costs a few distances, not all.
 """
 
 from __future__ import annotations
 
 import heapq
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -47,9 +50,15 @@ CLEARANCE_EPSILON = 1e-5
 FARTHEST = 1.0
 #: How many configurations checked before the checker keeps, to start the next check from.
 ANCHORS = 16
+#: The steps [ticks] a check may take to the next: each twice the one before.
+STEPS = 2 ** np.arange(13)
 #: A reach without bound (a plane on the arm, an unlimited slide joint under a hinge) counts as this
 #: [m/rad]: every tick is checked while that joint moves.
 UNBOUNDED = 1e9
+
+
+#: A plan's state at one time: position [rad], velocity [rad/s], acceleration [rad/s²] lists.
+Sample = tuple[list[float], list[float], list[float]]
 
 
 class Hit(NamedTuple):
@@ -108,8 +117,6 @@ class Clearance:
         """Configurations checked so far."""
         self.distances = 0
         """Pair distances computed so far."""
-        self.bounds: tuple[int, np.ndarray] = (0, np.zeros(0))
-        """After ``first_hit``: the last tick it checked, and lower bounds of each pair's distance there."""
         self._anchors: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=ANCHORS)
         """The last configurations checked, each with lower bounds of every pair's distance there."""
         arm = [int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)) for name in scene.joints]
@@ -172,43 +179,67 @@ class Clearance:
         rates: np.ndarray = self._coefficients @ np.asarray(speeds, dtype=float)
         return rates
 
-    def first_hit(self, plan: Plan, first: int, last: int, margin: float, dt: float,
-                  speeds: Sequence[float] | None = None,
-                  known: tuple[int, np.ndarray] | None = None) -> Hit | None:
+    def reach_within(self, velocity: Sequence[float], acceleration: Sequence[float], speeds: Sequence[float],
+                     jerk: Sequence[float], dt: float) -> np.ndarray:
+        """Per pair and step of ``STEPS`` ticks: how far the pair may close in [m] within that step
+        from a state with ``velocity`` [rad/s] and ``acceleration`` [rad/s²], each joint at most at
+        ``speeds`` [rad/s] and its jerk within ``jerk`` [rad/s³]: each joint then moves at most
+        ``min(speed·t, |v|·t + |a|·t²/2 + j·t³/6)`` in ``t``."""
+        t = STEPS * dt
+        v = np.abs(np.asarray(velocity, dtype=float))[:, None]
+        a = np.abs(np.asarray(acceleration, dtype=float))[:, None]
+        top = np.asarray(speeds, dtype=float)[:, None]
+        j = np.asarray(jerk, dtype=float)[:, None]
+        moved = np.minimum(top * t, v * t + a * (t * t / 2) + j * (t * t * t / 6))  # (joints, steps)
+        closing: np.ndarray = self._coefficients @ moved  # (pairs, steps)
+        return closing
+
+    def first_hit(self, plan: Plan, first: int, last: int, margin: float, dt: float, jerk: Sequence[float],
+                  speeds: Sequence[float] | Callable[[int, Sample], Sequence[float]] | None = None) -> Hit | None:
         """The first tick of ``plan`` in ``first..last`` [ticks into it] closer than ``margin`` [m]
         (within ``CLEARANCE_EPSILON``), or None: every tick in between was checked or proven clear.
 
-        ``speeds`` bound each joint's |velocity| on the plan [rad/s] (default: its exact largest,
-        ``Plan.max_speed``); ``known``, a tick before ``first`` and lower bounds of every pair's
-        distance there, saves computing them again; ``bounds`` holds them at the last tick checked.
+        ``jerk`` bounds each joint's |jerk| on the plan [rad/s³] (the limits in force); ``speeds``
+        its |velocity| [rad/s] (default: its exact largest, ``Plan.max_speed``), or, called with a
+        tick and the plan's state there, from that tick on (a brake slows down: its steps grow).
         """
         n = len(self.pairs)
-        self.bounds = (last, np.full(n, FARTHEST))
         if not n:
             return None
-        rates = self.rates(plan.max_speed() if speeds is None else speeds).tolist()
-        inverse = [1.0 / max(r, 1e-300) for r in rates]  # (a pair the plan does not move: a step without end)
+        if callable(speeds):
+            dynamic: Callable[[int, Sample], Sequence[float]] | None = speeds
+            top: Sequence[float] = ()
+        else:
+            dynamic, top = None, plan.max_speed() if speeds is None else speeds
+            rates = self.rates(top).tolist()
+            inverse = [1.0 / max(r, 1e-300) for r in rates]  # (a pair the plan does not move: a step without end)
         limit = margin + CLEARANCE_EPSILON
         distance = self._distance
+        coefficients = self._coefficients
         k = first
-        low: list[float] | None = None
-        if known is not None:
-            span = (first - known[0]) * dt
-            low = [x - r * span for x, r in zip(known[1].tolist(), rates, strict=True)]
+        before: tuple[np.ndarray, np.ndarray] | None = None  # the last tick checked: where, and its bounds
         while True:  # (small lists: plain Python is faster than NumPy here)
-            q = plan.sample(k * dt)[0]
+            state = plan.sample(k * dt)
+            q = state[0]
+            here = np.asarray(q)
+            if dynamic is not None:  # (how fast each joint may move from here on)
+                top = dynamic(k, state)
+                rates = self.rates(top).tolist()
+                inverse = [1.0 / max(r, 1e-300) for r in rates]
             self.checks += 1
             self._pose(q)
-            if low is None and not self._anchors:  # every distance, once
+            if before is not None:  # from the last tick checked: each pair moved by at most sum |dq_j| * reach
+                low = (before[1] - coefficients @ np.abs(here - before[0])).tolist()
+                fresh = [False] * n
+            elif self._anchors:  # from the configurations checked before, the same way
+                low = self._from_anchors(here).tolist()
+                fresh = [False] * n
+            else:  # every distance, once
                 low = [distance(i) for i in range(n)]
                 fresh = [True] * n
-            else:
-                if low is None:  # from configurations checked before: each pair moved by at most sum |dq_j| * reach
-                    low = self._from_anchors(np.asarray(q)).tolist()
-                fresh = [False] * n
-            # The pair with the least time left [s] decides: when its bound is not its real distance
-            # yet, compute that, until the one that decides is a real distance. A bound below the
-            # limit has a negative time: it comes first.
+            # At full speed, the pair with the least time left [s] decides the step: when its bound
+            # is not its real distance yet, compute that, until the one that decides is a real
+            # distance. A bound below the limit has a negative time: it comes first.
             heap = [((x - limit) * w, i) for i, (x, w) in enumerate(zip(low, inverse, strict=True))]
             heapq.heapify(heap)
             while not fresh[heap[0][1]]:
@@ -216,15 +247,18 @@ class Clearance:
                 low[i], fresh[i] = distance(i), True
                 heapq.heapreplace(heap, ((low[i] - limit) * inverse[i], i))
             seconds, i = heap[0]
-            self._anchors.append((np.asarray(q), np.array(low)))
+            bounds = np.array(low)
+            self._anchors.append((here, bounds))
             if low[i] < limit:
                 g1, g2 = self.pairs[i]
-                self.bounds = (k, np.array(low))
                 return Hit(k, k * dt, tuple(q), self.name(g1), self.name(g2), low[i])
             if k >= last:
-                self.bounds = (k, np.array(low))
                 return None
-            after = last if seconds >= (last - k) * dt else min(k + max(int(seconds / dt), 1), last)
-            span = (after - k) * dt
-            low = [x - r * span for x, r in zip(low, rates, strict=True)]
-            k = after
+            before = (here, bounds)
+            steps = int(seconds / dt) if seconds < (last - k) * dt else last - k
+            if steps < STEPS[-1]:  # a short step: the jerk limit may prove a longer one (a slow start, a stop)
+                closing = self.reach_within(state[1], state[2], top, jerk, dt)
+                allowed = int((closing <= (bounds - limit)[:, None]).sum(axis=1).min())
+                if allowed:
+                    steps = max(steps, int(STEPS[allowed - 1]))
+            k = min(k + max(steps, 1), last)

@@ -17,10 +17,9 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
-import numpy as np
 import ruckig
 
 from trajectories import (
@@ -35,7 +34,7 @@ from trajectories import (
     plan_hold,
 )
 
-from .clearance import Clearance, Hit, end_tick
+from .clearance import Clearance, Hit, Sample, end_tick
 from .spliced import Spliced
 
 if TYPE_CHECKING:
@@ -74,13 +73,15 @@ class Guard:
         self._cleared: tuple[Plan, float, tuple[int, Plan] | None] | None = None
         self._brakes = Brakes(clearance.coefficients.shape[1])
 
-    def _hit(self, plan: Plan, first: int, last: int, margin: float, speeds: Sequence[float] | None = None,
-             known: tuple[int, np.ndarray] | None = None) -> Hit | None:
-        return self.clearance.first_hit(plan, first, last, margin, self._dt, speeds, known)
+    def _hit(self, plan: Plan, first: int, last: int, margin: float, limits: JointLimits,
+             speeds: Sequence[float] | Callable[[int, Sample], Sequence[float]] | None = None) -> Hit | None:
+        jerk = [j * _ROOM for j in limits.max_jerk]  # (the limits in force bound every plan's jerk)
+        return self.clearance.first_hit(plan, first, last, margin, self._dt, jerk, speeds)
 
-    def check_goal(self, plan: Plan, margin: float) -> Hit | None:
-        """Check ``plan`` (from the current state, to its rest) with ``margin`` [m]; None: clear."""
-        hit = self._hit(plan, 1, end_tick(plan, self._dt), margin)
+    def check_goal(self, plan: Plan, margin: float, limits: JointLimits) -> Hit | None:
+        """Check ``plan`` (from the current state, to its rest, within the limits in force ``limits``)
+        with ``margin`` [m]; None: clear."""
+        hit = self._hit(plan, 1, end_tick(plan, self._dt), margin, limits)
         self._cleared = None if hit is not None else (plan, margin, None)
         return hit
 
@@ -91,7 +92,7 @@ class Guard:
         self._cleared = None
         if plan.kind is not PlanKind.PASS or horizon is None:
             end = end_tick(plan, self._dt)
-            hit = self._hit(plan, 1, end, margin, _speeds(plan.sample(0.0), motion.limits, plan))
+            hit = self._hit(plan, 1, end, margin, motion.limits, _speeds(plan.sample(0.0), motion.limits, plan))
             if hit is None:
                 self._cleared = (plan, margin, None)
             return hit
@@ -112,8 +113,12 @@ class Guard:
             return Hit(reach - k0, (reach - k0) * dt, tuple(state[0]), "a brake that cannot be planned", "the arm",
                        -math.inf)
         stop = Spliced(plan, k0, reach, brake, dt)
-        speeds = map(max, _speeds(plan.sample(k0 * dt), limits, plan), _stop_speeds(state, limits))
-        hit = self._hit(stop, 1, end_tick(stop, dt), margin, list(speeds))
+        passing = list(map(max, _speeds(plan.sample(k0 * dt), limits, plan), _stop_speeds(state, limits)))
+
+        def speeds(k: int, here: Sample) -> Sequence[float]:  # the pass, then the brake as it slows down
+            return passing if k < reach - k0 else _stop_speeds(here, limits)
+
+        hit = self._hit(stop, 1, end_tick(stop, dt), margin, limits, speeds)
         return brake if hit is None else hit
 
     def extend(self, envelope: Envelope, horizon: int) -> Hit | None:
@@ -156,8 +161,8 @@ class Guard:
         """The stop to follow now instead of ``brake`` (planned from the current state): ``brake``
         when it is clear, else the current plan up to a checked brake (see the module docstring)."""
         dt, margin = self._dt, self.margin
-        hit = self._hit(brake, 1, end_tick(brake, dt), margin, _stop_speeds(envelope.stepper.plan.sample(
-            envelope.stepper.elapsed), envelope.limits))
+        limits = envelope.limits
+        hit = self._hit(brake, 1, end_tick(brake, dt), margin, limits, lambda k, here: _stop_speeds(here, limits))
         if hit is None or self._unchecked:
             if hit is not None:
                 log.error("the brake from an unchecked plan breaks Safety rule 8: %s", hit.describe(margin))
@@ -178,8 +183,8 @@ class Guard:
                     break
                 state = current.sample(k * dt)
                 candidate = self._brake_from(state, envelope.limits)
-                if candidate is not None and self._hit(candidate, 1, end_tick(candidate, dt), margin,
-                                                       _stop_speeds(state, envelope.limits)) is None:
+                if candidate is not None and self._hit(candidate, 1, end_tick(candidate, dt), margin, limits,
+                                                       lambda k, here: _stop_speeds(here, limits)) is None:
                     stop = Spliced(current, k0, k, candidate, dt)
                     break
                 gap *= 2
@@ -202,7 +207,7 @@ def margin_of(ps: ParamSet) -> float:
 def check_goal(envelope: Envelope, motion: Motion, ps: ParamSet) -> Hit | None:
     """Rule 8 for a goal's ``motion`` under its snapshot ``ps``: the first tick too close, or None."""
     guard = envelope.guard
-    return None if guard is None else guard.check_goal(motion.plan, margin_of(ps))
+    return None if guard is None else guard.check_goal(motion.plan, margin_of(ps), motion.limits)
 
 
 #: Relative rounding room on the speed bounds [1].

@@ -36,7 +36,7 @@ def _goal_cost(scene: str, workload: list[tuple[float, ...]], reps: int) -> dict
     for _ in range(reps):
         for plan in plans:
             start = time.perf_counter()
-            guard.check_goal(plan, 0.005)
+            guard.check_goal(plan, 0.005, params.limits)
             times.append(time.perf_counter() - start)
     n = reps * len(plans)
     return {"goal_ms_median": statistics.median(times) * 1e3, "goal_ms_max": max(times) * 1e3,
@@ -47,31 +47,37 @@ def _goal_cost(scene: str, workload: list[tuple[float, ...]], reps: int) -> dict
 
 async def _mover(scene: str, seconds: float, rule: bool) -> tuple[float, float]:
     """simple_mover on a fast arm for ``seconds`` of sim time, with rule 8's checks or with the
-    arm's guard detached: (real-time factor, wall seconds inside the command checks)."""
-    async with open_arm(scene, camera=False) as arm:
-        core = arm._core
-        inside = [0.0]
-        guard = core.envelope.guard
-        if not rule:
-            core.envelope.guard = None
-        elif guard is not None:
-            for name in ("check_command", "extend"):
-                method = getattr(guard, name)
+    arm's guard detached: (real-time factor, share of the wall time inside the command checks)."""
+    from .._core.guard import Guard
 
-                def timed(*args: Any, _method: Any = method) -> Any:
-                    start = time.perf_counter()
-                    try:
-                        return _method(*args)
-                    finally:
-                        inside[0] += time.perf_counter() - start
+    inside = [0.0]
+    originals = {name: getattr(Guard, name) for name in ("check_command", "extend")}
 
-                setattr(guard, name, timed)
-        async with anyio.create_task_group() as tg:
-            tg.start_soon(simple_mover, arm)
+    def timed(method: Any) -> Any:
+        def run(*args: Any) -> Any:
             start = time.perf_counter()
-            await arm.sleep(seconds)
-            wall = time.perf_counter() - start
-            tg.cancel_scope.cancel()
+            try:
+                return method(*args)
+            finally:
+                inside[0] += time.perf_counter() - start
+
+        return run
+
+    try:
+        for name, method in originals.items():  # (the class's: a Guard has slots, no instance attributes)
+            setattr(Guard, name, timed(method))
+        async with open_arm(scene, camera=False) as arm:
+            if not rule:
+                arm._core.envelope.guard = None
+            async with anyio.create_task_group() as tg:
+                tg.start_soon(simple_mover, arm)
+                start = time.perf_counter()
+                await arm.sleep(seconds)
+                wall = time.perf_counter() - start
+                tg.cancel_scope.cancel()
+    finally:
+        for name, method in originals.items():
+            setattr(Guard, name, method)
     return seconds / wall, inside[0] / wall
 
 

@@ -29,12 +29,15 @@ import anyio.lowlevel
 from ..camera import CameraConfig
 from ..errors import ArmClosed, SimulationError
 from ..events import Observer
+from ..keep_out import KeepOut
 from ..params import Params
 from ..scene import Scene
 from .camera_feed import Camera
+from .clearance import Clearance
 from .clock import SimClock
 from .envelope import Envelope
 from .follower import Follower
+from .guard import Guard, margin_of
 from .joint_states import JointStates
 from .observers import Observers
 from .pacing import Pacing, Statistics
@@ -64,6 +67,7 @@ class Core:
         realtime: bool,
         camera: CameraConfig | None,
         start: tuple[float, ...] | None,
+        keep_out: tuple[KeepOut, ...] = (),
     ) -> None:
         self.scene = scene
         self.model = scene.model
@@ -77,7 +81,10 @@ class Core:
         self.clock = SimClock(scene.timestep)
         data, q0 = self.data, self.physics.start
         self.servos = Servos(scene, data, q0)
-        self.envelope = Envelope(params.snapshot().limits, self.clock.dt, q0)
+        self.keep_out = keep_out  # rule 8: the checker on its own model and MjData, and the guard of every plan
+        self.guard = Guard(Clearance(scene, keep_out, q0, margin_of(params.snapshot())), self.clock.dt,
+                           margin_of(params.snapshot()))
+        self.envelope = Envelope(params.snapshot().limits, self.clock.dt, q0, self.guard)
         self.joint_states = JointStates(scene, data)
         self.camera = Camera(scene, camera)
         self.observers = Observers()
@@ -135,7 +142,7 @@ class Core:
 
     def statistics(self) -> Statistics:
         """What the stepping task has done so far."""
-        return self.pacing.statistics(self.camera, self.follower.errors)
+        return self.pacing.statistics(self.camera, self.follower.errors, self.follower.collision_brakes)  # rule 8
 
     # -- the task --------------------------------------------------------------------------------
 

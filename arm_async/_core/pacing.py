@@ -63,6 +63,8 @@ class Statistics:
         busy_waits: Fast-mode boundaries where a task that never blocked held the clock back for
             ``settle.MAX_WAIT`` of wall time (0 in a well-behaved program).
         command_errors: Commands that could not be planned (the arm braked instead).
+        collision_brakes: Commands and stream ends refused by Safety rule 8 (the arm braked short of
+            the collision instead), counted once per stop.
     """
 
     ticks: int
@@ -78,6 +80,7 @@ class Statistics:
     resyncs: int
     busy_waits: int
     command_errors: int
+    collision_brakes: int = 0
 
 
 class Pacing:
@@ -215,8 +218,9 @@ class Pacing:
                 end = min(end, due)
         return max(end - tick, 1)
 
-    def statistics(self, camera: Camera, command_errors: int) -> Statistics:
-        """The record so far, with the ``camera``'s counters and the follower's ``command_errors``."""
+    def statistics(self, camera: Camera, command_errors: int, collision_brakes: int = 0) -> Statistics:
+        """The record so far, with the ``camera``'s counters and the follower's ``command_errors``
+        and ``collision_brakes`` (Safety rule 8)."""
         lat = np.fromiter(self._lateness, float) if self._lateness else np.zeros(1)
         return Statistics(
             ticks=self.clock.tick,
@@ -232,4 +236,5 @@ class Pacing:
             resyncs=self._resyncs,
             busy_waits=self.busy_waits,
             command_errors=command_errors,
+            collision_brakes=collision_brakes,
         )

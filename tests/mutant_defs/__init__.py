@@ -7,7 +7,7 @@
 
 from __future__ import annotations
 
-from . import any_arm, camera, core, remote, safety, viz
+from . import any_arm, camera, core, remote, rule8, safety, viz
 from .mutant import Mutant
 
 MUTANTS: list[Mutant] = [
@@ -20,6 +20,7 @@ MUTANTS: list[Mutant] = [
     *viz.CONSENT,
     *safety.MUTANTS,
     *remote.CANCEL_PRIORITY,
+    *rule8.MUTANTS,
 ]
 
 __all__ = ("MUTANTS", "Mutant")

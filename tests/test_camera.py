@@ -123,7 +123,7 @@ async def test_a_render_process_that_dies_breaks_only_the_frames_stream() -> Non
             await sub.receive()
             handle = await arm.start_move(1.57, 1.57)
             os.kill(arm._core.camera.processes()[0].pid, signal.SIGKILL)  # the renderer dies mid-move
-            with pytest.raises(RenderError, match="the render process died"):
+            with pytest.raises(RenderError, match=r"the render process (died|stopped taking frames .*exit code -9)"):
                 async for _ in sub:
                     pass
         assert (await handle.wait()).succeeded  # the goal it did not watch went on
@@ -192,7 +192,8 @@ async def test_a_second_render_process_that_dies_breaks_only_the_frames_stream(m
                 await sub.receive()
             handle = await arm.start_move(1.57, 1.57)
             os.kill(arm._core.camera.processes()[1].pid, signal.SIGKILL)
-            with anyio.fail_after(5), pytest.raises(RenderError, match="the render process died"):
+            died = r"the render process (died|stopped taking frames .*exit code -9)"  # whichever it sees first
+            with anyio.fail_after(5), pytest.raises(RenderError, match=died):
                 async for _ in sub:
                     pass
         assert (await handle.wait()).succeeded  # the arm, and its goal, went on

@@ -88,6 +88,9 @@ class GoalService:
         self._departed: deque[str] = deque(maxlen=4096)
         self._canceled_below = 0  # goals that arrived before this number were canceled (cancel of all)
         self._deciding: tuple[int, wire.SendGoal, GoalRequest] | None = None  # the goal the arm decides now
+        self._watching = 0  # goals whose watcher has not yet answered their end
+        self._watched = anyio.Event()  # set while no watcher runs
+        self._watched.set()
 
     @property
     def departed(self) -> int:
@@ -122,13 +125,29 @@ class GoalService:
         self._reply(q, wire.encode_accepted(req.goal_id, handle, self.arm.time))
         q.drop()  # now: the client's start_move returns without waiting for the bookkeeping below
         assert self.tg is not None
+        self._watching += 1
+        if self._watched.is_set():
+            self._watched = anyio.Event()
         self.tg.start_soon(self._watch, goal)
         if req.client is not None and req.client in self._departed:  # it went while the arm decided
             self._orphan(goal)
         self._publish_status()
         self._forget_old()
 
+    async def watchers_done(self, bound: float = 1.0) -> None:
+        """Wait until every goal's watcher has answered its end (results, status), at most ``bound`` [s]."""
+        with anyio.move_on_after(bound):
+            await self._watched.wait()
+
     async def _watch(self, goal: _Goal) -> None:
+        try:
+            await self._follow(goal)
+        finally:
+            self._watching -= 1
+            if not self._watching:
+                self._watched.set()
+
+    async def _follow(self, goal: _Goal) -> None:
         pub, uuid = self._pubs["feedback"], goal.uuid
         async with goal.handle.feedback(queue_size=64) as feedback:
             async for fb in feedback:

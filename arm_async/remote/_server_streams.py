@@ -13,7 +13,7 @@ remote subscriber exists (Zenoh's matching status).
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable
+from collections.abc import Awaitable, Callable
 from typing import TYPE_CHECKING, Any
 
 import anyio
@@ -43,10 +43,12 @@ class Streams:
         pubs: The server's publishers (``joint_states`` and ``image`` are used), declared once it runs.
         check_params: Publishes a parameter event when the parameters changed.
         stop: Withdraws the server (the arm closed).
+        goals_ended: Waits until every goal's end has been answered (before the server withdraws).
     """
 
     def __init__(self, arm: Arm, session: Any, keys: wire.Keys, counts: dict[str, int], pubs: dict[str, Any],
-                 check_params: Callable[[], None], stop: Callable[[], None]) -> None:
+                 check_params: Callable[[], None], stop: Callable[[], None],
+                 goals_ended: Callable[[], Awaitable[None]]) -> None:
         self.arm = arm
         self.keys = keys
         self._session = session
@@ -54,6 +56,7 @@ class Streams:
         self._pubs = pubs
         self._check_params = check_params
         self._stop = stop
+        self._goals_ended = goals_ended
         self._image_wanted = anyio.Event()
 
     async def joint_states(self) -> None:
@@ -65,6 +68,7 @@ class Streams:
                 if pub.matching_status.matching:
                     pub.put(wire.encode_joint_state(state), timestamp=session.new_timestamp())
                     self._counts["joint_states"] += 1
+        await self._goals_ended()  # each goal's end reaches its clients before the server goes
         log.warning("the served arm %s has closed: withdrawing the server", self.keys.prefix)
         self._stop()  # the arm closed (or failed): clients see the server go
 

@@ -165,7 +165,8 @@ class Server:
             "command": self._calls.on_command, "get_parameters": self._calls.on_get_parameters,
             "set_parameters": self._calls.on_set_parameters, "sleep": self._calls.on_sleep,
         }, self._goals.on_send_goal, self._goals.on_cancel)
-        self._streams = Streams(arm, session, keys, self._counts, self._pubs, self._calls.check_params, self._stop)
+        self._streams = Streams(arm, session, keys, self._counts, self._pubs, self._calls.check_params, self._stop,
+                                self._goals.watchers_done)
         self._clients = Clients(self._goals.client_left)
 
     def __repr__(self) -> str:

@@ -233,10 +233,27 @@ async def test_the_hot_loop_drives_the_servos_as_the_observed_loop_does(scene, t
     assert q_hot == pytest.approx(q_observed, abs=1e-4)
 
 
-async def test_the_ur5es_batched_setpoints_are_the_per_tick_ones_bit_for_bit() -> None:
-    """The UR5e's feed-forward goes through the position setpoint: the stepping loop computes a
-    batch's ``kv * v`` at once and adds the bias per tick. An observer makes it write each tick's
-    setpoint the general way (``_write``): the motion must be the same, to the last bit."""
+def _seven_with_gravcomp(folder) -> str:
+    """The 7-joint test arm with gravity compensation on three links (MuJoCo then computes
+    ``qfrc_gravcomp``, which the feed-forward takes out of the bias)."""
+    with open(SEVEN) as f:
+        text = f.read()
+    for link in ("link2", "link4", "link6"):
+        text = text.replace(f'<body name="{link}" ', f'<body name="{link}" gravcomp="0.5" ', 1)
+    path = folder / "seven_gravcomp.xml"
+    path.write_text(text)
+    assert load_scene(str(path)).model.ngravcomp == 3
+    return str(path)
+
+
+@pytest.mark.parametrize("arm_name", ["ur5e", "seven_gravcomp"])
+async def test_batched_feedforward_setpoints_are_the_per_tick_ones_bit_for_bit(arm_name, tmp_path) -> None:
+    """The UR5e's feed-forward goes through the position setpoint (so does the 7-joint arm's, with
+    gravity compensation as well): the stepping loop computes a batch's ``p + v·kv/kp`` at once and
+    adds the bias per tick. An observer makes it write each tick's setpoint the general way
+    (``_write``): the motion must be the same, to the last bit."""
+    scene = UR5E if arm_name == "ur5e" else _seven_with_gravcomp(tmp_path)
+    target = (0.5, -1.0, 1.2, -1.5, -1.2, 0.4) if arm_name == "ur5e" else (0.4, 0.3, -0.2, -1.0, 0.3, 0.5, 0.2)
 
     class Tap:
         def on_attach(self, *args) -> None: ...
@@ -245,10 +262,12 @@ async def test_the_ur5es_batched_setpoints_are_the_per_tick_ones_bit_for_bit() -
 
     finals = []
     for observed in (False, True):
-        async with open_arm(UR5E, camera=False) as arm:
+        async with open_arm(scene, camera=False) as arm:
             if observed:
                 arm.add_observer(Tap())  # type: ignore[arg-type]
-            await arm.safe_move(0.5, -1.0, 1.2, -1.5, -1.2, 0.4)
-            assert arm.time > 0.5  # many batches of many ticks
+            handle = await arm.start_move(*target)
+            assert handle.planned_duration > 0.8
+            await arm.sleep(0.75)  # many batches of many ticks, all of them moving (holding still, the
+            # hot loop keeps the last setpoint where the observed one rewrites it with a fresh bias)
             finals.append(arm._core.data.qpos.tobytes() + arm._core.data.ctrl.tobytes())
     assert finals[0] == finals[1]

@@ -37,11 +37,12 @@ class Servos:
         position: The reference position at rest at the start [rad].
     """
 
-    __slots__ = ("_servo_block", "data", "desired", "model", "scene")
+    __slots__ = ("_damping", "_servo_block", "data", "desired", "model", "scene")
 
     def __init__(self, scene: Scene, data: mujoco.MjData, position: tuple[float, ...]) -> None:
         self.scene, self.model, self.data = scene, scene.model, data
         self._servo_block = scene.servo_block
+        self._damping = scene.kv / scene.kp  # the velocity feed-forward per unit of setpoint [s]
         self._write(position, (0.0,) * scene.dofs)
         self.desired: list[float] = list(position)
         """The reference position of the last tick stepped [rad]."""
@@ -50,9 +51,9 @@ class Servos:
         """Write the servo setpoints for reference position ``p`` and velocity ``v`` (the slow,
         general form of what ``advance`` does each tick)."""
         s, d = self.scene, self.data
-        if s.feedforward:
-            bias = d.qfrc_bias[s.dof] - d.qfrc_gravcomp[s.dof]
-            d.ctrl[s.position_actuators] = np.asarray(p) + (s.kv * np.asarray(v) + bias) / s.kp
+        if s.feedforward:  # (the terms in ``advance``'s order: the same setpoints to the last bit)
+            base = np.asarray(p) + np.asarray(v) * self._damping
+            d.ctrl[s.position_actuators] = base + (d.qfrc_bias[s.dof] - d.qfrc_gravcomp[s.dof]) / s.kp
         else:
             d.ctrl[s.position_actuators] = p
             d.ctrl[s.velocity_actuators] = v
@@ -94,21 +95,34 @@ class Servos:
                 ctrl[vel_act] = v
                 mj_step(m, d)
         else:  # the velocity feed-forward and the bias go through the setpoint
-            dof, kp = scene.dof, scene.kp
-            # The batch's references in two arrays, kv * v for all its ticks at once: per tick only
-            # the bias (which mj_step changes) is left, on views of MjData when the joints lie in a
-            # block. The same operations in the same order as ``_write``: the same setpoints.
-            ps = np.array([sample[0] for sample in samples])
-            kvs = scene.kv * np.array([sample[1] for sample in samples])
+            dof, kp, n_dof = scene.dof, scene.kp, scene.dofs
+            # The batch's reference part ``p + v·kv/kp`` for all its ticks at once (one array of
+            # every tick's p and v): per tick only the bias (which mj_step changes) is left,
+            # ``(bias − gravcomp) / kp``, computed in place on views of MjData when the joints lie
+            # in a block (two or three ufuncs, no allocation; MuJoCo computes no gravcomp in a
+            # model without it, ``ngravcomp == 0``). The same operations in the same order as
+            # ``_write``: the same setpoints, to the last bit.
+            rows = np.array([sample[0] + sample[1] for sample in samples])
+            bases = rows[:, :n_dof] + rows[:, n_dof:] * self._damping
             if isinstance(dof, slice) and isinstance(pos_act, slice):
                 bias, gravcomp, setpoint = d.qfrc_bias[dof], d.qfrc_gravcomp[dof], ctrl[pos_act]
-                for p_row, kv_row in zip(ps, kvs, strict=True):
-                    setpoint[:] = p_row + (kv_row + bias - gravcomp) / kp
-                    mj_step(m, d)
+                term = np.empty(n_dof)
+                subtract, divide, add = np.subtract, np.divide, np.add
+                if m.ngravcomp:
+                    for base in bases:
+                        subtract(bias, gravcomp, out=term)
+                        divide(term, kp, out=term)
+                        add(base, term, out=setpoint)
+                        mj_step(m, d)
+                else:  # (bias − 0 is bias, bit for bit)
+                    for base in bases:
+                        divide(bias, kp, out=term)
+                        add(base, term, out=setpoint)
+                        mj_step(m, d)
             else:
                 bias, gravcomp = d.qfrc_bias, d.qfrc_gravcomp
-                for p_row, kv_row in zip(ps, kvs, strict=True):
-                    ctrl[pos_act] = p_row + (kv_row + bias[dof] - gravcomp[dof]) / kp
+                for base in bases:
+                    ctrl[pos_act] = base + (bias[dof] - gravcomp[dof]) / kp
                     mj_step(m, d)
             p = samples[-1][0]
         self.desired = p

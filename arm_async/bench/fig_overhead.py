@@ -43,7 +43,7 @@ def bare_loop(
     inp.max_jerk = list(limits.max_jerk)
     renderer = Renderer(scene.model, camera, scene.name) if camera else None
     pos, vel, block = scene.position_actuators, scene.velocity_actuators, scene.servo_block
-    dof, kv, kp, bias, gravcomp = scene.dof, scene.kv, scene.kp, d.qfrc_bias, d.qfrc_gravcomp
+    dof, damping, kp, bias, gravcomp = scene.dof, scene.kv / scene.kp, scene.kp, d.qfrc_bias, d.qfrc_gravcomp
     ctrl, step, update, finished = d.ctrl, mujoco.mj_step, otg.update, ruckig.Result.Finished
     ticks, frame_k, frame_tick = 0, 0, 0
     try:
@@ -58,8 +58,8 @@ def bare_loop(
                     ctrl[pos] = out.new_position
                     ctrl[vel] = out.new_velocity
                 else:
-                    ctrl[pos] = np.asarray(out.new_position) + (
-                        kv * np.asarray(out.new_velocity) + bias[dof] - gravcomp[dof]) / kp
+                    ctrl[pos] = (np.asarray(out.new_position) + np.asarray(out.new_velocity) * damping
+                                 + (bias[dof] - gravcomp[dof]) / kp)
                 step(m, d)
                 ticks += 1
                 if renderer is not None and ticks >= frame_tick:

@@ -76,8 +76,9 @@ class Intake:
         goal_id = core.requests.next_goal_id()
         core.observers.notify_request(GoalRequested(goal_id, requested, clamp, speed, params, core.time))
         stamp = {"sim_time": core.time}
-        listed = ", ".join(f"j{i + 1}:{x}" for i, x in enumerate(requested))
-        log.info("GoToPositionRequest Received - %s", listed, extra=stamp)
+        if log.isEnabledFor(logging.INFO):  # (the lesson's line; formatted only when it is logged)
+            listed = ", ".join(f"j{i + 1}:{x}" for i, x in enumerate(requested))
+            log.info("GoToPositionRequest Received - %s", listed, extra=stamp)
         zone = params.zone
         goal, clamped = zone.clamp(requested)
         for j, was in enumerate(clamped):

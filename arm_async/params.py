@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Iterator, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from os import PathLike
 from typing import TYPE_CHECKING, Any, NamedTuple, NoReturn, TypeAlias
 
@@ -193,6 +193,8 @@ class ParamSet:
 
     values: Mapping[str, Value]
     """Every parameter's value, read-only (per-joint values are tuples)."""
+    _derived: dict[str, Any] = field(default_factory=dict, init=False, repr=False, compare=False)
+    """``zone`` and ``limits``, made once (the values never change): each goal reads them twice."""
 
     def __post_init__(self) -> None:
         # A snapshot is shared by every goal that saw it, the monitor and the bridges: nobody may
@@ -211,21 +213,29 @@ class ParamSet:
     @property
     def zone(self) -> SafeZone:
         """The safe zone [rad or m]."""
-        v, n = self.values, self.dofs
-        return SafeZone(
-            tuple(float(v[f"min_joint_{j + 1}_angle"]) for j in range(n)),  # type: ignore[arg-type]
-            tuple(float(v[f"max_joint_{j + 1}_angle"]) for j in range(n)),  # type: ignore[arg-type]
-        )
+        zone: SafeZone | None = self._derived.get("zone")
+        if zone is None:
+            v, n = self.values, self.dofs
+            zone = SafeZone(
+                tuple(float(v[f"min_joint_{j + 1}_angle"]) for j in range(n)),  # type: ignore[arg-type]
+                tuple(float(v[f"max_joint_{j + 1}_angle"]) for j in range(n)),  # type: ignore[arg-type]
+            )
+            self._derived["zone"] = zone
+        return zone
 
     @property
     def limits(self) -> JointLimits:
         """The kinematic limits, per joint."""
-        n = self.dofs
+        limits: JointLimits | None = self._derived.get("limits")
+        if limits is None:
+            n = self.dofs
 
-        def per(key: str) -> tuple[float, ...]:
-            return _expand(self.values[key], n)
+            def per(key: str) -> tuple[float, ...]:
+                return _expand(self.values[key], n)
 
-        return JointLimits(per("max_velocity"), per("max_acceleration"), per("max_jerk"))
+            limits = JointLimits(per("max_velocity"), per("max_acceleration"), per("max_jerk"))
+            self._derived["limits"] = limits
+        return limits
 
     def __getattr__(self, name: str) -> Any:
         try:

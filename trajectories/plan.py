@@ -25,6 +25,7 @@ cloud service).
 from __future__ import annotations
 
 import enum
+from collections.abc import Callable
 from typing import NamedTuple, Protocol
 
 import ruckig
@@ -87,7 +88,8 @@ class Plan:
     1e-8 rad at worst, never a jump). Plans are immutable.
     """
 
-    __slots__ = ("_clip", "_end", "_segments", "_starts", "duration", "end_velocity", "kind", "leaves_zone", "target")
+    __slots__ = ("_clip", "_end", "_extrema", "_segments", "_starts", "duration", "end_velocity", "kind",
+                 "leaves_zone", "target")
 
     def __init__(
         self,
@@ -113,6 +115,7 @@ class Plan:
         """True only for the unstoppable case of the module's safe-zone rule."""
         self.kind: PlanKind = kind
         """What the plan does (``PlanKind``)."""
+        self._extrema: tuple[tuple[float, ...], tuple[float, ...]] | None = None
         zero = (0.0,) * len(target)
         self.end_velocity: tuple[float, ...] = end_velocity or zero
         """Velocity at the end [rad/s]: zero except for ``PASS`` plans, which go on at it."""
@@ -173,13 +176,16 @@ class Plan:
         return Sample(tuple(p), tuple(vel), tuple(a), self._jerk(t))
 
     def position_extrema(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        """Smallest and largest commanded position per joint over the whole plan [rad]."""
-        lo, hi = list(self.target), list(self.target)
-        for seg in self._segments:
-            for i, (a, b) in enumerate(_segment_extrema(seg)):
-                lo[i] = min(lo[i], a)
-                hi[i] = max(hi[i], b)
-        return tuple(lo), tuple(hi)
+        """Smallest and largest commanded position per joint over the whole plan [rad] (computed
+        once: a plan does not change)."""
+        if self._extrema is None:
+            lo, hi = list(self.target), list(self.target)
+            for seg in self._segments:
+                for i, (a, b) in enumerate(_segment_extrema(seg)):
+                    lo[i] = min(lo[i], a)
+                    hi[i] = max(hi[i], b)
+            self._extrema = (tuple(lo), tuple(hi))
+        return self._extrema
 
     def max_speed(self) -> tuple[float, ...]:
         """Largest |commanded velocity| per joint over the whole plan, its continuation past the end
@@ -418,7 +424,7 @@ def plan_pass(
     inp.target_position = list(goal)
     inp.target_velocity = list(vel)
     inp.target_acceleration = [0.0] * n
-    seg = _calculate(inp, n, f"pass through {goal} at {vel} from {start} within {lim}")
+    seg = _calculate(inp, n, lambda: f"pass through {goal} at {vel} from {start} within {lim}")
     return Plan([seg], goal, kind=PlanKind.PASS, end_velocity=vel, clip=_near_bound(start, [seg], lim))
 
 
@@ -455,7 +461,7 @@ def _move_segment(start: State, goal: tuple[float, ...], lim: JointLimits) -> ru
     inp.target_position = list(goal)
     inp.target_velocity = [0.0] * lim.dofs
     inp.target_acceleration = [0.0] * lim.dofs
-    return _calculate(inp, lim.dofs, f"move from {start} to {goal} within {lim}")
+    return _calculate(inp, lim.dofs, lambda: f"move from {start} to {goal} within {lim}")
 
 
 def _brake_segment(start: State, lim: JointLimits) -> ruckig.Trajectory:
@@ -464,19 +470,21 @@ def _brake_segment(start: State, lim: JointLimits) -> ruckig.Trajectory:
     inp.synchronization = ruckig.Synchronization.No
     inp.target_velocity = [0.0] * lim.dofs
     inp.target_acceleration = [0.0] * lim.dofs
-    return _calculate(inp, lim.dofs, f"brake from {start} within {lim}")
+    return _calculate(inp, lim.dofs, lambda: f"brake from {start} within {lim}")
 
 
-def _calculate(inp: ruckig.InputParameter, dofs: int, what: str) -> ruckig.Trajectory:
+def _calculate(inp: ruckig.InputParameter, dofs: int, what: Callable[[], str]) -> ruckig.Trajectory:
+    """ruckig's trajectory for ``inp``; ``what()`` names it in the ``PlanningError`` (made only
+    then: a message with the states and limits in it costs more than the plan)."""
     traj = ruckig.Trajectory(dofs)
     try:
         result = ruckig.Ruckig(dofs).calculate(inp, traj)
     except ruckig.RuckigError as exc:
-        raise PlanningError(f"ruckig rejected the {what}: {exc}") from exc
+        raise PlanningError(f"ruckig rejected the {what()}: {exc}") from exc
     if result not in (ruckig.Result.Working, ruckig.Result.Finished):
-        raise PlanningError(f"ruckig could not plan the {what}: {result.name}")
+        raise PlanningError(f"ruckig could not plan the {what()}: {result.name}")
     if not traj.duration <= MAX_DURATION:
-        raise PlanningError(f"the {what} would take {traj.duration:.4g} s (limit {MAX_DURATION:g} s)")
+        raise PlanningError(f"the {what()} would take {traj.duration:.4g} s (limit {MAX_DURATION:g} s)")
     return traj
 
 

@@ -26,7 +26,6 @@ decides the step or falls below the margin, so a check costs a few distances, no
 from __future__ import annotations
 
 import heapq
-from collections import deque
 from collections.abc import Callable, Sequence
 from typing import NamedTuple
 
@@ -117,8 +116,6 @@ class Clearance:
         """Configurations checked so far."""
         self.distances = 0
         """Pair distances computed so far."""
-        self._anchors: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=ANCHORS)
-        """The last configurations checked, each with lower bounds of every pair's distance there."""
         arm = [int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)) for name in scene.joints]
         moved = moved_by(model, arm)
         pairs = candidate_pairs(model, moved)
@@ -141,6 +138,12 @@ class Clearance:
         """Per pair and arm joint: how fast their distance can shrink per unit of joint speed
         [m/rad, or 1 for a slide joint]."""
         self._coefficients = np.minimum(self.coefficients, UNBOUNDED)  # (finite: a joint at rest moves nothing)
+        # The last ``ANCHORS`` configurations checked (rows of ``_places``), each with lower bounds
+        # of every pair's distance there (rows of ``_bounds``): a ring, ``_anchored`` rows filled.
+        self._places = np.empty((ANCHORS, len(arm)))
+        self._bounds = np.empty((ANCHORS, len(self.pairs)))
+        self._anchored = 0
+        self._next_anchor = 0
 
     def name(self, g: int) -> str:
         """Geom ``g`` for messages: its name or its body's, or the keep-out box."""
@@ -169,10 +172,16 @@ class Clearance:
     def _from_anchors(self, q: np.ndarray) -> np.ndarray:
         """Lower bounds of every pair's distance at ``q`` from the configurations checked before: the
         best, pair by pair, of each one's bounds less its pair's ``coefficients @ |q - there|``."""
-        places = np.array([a[0] for a in self._anchors])
-        bounds = np.array([a[1] for a in self._anchors])
-        best: np.ndarray = (bounds - np.abs(q - places) @ self._coefficients.T).max(axis=0)
+        n = self._anchored
+        best: np.ndarray = (self._bounds[:n] - np.abs(q - self._places[:n]) @ self._coefficients.T).max(axis=0)
         return best
+
+    def _anchor(self, q: np.ndarray, bounds: np.ndarray) -> None:
+        """Keep ``q`` and its pairs' lower ``bounds`` [m] among the last ``ANCHORS`` checked."""
+        k = self._next_anchor
+        self._places[k], self._bounds[k] = q, bounds
+        self._next_anchor = (k + 1) % ANCHORS
+        self._anchored = min(self._anchored + 1, ANCHORS)
 
     def rates(self, speeds: Sequence[float]) -> np.ndarray:
         """Per pair, how fast its distance can shrink [m/s] with each joint at most at ``speeds`` [rad/s]."""
@@ -194,14 +203,36 @@ class Clearance:
         closing: np.ndarray = self._coefficients @ moved  # (pairs, steps)
         return closing
 
+    def _clear_within(self, here: np.ndarray, low: list[float], fresh: list[bool],
+                      extrema: tuple[Sequence[float], Sequence[float]], limit: float) -> bool:
+        """Whether no configuration within ``extrema`` (each joint between its two values [rad])
+        can bring a pair within ``limit`` [m] of each other, from ``here`` where each pair is at
+        least ``low`` apart (``fresh``: computed, else a bound): each pair closes by at most its
+        ``coefficients @ |q - here|``, and each joint moves at most to the farther of its extrema.
+        A pair whose bound fails has its distance computed (in ``low``, ``fresh``) before it counts."""
+        lo, hi = np.asarray(extrema[0], dtype=float), np.asarray(extrema[1], dtype=float)
+        extent = np.maximum(np.maximum(hi - here, here - lo), 0.0)
+        closing = (self._coefficients @ extent).tolist()
+        for i, c in enumerate(closing):
+            if low[i] - c < limit:
+                if fresh[i]:
+                    return False
+                low[i], fresh[i] = self._distance(i), True
+                if low[i] - c < limit:
+                    return False
+        return True
+
     def first_hit(self, plan: Plan, first: int, last: int, margin: float, dt: float, jerk: Sequence[float],
-                  speeds: Sequence[float] | Callable[[int, Sample], Sequence[float]] | None = None) -> Hit | None:
+                  speeds: Sequence[float] | Callable[[int, Sample], Sequence[float]] | None = None,
+                  extrema: tuple[Sequence[float], Sequence[float]] | None = None) -> Hit | None:
         """The first tick of ``plan`` in ``first..last`` [ticks into it] closer than ``margin`` [m]
         (within ``CLEARANCE_EPSILON``), or None: every tick in between was checked or proven clear.
 
         ``jerk`` bounds each joint's |jerk| on the plan [rad/s³] (the limits in force); ``speeds``
         its |velocity| [rad/s] (default: its exact largest, ``Plan.max_speed``), or, called with a
         tick and the plan's state there, from that tick on (a brake slows down: its steps grow).
+        ``extrema``, each joint's smallest and largest position over those ticks (or wider) [rad],
+        allows the whole range to be proven clear from the first tick at once (``_clear_within``).
         """
         n = len(self.pairs)
         if not n:
@@ -231,7 +262,7 @@ class Clearance:
             if before is not None:  # from the last tick checked: each pair moved by at most sum |dq_j| * reach
                 low = (before[1] - coefficients @ np.abs(here - before[0])).tolist()
                 fresh = [False] * n
-            elif self._anchors:  # from the configurations checked before, the same way
+            elif self._anchored:  # from the configurations checked before, the same way
                 low = self._from_anchors(here).tolist()
                 fresh = [False] * n
             else:  # every distance, once
@@ -248,7 +279,10 @@ class Clearance:
                 heapq.heapreplace(heap, ((low[i] - limit) * inverse[i], i))
             seconds, i = heap[0]
             bounds = np.array(low)
-            self._anchors.append((here, bounds))
+            self._anchor(here, bounds)
+            if before is None and extrema is not None and low[i] >= limit and self._clear_within(
+                    here, low, fresh, extrema, limit):
+                return None
             if low[i] < limit:
                 g1, g2 = self.pairs[i]
                 return Hit(k, k * dt, tuple(q), self.name(g1), self.name(g2), low[i])

@@ -34,6 +34,7 @@ from trajectories import (
     plan_hold,
 )
 
+from ..params import COLLISION_MARGIN
 from .clearance import Clearance, Hit, Sample, end_tick
 from .spliced import Spliced
 
@@ -76,7 +77,10 @@ class Guard:
     def _hit(self, plan: Plan, first: int, last: int, margin: float, limits: JointLimits,
              speeds: Sequence[float] | Callable[[int, Sample], Sequence[float]] | None = None) -> Hit | None:
         jerk = [j * _ROOM for j in limits.max_jerk]  # (the limits in force bound every plan's jerk)
-        return self.clearance.first_hit(plan, first, last, margin, self._dt, jerk, speeds)
+        # A plan that ends at rest stays within its position extrema (at its end too): the whole
+        # check may then be done from its first tick at once (a pass goes on past its end).
+        extrema = plan.position_extrema() if isinstance(plan, Plan) and plan.kind is not PlanKind.PASS else None
+        return self.clearance.first_hit(plan, first, last, margin, self._dt, jerk, speeds, extrema)
 
     def check_goal(self, plan: Plan, margin: float, limits: JointLimits) -> Hit | None:
         """Check ``plan`` (from the current state, to its rest, within the limits in force ``limits``)
@@ -199,8 +203,6 @@ class Guard:
 
 def margin_of(ps: ParamSet) -> float:
     """``collision_margin`` of a parameter snapshot [m] (its default when the snapshot has none)."""
-    from ..params import COLLISION_MARGIN
-
     return float(ps.values.get("collision_margin", COLLISION_MARGIN))  # type: ignore[arg-type]
 
 

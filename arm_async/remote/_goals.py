@@ -43,7 +43,11 @@ class Goals:
         self._clock.saw(accepted.stamp)
         handle = RemoteGoalHandle(self._link, accepted)
         self.handles[goal_id] = handle
-        self._fetch_result(handle, n, tries=3)
+        # The result is asked for right after start_move returns (sending a query costs about
+        # 0.2 ms of this thread): the server keeps the result of a goal that ended meanwhile.
+        assert self._link.bridge is not None
+        if not self._link.bridge.post(self._fetch_result, handle, n, 3):
+            self._fetch_result(handle, n, tries=3)  # (the bridge is closing: the query fails at once)
         return handle
 
     async def cancel_running(self, wait: float) -> None:

@@ -98,7 +98,7 @@ class Link:
         """One query and its reply's payload; the server's error as its type, loss as ``ConnectionLost``."""
         self.check()
         assert self.bridge is not None
-        pending = _zenoh.get(self.session, self.bridge, key, payload, timeout)
+        pending = _zenoh.get(self.session, self.bridge, key, payload, timeout, first=True)  # (one reply)
         self.pending.add(pending)
         try:
             await pending.done.wait()

@@ -312,13 +312,15 @@ class LoopHandoff:
 class Pending:
     """One request in flight: its replies (``(ok, payload bytes)``) and the end of the get."""
 
-    __slots__ = ("done", "error", "on_done", "replies")
+    __slots__ = ("done", "error", "first", "on_done", "replies")
 
-    def __init__(self, on_done: Callable[[Pending], None] | None = None) -> None:
+    def __init__(self, on_done: Callable[[Pending], None] | None = None, first: bool = False) -> None:
         self.replies: list[tuple[bool, bytes]] = []
         self.done = anyio.Event()
         self.error: BaseException | None = None
         self.on_done = on_done
+        self.first = first
+        """Whether the first reply ends it (a query answered once: its end may come later)."""
 
     def reply(self, reply: Any) -> None:
         ok = reply.ok
@@ -326,6 +328,8 @@ class Pending:
             self.replies.append((True, ok.payload.to_bytes()))
         else:
             self.replies.append((False, reply.err.payload.to_bytes()))
+        if self.first:
+            self.finish()
 
     def finish(self) -> None:
         if not self.done.is_set():
@@ -340,11 +344,11 @@ class Pending:
 
 
 def get(session: Any, bridge: LoopHandoff, key: str, payload: bytes, timeout: float,
-        on_done: Callable[[Pending], None] | None = None) -> Pending:
+        on_done: Callable[[Pending], None] | None = None, first: bool = False) -> Pending:
     """Send a query (non-blocking); its replies and its end arrive on the loop through ``bridge``
-    (``on_done(pending)`` runs there at the end)."""
+    (``on_done(pending)`` runs there at the end: with ``first``, at the first reply)."""
     zenoh: Any = require_zenoh()
-    pending = Pending(on_done)
+    pending = Pending(on_done, first)
     post = bridge.post
     handler = zenoh.handlers.Callback(lambda r: post(pending.reply, r), lambda: post(pending.finish), indirect=False)
     try:

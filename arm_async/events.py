@@ -20,7 +20,7 @@ if TYPE_CHECKING:
     from .goals import GoalStatus
     from .params import ParamSet
 
-__all__ = ("Cause", "GoalChanged", "GoalRequested", "Observer", "PlanStarted")
+__all__ = ("Cause", "GoalChanged", "GoalRejection", "GoalRequested", "Observer", "PlanStarted", "TooClose")
 
 
 class Cause(enum.Enum):
@@ -34,6 +34,32 @@ class Cause(enum.Enum):
     """The command stream stopped: come to rest on its last sample (live parameters)."""
     BRAKE = "brake"
     """Cancel, abort, shutdown or a failed command: brake within what is in force."""
+
+
+@dataclass(frozen=True, slots=True)
+class TooClose:
+    """Where Safety rule 8 stopped a motion: the first configuration of its plan found closer than
+    ``collision_margin``, and the pair there.
+
+    Attributes:
+        first: One collision geom of the pair, as the messages name it (its name, or its body's).
+        second: The other geom, or the keep-out box (``keep-out box 1 (...)``).
+        geoms: The pair's geom ids in ``arm.model`` (-1: a keep-out box, or no geom).
+        box: The keep-out box of the pair, as an index into ``arm.keep_out``, or None.
+        distance: Their distance there [m] (negative: they overlap by that much).
+        margin: The ``collision_margin`` the plan was checked with [m].
+        time: Time into the refused plan [s].
+        position: The configuration there [rad or m], the arm's joints in order.
+    """
+
+    first: str
+    second: str
+    geoms: tuple[int, int]
+    box: int | None
+    distance: float
+    margin: float
+    time: float
+    position: tuple[float, ...]
 
 
 @dataclass(frozen=True, slots=True)
@@ -54,6 +80,8 @@ class PlanStarted:
         zone: The zone its reference stays in [rad] (rule 3: a goal's safe zone widened to where
             the motion started; ±``MAX_POSITION`` for a command); a brake keeps the one in force.
         message: Why a brake started (cancel, abort, shutdown, ...), else "".
+        too_close: A brake Safety rule 8 started (the command stream would have broken it): where,
+            and the pair; else None.
     """
 
     tick: int
@@ -66,6 +94,7 @@ class PlanStarted:
     limits: JointLimits
     zone: SafeZone
     message: str = ""
+    too_close: TooClose | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -76,6 +105,26 @@ class GoalChanged:
     goal_id: int
     status: GoalStatus
     message: str
+
+
+@dataclass(frozen=True, slots=True)
+class GoalRejection:
+    """A goal was rejected at a tick boundary (``start_move`` raises ``GoalRejected``), told to
+    observers that have ``on_rejection``.
+
+    Attributes:
+        tick: The tick boundary that decided it.
+        goal_id: The id it would have had (``GoalRequested.goal_id``).
+        target: Its target [rad] (clamped).
+        message: The ``GoalRejected`` message.
+        too_close: Safety rule 8 rejected it: where its plan came too close, and the pair; else None.
+    """
+
+    tick: int
+    goal_id: int
+    target: tuple[float, ...]
+    message: str
+    too_close: TooClose | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -105,7 +154,9 @@ class Observer(Protocol):
 
     An observer may also define ``on_request(request: GoalRequested)``: it is called at each
     ``start_move`` call, from the caller's task, before the goal is decided. An exception it
-    raises propagates from that ``start_move`` (the goal is not sent).
+    raises propagates from that ``start_move`` (the goal is not sent). It may define
+    ``on_rejection(event: GoalRejection)`` too: called from the stepping task, at the tick boundary
+    that rejects a goal.
     """
 
     def on_attach(self, tick: int, reference: State, params: ParamSet) -> None:

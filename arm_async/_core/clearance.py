@@ -36,6 +36,7 @@ from trajectories import Plan
 
 from .._mujoco import mujoco
 from ..errors import ConfigError
+from ..events import TooClose
 from ..keep_out import KeepOut
 from ..scene import Scene
 from .rule8_model import candidate_pairs, moved_by, private_model, reach_table
@@ -76,6 +77,8 @@ class Hit(NamedTuple):
     """The other geom, or the keep-out box."""
     distance: float
     """Their distance [m] (negative: they overlap by that much)."""
+    geoms: tuple[int, int] = (-1, -1)
+    """The pair's geom ids in the checker's model (the scene's, then the boxes'); -1: none."""
 
     def describe(self, margin: float) -> str:
         """The pair and where, for messages."""
@@ -150,6 +153,14 @@ class Clearance:
         body = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[g])) or f"body {m.geom_bodyid[g]}"
         own = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g)
         return f"{own} ({body})" if own and own != body else own or f"{body} (geom {g})"
+
+    def too_close(self, hit: Hit, margin: float) -> TooClose:
+        """``hit`` as the observers' events carry it (``collision_margin`` ``margin`` [m]): geom ids
+        of the arm's model, a keep-out box as its index into ``arm.keep_out``."""
+        first = self._first_box
+        box = next((g - first for g in hit.geoms if g >= first), None)
+        g1, g2 = (g if 0 <= g < first else -1 for g in hit.geoms)
+        return TooClose(hit.first, hit.second, (g1, g2), box, hit.distance, margin, hit.time, hit.position)
 
     def _pose(self, q: Sequence[float]) -> None:
         self.data.qpos[self._qpos] = q
@@ -251,7 +262,7 @@ class Clearance:
             self._anchors.append((here, bounds))
             if low[i] < limit:
                 g1, g2 = self.pairs[i]
-                return Hit(k, k * dt, tuple(q), self.name(g1), self.name(g2), low[i])
+                return Hit(k, k * dt, tuple(q), self.name(g1), self.name(g2), low[i], (g1, g2))
             if k >= last:
                 return None
             before = (here, bounds)

@@ -201,6 +201,7 @@ class Follower:
         why = f"Safety rule 8: {hit.first} and {hit.second}"
         log.warning("the command stream would break Safety rule 8: %s; braking", hit.describe(margin),
                     extra={"sim_time": tick * self._dt})
+        where = envelope.guard.clearance.too_close(hit, margin) if envelope.guard is not None else None
         plan = envelope.brake()
         return PlanStarted(tick, Cause.BRAKE, plan.kind, None, None, 1.0, plan.target, envelope.limits,
-                           envelope.allowed, why)
+                           envelope.allowed, why, where)

@@ -89,7 +89,7 @@ class Core:
         self.camera = Camera(scene, camera)
         self.observers = Observers()
         self.supervisor = Supervisor(self.clock, self.envelope, self.physics.measured, self.observers.emit,
-                                     self._waker.wake)
+                                     self._waker.wake, self.observers.notify_rejection)
         self.follower = Follower(self.clock.dt)
         self.requests = Requests(self.clock, params, self.envelope, self.supervisor, self.follower,
                                  check_open=self.check_open, wake=self._waker.wake, emit=self.observers.emit)

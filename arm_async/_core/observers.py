@@ -1,8 +1,9 @@
 """The observers of one arm (``Arm.add_observer``) and the calls that reach them.
 
 An observer sees every change of plan or of goal status (``on_event``, from the stepping task at
-a tick boundary), every ``start_move`` call (``on_request``, optional, from the caller's task,
-before the goal is decided) and every control tick (``on_tick``: the servo module's tick loop
+a tick boundary), every goal rejected there (``on_rejection``, optional), every ``start_move``
+call (``on_request``, optional, from the caller's task, before the goal is decided) and every
+control tick (``on_tick``: the servo module's tick loop
 calls it, as it steps each tick). Observers run inside the stepping task and must be quick; one
 that raises stops the arm (see ``arm_async.events``).
 """
@@ -13,7 +14,7 @@ from collections.abc import Callable
 
 from trajectories import State
 
-from ..events import GoalChanged, GoalRequested, Observer, PlanStarted
+from ..events import GoalChanged, GoalRejection, GoalRequested, Observer, PlanStarted
 from ..params import ParamSet
 
 __all__ = ("Observers",)
@@ -46,6 +47,13 @@ class Observers:
             on_request = getattr(observer, "on_request", None)
             if on_request is not None:
                 on_request(request)
+
+    def notify_rejection(self, event: GoalRejection) -> None:
+        """Tell observers with ``on_rejection`` that a goal was rejected (from the stepping task)."""
+        for observer in list(self.members):
+            on_rejection = getattr(observer, "on_rejection", None)
+            if on_rejection is not None:
+                on_rejection(event)
 
     def emit(self, event: PlanStarted | GoalChanged) -> None:
         """Hand ``event`` to every observer (from the stepping task)."""

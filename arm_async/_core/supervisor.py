@@ -19,7 +19,7 @@ import anyio
 from trajectories import TrajectoryError
 
 from ..errors import GoalRejected
-from ..events import Cause, GoalChanged, PlanStarted
+from ..events import Cause, GoalChanged, GoalRejection, PlanStarted, TooClose
 from ..goals import Feedback, GoalHandle, GoalStatus, MoveResult
 from ..params import ParamSet
 from .clock import SimClock
@@ -105,8 +105,10 @@ class Supervisor:
     """Goals of one arm; driven by the stepping task between batches."""
 
     def __init__(self, clock: SimClock, envelope: Envelope, measure: Measure, emit: Emit,
-                 wake: Callable[[], None] = lambda: None) -> None:
+                 wake: Callable[[], None] = lambda: None,
+                 reject: Callable[[GoalRejection], None] = lambda event: None) -> None:
         self._clock = clock
+        self._reject = reject  # the observers' on_rejection
         self._wake = wake  # a goal's cancel() wakes the stepping task: the brake starts at the next tick
         self._envelope = envelope
         self._measure = measure
@@ -164,6 +166,7 @@ class Supervisor:
 
     def _decide(self, request: GoalRequest) -> None:
         ps, clock = request.params, self._clock
+        too_close: TooClose | None = None
         try:
             motion = self._envelope.plan_goal(request.target, ps.limits, ps.zone, request.speed)
         except TrajectoryError as exc:
@@ -177,8 +180,11 @@ class Supervisor:
             elif (hit := check_goal(self._envelope, motion, ps)) is not None:  # rule 8, beside rule 3
                 request.error = GoalRejected(f"goal #{request.id} to {request.target} breaks Safety rule 8: "
                                              f"{hit.describe(margin_of(ps))}; the current motion goes on")
+                guard = self._envelope.guard
+                too_close = guard.clearance.too_close(hit, margin_of(ps)) if guard is not None else None
         if request.error is not None:
             log.warning("%s", request.error, extra={"sim_time": clock.time})
+            self._reject(GoalRejection(clock.tick, request.id, request.target, str(request.error), too_close))
             request.decided.set()
             return
         handle = GoalHandle(

@@ -34,6 +34,7 @@ if TYPE_CHECKING:
     from .camera import CameraConfig
     from .events import Observer
     from .goals import GoalHandle, MoveResult
+    from .keep_out import KeepOut
     from .messages import Frame, JointState
     from .params import Params
     from .topics import Subscription
@@ -167,6 +168,11 @@ class LocalArmLike(ArmLike, Protocol):
     @property
     def active_goal(self) -> GoalHandle | None:
         """The safe_move goal executing or canceling now, whoever sent it, or None."""
+        ...
+
+    @property
+    def keep_out(self) -> tuple[KeepOut, ...]:
+        """The keep-out boxes of Safety rule 8, world frame [m]."""
         ...
 
     def statistics(self) -> Statistics:

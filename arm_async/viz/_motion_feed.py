@@ -1,5 +1,6 @@
 """The motion's channels of a ``ChannelFeed``: the reference, the plans, the limits and zone in
-force, goal status and feedback, from the stepping task's events.
+force, goal status and feedback, from the stepping task's events (and each stop of Safety rule 8,
+handed to ``_rule8_feed``).
 
 The stepping task runs only the observer (``Tap``): it appends the public events and, every 20th
 tick, the reference to bounded queues. ``MotionFeed`` drains them on the event loop, in the feed's
@@ -14,13 +15,14 @@ from collections import deque
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
-from ..events import Cause, GoalChanged, PlanStarted
+from ..events import Cause, GoalChanged, GoalRejection, PlanStarted
 from ..goals import GoalStatus
 from .channels import ns
 
 if TYPE_CHECKING:
     from trajectories import JointLimits, SafeZone, State
 
+    from ..events import TooClose
     from ..goals import Feedback
     from ..interface import LocalArmLike
     from ..params import ParamSet
@@ -35,7 +37,7 @@ class Tap:
     def __init__(self, arm: LocalArmLike, every: int) -> None:
         self._arm = arm
         self._every = every
-        self.events: deque[tuple[ParamSet, int] | PlanStarted | GoalChanged] = deque(maxlen=100_000)
+        self.events: deque[tuple[ParamSet, int] | PlanStarted | GoalChanged | GoalRejection] = deque(maxlen=100_000)
         self.samples: deque[tuple[int, tuple[list[float], list[float], list[float]], list[float] | None]] = deque(
             maxlen=100_000
         )
@@ -51,6 +53,9 @@ class Tap:
             handle = self._arm.active_goal  # the goal being accepted right now
             if handle is not None and handle.id == event.goal_id:
                 self.feedback.append((handle.id, handle.feedback(queue_size=256)))
+
+    def on_rejection(self, event: GoalRejection) -> None:
+        self.events.append(event)
 
     def on_tick(self, tick: int, reference: tuple[list[float], list[float], list[float]], position: list[float],
                 velocity: list[float], effort: list[float]) -> None:
@@ -69,11 +74,14 @@ def limits_json(limits: JointLimits) -> dict[str, list[float]]:
 class MotionFeed:
     """Logs what the ``Tap`` gathered: the reference, plans, limits, goal status and feedback."""
 
-    def __init__(self, arm: LocalArmLike, log: Callable[[str, Any, int], None]) -> None:
+    def __init__(self, arm: LocalArmLike, log: Callable[[str, Any, int], None],
+                 rule8: Callable[[str, float, int | None, TooClose, str], None] = lambda *stop: None) -> None:
         self.joints = arm.joint_names
         self.dt = arm.dt
         self._log = log
         """The feed's: log a message on the channel of a key, at a log time [ns of sim time]."""
+        self._rule8 = rule8
+        """Told each goal or stream Safety rule 8 stopped: (kind, sim time [s], goal id, the pair, message)."""
         self.tap = Tap(arm, round(0.02 / arm.dt))
         """The observer to attach to the arm."""
         self._targets: dict[int, list[float]] = {}
@@ -87,6 +95,9 @@ class MotionFeed:
                 self._on_plan(event)
             elif isinstance(event, GoalChanged):
                 self._on_goal(event)
+            elif isinstance(event, GoalRejection):
+                if event.too_close is not None:
+                    self._rule8("goal rejected", event.tick * dt, event.goal_id, event.too_close, event.message)
             else:  # attached: the parameters' limits and zone
                 params, tick = event
                 self._log_limits(tick * dt, "attach", None, params.limits, params.zone)
@@ -107,6 +118,8 @@ class MotionFeed:
             self._targets[event.goal_id] = list(event.target)
         if event.cause is not Cause.BRAKE:  # a brake keeps the limits and the zone in force
             self._log_limits(t, event.cause.value, event.goal_id, event.limits, event.zone)
+        elif event.too_close is not None:
+            self._rule8("stream brake", t, event.goal_id, event.too_close, event.message)
 
     def _log_limits(self, t: float, cause: str, goal_id: int | None, limits: JointLimits, zone: SafeZone) -> None:
         self._log("limits", {"stamp": t, "cause": cause, "goal_id": goal_id, **limits_json(limits),

@@ -22,6 +22,9 @@ topic                                     schema                      what
 ``/arm_mover/plans``                      JSON                        every plan the reference starts
 ``/arm_mover/limits``                     JSON                        the limits and zone in force
 ``/arm_mover/parameters``                 JSON                        the parameters, when they change
+``/keep_out``                             foxglove.SceneUpdate        the keep-out boxes, per subscriber
+``/safety/rule8``                         JSON                        each goal or stream rule 8 stopped
+``/safety/rule8/scene``                   foxglove.SceneUpdate        that pair, highlighted for 3 s
 ========================================  ==========================  ===============================
 """
 
@@ -46,6 +49,9 @@ TOPICS = {
     "plans": "/arm_mover/plans",
     "limits": "/arm_mover/limits",
     "parameters": "/arm_mover/parameters",
+    "keep_out": "/keep_out",
+    "rule8": "/safety/rule8",
+    "rule8_scene": "/safety/rule8/scene",
 }
 
 
@@ -90,6 +96,21 @@ SCHEMAS: dict[str, dict[str, Any]] = {
         "zone_min": _NUMBERS, "zone_max": _NUMBERS,
     }),
     "parameters": _schema("arm_async.Parameters", {"stamp": {"type": "number"}, "values": {"type": "object"}}),
+    "rule8": _schema("arm_async.Rule8Stop", {
+        "stamp": {"type": "number", "description": "sim time the goal was rejected or the stream braked [s]"},
+        "kind": {"type": "string", "enum": ["goal rejected", "stream brake"]},
+        "goal_id": {"type": ["integer", "null"], "description": "the rejected goal's id (null: a stream brake)"},
+        "first": {"type": "string", "description": "one collision geom of the pair"},
+        "second": {"type": "string", "description": "the other geom, or the keep-out box"},
+        "bodies": {"type": "array", "items": {"type": ["string", "null"]},
+                   "description": "the pair's body frames (null: a keep-out box)"},
+        "box": {"type": ["integer", "null"], "description": "the keep-out box, numbered from 1 as on /keep_out"},
+        "distance": {"type": "number", "description": "their distance there [m] (negative: overlap)"},
+        "margin": {"type": "number", "description": "collision_margin [m]"},
+        "time": {"type": "number", "description": "time into the refused plan [s]"},
+        "name": _NAMES, "position": {**_NUMBERS, "description": "the configuration there [rad or m]"},
+        "message": {"type": "string"},
+    }),
 }
 
 

@@ -4,7 +4,8 @@ One ``ChannelFeed`` per arm feeds one ``foxglove.Context``; its sinks (a WebSock
 writer, or both) receive the same channels. Every message is logged with its sim time stamp as
 the log time [ns of sim time], so a recording and the live view's clock (``broadcast_time``) read
 in sim time. The motion's channels (the reference, plans, the limits and zone in force, goal
-status and feedback) are ``arm_async.viz._motion_feed``'s, from the stepping task's events.
+status and feedback) are ``arm_async.viz._motion_feed``'s, from the stepping task's events;
+Safety rule 8's (the keep-out boxes, each stop with its pair) are ``arm_async.viz._rule8_feed``'s.
 
 Where the work happens: the stepping task only runs the feed's observer, which appends the
 public events and, every 20th tick, the reference to bounded queues. Everything else runs in the
@@ -29,6 +30,7 @@ import numpy as np
 from ..errors import RenderError
 from ._deps import need
 from ._motion_feed import MotionFeed
+from ._rule8_feed import Rule8Feed
 from .channels import IMAGE_FORMATS, JPEG_QUALITY, SCHEMAS, TOPICS, image_topic, ns
 from .geometry import Kinematics, scene_entities
 
@@ -116,6 +118,8 @@ class ChannelFeed:
             "joint_states": ch.JointStatesChannel(TOPICS["joint_states"], context=context),
             "tf": ch.FrameTransformsChannel(TOPICS["tf"], context=context),
             "scene": ch.SceneUpdateChannel(TOPICS["scene"], context=context),
+            "keep_out": ch.SceneUpdateChannel(TOPICS["keep_out"], context=context),
+            "rule8_scene": ch.SceneUpdateChannel(TOPICS["rule8_scene"], context=context),
             **{key: json_channel(key) for key in SCHEMAS},
         }
         self.topics = dict(TOPICS)
@@ -132,7 +136,8 @@ class ChannelFeed:
         self._scene: Any = None
         self._states: Subscription[JointState] | None = None
         self._frames: Subscription[Frame] | None = None
-        self._motion = MotionFeed(arm, self._log)
+        self._rule8 = Rule8Feed(arm, self._log)
+        self._motion = MotionFeed(arm, self._log, self._rule8.stop)
         self._detach: Callable[[], None] | None = None
         self._jpeg = _Jpeg(jpeg_quality) if image == "jpeg" else None
         self._tg: anyio.abc.TaskGroup | None = None
@@ -152,6 +157,7 @@ class ChannelFeed:
         self._states = arm.joint_states(queue_size=100)
         self._detach = arm.add_observer(self._motion.tap)
         self.publish_scene()
+        self.publish_keep_out()
         self._log_parameters(arm.time)
         self._watch_images()
         tg.start_soon(self._run_states)
@@ -247,6 +253,10 @@ class ChannelFeed:
         if self._scene is None:
             self._scene = self._m.SceneUpdate(entities=scene_entities(self.arm.model))
         self._log("scene", self._scene, ns(self.arm.time))
+
+    def publish_keep_out(self) -> None:
+        """Log the keep-out boxes (again: the live view does it for each new subscriber)."""
+        self._rule8.publish_boxes(self.arm.time)
 
     def _on_state(self, state: JointState) -> None:
         self._motion.drain_tap()

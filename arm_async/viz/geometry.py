@@ -37,7 +37,8 @@ if TYPE_CHECKING:  # foxglove is the viz extra's, imported where it is used
         cylinders: list[CylinderPrimitive]
         models: list[ModelPrimitive]
 
-__all__ = ("DEFAULT_RGBA", "Frame", "Kinematics", "body_names", "mesh_stl", "scene_entities")
+__all__ = ("DEFAULT_RGBA", "Frame", "Kinematics", "add_geom", "body_names", "geom_rgba", "mesh_stl", "no_primitives",
+           "scene_entities")
 
 #: MuJoCo's default geom colour: a geom that keeps it shows its material's colour instead.
 DEFAULT_RGBA = (0.5, 0.5, 0.5, 1.0)
@@ -176,6 +177,63 @@ def _pose(pos: np.ndarray, quat: np.ndarray, dz: float = 0.0) -> Pose:
                 orientation=Quaternion(w=float(quat[0]), x=float(quat[1]), y=float(quat[2]), z=float(quat[3])))
 
 
+def no_primitives() -> _Primitives:
+    """An empty set of primitives, by the ``SceneEntity`` field that carries them."""
+    return {"cubes": [], "spheres": [], "cylinders": [], "models": []}
+
+
+def geom_rgba(model: mujoco.MjModel, geom: int) -> tuple[float, float, float, float]:
+    """The colour a renderer shows geom ``geom`` in: its own, or its material's (r, g, b, a in [0, 1])."""
+    return _rgba(model, geom)
+
+
+def add_geom(prims: _Primitives, model: mujoco.MjModel, geom: int, pos: np.ndarray, quat: np.ndarray,
+             rgba: tuple[float, float, float, float], stl: dict[int, bytes] | None = None) -> bool:
+    """Append geom ``geom`` of ``model`` to ``prims`` as primitives at ``pos`` [m] and ``quat``
+    (w, x, y, z) in the entity's frame, in colour ``rgba``; a mesh as STL (cached by mesh id in
+    ``stl``; None: meshes are left out). Returns whether it was drawn (height fields and SDFs are not)."""
+    from foxglove.messages import Color, CubePrimitive, CylinderPrimitive, ModelPrimitive, SpherePrimitive, Vector3
+
+    g = mujoco.mjtGeom
+    kind = int(model.geom_type[geom])
+    size = model.geom_size[geom]
+    color = Color(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3])
+
+    def pose(dz: float = 0.0) -> Pose:
+        return _pose(pos, quat, dz)
+
+    if kind == g.mjGEOM_BOX:
+        prims["cubes"].append(CubePrimitive(pose=pose(), size=Vector3(x=2 * size[0], y=2 * size[1], z=2 * size[2]),
+                                            color=color))
+    elif kind == g.mjGEOM_SPHERE:
+        d = 2 * float(size[0])
+        prims["spheres"].append(SpherePrimitive(pose=pose(), size=Vector3(x=d, y=d, z=d), color=color))
+    elif kind == g.mjGEOM_ELLIPSOID:
+        prims["spheres"].append(SpherePrimitive(pose=pose(), size=Vector3(x=2 * size[0], y=2 * size[1], z=2 * size[2]),
+                                                color=color))
+    elif kind in (g.mjGEOM_CYLINDER, g.mjGEOM_CAPSULE):
+        d, h = 2 * float(size[0]), float(size[1])
+        prims["cylinders"].append(CylinderPrimitive(pose=pose(), size=Vector3(x=d, y=d, z=2 * h), bottom_scale=1.0,
+                                                    top_scale=1.0, color=color))
+        if kind == g.mjGEOM_CAPSULE:
+            for end in (-h, h):
+                prims["spheres"].append(SpherePrimitive(pose=pose(end), size=Vector3(x=d, y=d, z=d), color=color))
+    elif kind == g.mjGEOM_PLANE:
+        sx = 2 * float(size[0]) if size[0] > 0 else PLANE_SIZE
+        sy = 2 * float(size[1]) if size[1] > 0 else PLANE_SIZE
+        prims["cubes"].append(CubePrimitive(pose=pose(-PLANE_THICKNESS / 2),
+                                            size=Vector3(x=sx, y=sy, z=PLANE_THICKNESS), color=color))
+    elif kind == g.mjGEOM_MESH and stl is not None:
+        mesh = int(model.geom_dataid[geom])
+        if mesh not in stl:
+            stl[mesh] = mesh_stl(model, mesh)
+        prims["models"].append(ModelPrimitive(pose=pose(), scale=Vector3(x=1.0, y=1.0, z=1.0), color=color,
+                                              override_color=True, media_type="model/stl", data=stl[mesh]))
+    else:
+        return False
+    return True
+
+
 def scene_entities(model: mujoco.MjModel, meshes: bool = True) -> list[SceneEntity]:
     """The model's visible geometry as Foxglove ``SceneEntity`` messages, one per body that has
     any, each locked to its body's frame (see the module docstring for what maps to what).
@@ -184,66 +242,19 @@ def scene_entities(model: mujoco.MjModel, meshes: bool = True) -> list[SceneEnti
         model: The arm's model.
         meshes: Carry mesh geoms as embedded STL models (False: leave them out).
     """
-    from foxglove.messages import (
-        Color,
-        CubePrimitive,
-        CylinderPrimitive,
-        Duration,
-        KeyValuePair,
-        ModelPrimitive,
-        SceneEntity,
-        SpherePrimitive,
-        Vector3,
-    )
+    from foxglove.messages import Duration, KeyValuePair, SceneEntity
 
-    g = mujoco.mjtGeom
     names = body_names(model)
-    stl: dict[int, bytes] = {}
+    stl: dict[int, bytes] | None = {} if meshes else None
     per_body: dict[int, _Primitives] = {}
     for i in range(model.ngeom):
         if int(model.geom_group[i]) not in VISIBLE_GROUPS:
             continue
-        r, gr, b, a = _rgba(model, i)
-        if a <= 0.0:
+        rgba = _rgba(model, i)
+        if rgba[3] <= 0.0:
             continue
-        kind = int(model.geom_type[i])
-        size = model.geom_size[i]
-        pos, quat = model.geom_pos[i], model.geom_quat[i]
-        color = Color(r=r, g=gr, b=b, a=a)
-
-        def pose(dz: float = 0.0, pos: np.ndarray = pos, quat: np.ndarray = quat) -> Pose:
-            return _pose(pos, quat, dz)
-
-        prims = per_body.setdefault(int(model.geom_bodyid[i]),
-                                    {"cubes": [], "spheres": [], "cylinders": [], "models": []})
-        if kind == g.mjGEOM_BOX:
-            prims["cubes"].append(CubePrimitive(pose=pose(), size=Vector3(x=2 * size[0], y=2 * size[1], z=2 * size[2]),
-                                                color=color))
-        elif kind == g.mjGEOM_SPHERE:
-            d = 2 * float(size[0])
-            prims["spheres"].append(SpherePrimitive(pose=pose(), size=Vector3(x=d, y=d, z=d), color=color))
-        elif kind == g.mjGEOM_ELLIPSOID:
-            prims["spheres"].append(SpherePrimitive(pose=pose(),
-                                                    size=Vector3(x=2 * size[0], y=2 * size[1], z=2 * size[2]),
-                                                    color=color))
-        elif kind in (g.mjGEOM_CYLINDER, g.mjGEOM_CAPSULE):
-            d, h = 2 * float(size[0]), float(size[1])
-            prims["cylinders"].append(CylinderPrimitive(pose=pose(), size=Vector3(x=d, y=d, z=2 * h), bottom_scale=1.0,
-                                                        top_scale=1.0, color=color))
-            if kind == g.mjGEOM_CAPSULE:
-                for end in (-h, h):
-                    prims["spheres"].append(SpherePrimitive(pose=pose(end), size=Vector3(x=d, y=d, z=d), color=color))
-        elif kind == g.mjGEOM_PLANE:
-            sx = 2 * float(size[0]) if size[0] > 0 else PLANE_SIZE
-            sy = 2 * float(size[1]) if size[1] > 0 else PLANE_SIZE
-            prims["cubes"].append(CubePrimitive(pose=pose(-PLANE_THICKNESS / 2),
-                                                size=Vector3(x=sx, y=sy, z=PLANE_THICKNESS), color=color))
-        elif kind == g.mjGEOM_MESH and meshes:
-            mesh = int(model.geom_dataid[i])
-            if mesh not in stl:
-                stl[mesh] = mesh_stl(model, mesh)
-            prims["models"].append(ModelPrimitive(pose=pose(), scale=Vector3(x=1.0, y=1.0, z=1.0), color=color,
-                                                  override_color=True, media_type="model/stl", data=stl[mesh]))
+        prims = per_body.setdefault(int(model.geom_bodyid[i]), no_primitives())
+        add_geom(prims, model, i, model.geom_pos[i], model.geom_quat[i], rgba, stl)
     entities: list[SceneEntity] = []
     for body, prims in sorted(per_body.items()):
         entities.append(SceneEntity(

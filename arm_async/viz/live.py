@@ -2,8 +2,9 @@
 
 Open ``https://app.foxglove.dev`` (or the desktop app), "Open connection", ``ws://127.0.0.1:8765``.
 The server advertises the channels of ``arm_async.viz.channels`` (joint states, the camera, the
-frame of every body and the arm's geometry for the 3D panel, goal status and feedback) and the
-arm's parameters. Its clock is sim time (``broadcast_time``).
+frame of every body and the arm's geometry for the 3D panel, the keep-out boxes and each stop of
+Safety rule 8 with its pair, goal status and feedback) and the arm's parameters. Its clock is
+sim time (``broadcast_time``).
 
 Who may move the arm. Read-only by default: no service, and a parameter set is refused with a
 status message. With ``control=True`` the services ``/arm_mover/safe_move`` and
@@ -117,10 +118,14 @@ class _Listener(ServerListener):
         self.parameters = parameters
         self.publish_scene: Callable[[], None] = lambda: None
         """Log the geometry again (set to the feed's, once it runs)."""
+        self.publish_keep_out: Callable[[], None] = lambda: None
+        """Log the keep-out boxes again (set to the feed's, once it runs)."""
 
     def on_subscribe(self, client: Any, channel: Any) -> None:
         if channel.topic == TOPICS["scene"]:
             self.portal.call(self.publish_scene)
+        elif channel.topic == TOPICS["keep_out"]:
+            self.portal.call(self.publish_keep_out)
 
     def on_get_parameters(self, client: Any, param_names: list[str], request_id: str | None = None) -> list[Any]:
         if request_id is not None and request_id.startswith(VOUCH):  # the gate's voucher for this client
@@ -243,6 +248,7 @@ async def foxglove(
                              jpeg_quality=jpeg_quality) as rec:
             b = rec.feed
             callbacks.publish_scene = b.publish_scene
+            callbacks.publish_keep_out = b.publish_keep_out
 
             clock = {"sent": -1.0}
 

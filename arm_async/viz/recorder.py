@@ -2,7 +2,8 @@
 Foxglove opens directly and ``arm-async plot`` reads back.
 
 The file's metadata record ``arm_async`` says what was recorded: the scene, the joints and their
-units, the control period, the camera and the parameter specs (``read_metadata``). MCAP writing
+units, the control period, the camera, the keep-out boxes [m] and the parameter specs
+(``read_metadata``). MCAP writing
 costs CPU in the thread that logs: about 1 ms per 640x480 raw frame (zstd compresses rendered
 frames some 400 times), some 50 µs per joint state (see the README's measured costs).
 """
@@ -71,6 +72,7 @@ def metadata(arm: LocalArmLike, image: str) -> dict[str, str]:
             "fov": camera.fov}),
         "image": image,
         "topics": json.dumps(topics),
+        "keep_out": json.dumps([{"center": list(b.center), "half_size": list(b.half_size)} for b in arm.keep_out]),
         "specs": json.dumps({k: {"default": list(s.default) if isinstance(s.default, tuple) else s.default,
                                  "unit": s.unit, "low": s.low, "high": s.high, "per_joint": s.per_joint, "doc": s.doc}
                              for k, s in specs.items()}),

@@ -5,7 +5,9 @@
 exact) and the measured joints (position, velocity, and acceleration by finite differences of
 the 50 Hz velocity), against the limits in force (``/arm_mover/limits``: the zone, ±max_velocity,
 ±max_acceleration, ±max_jerk), with each goal's phases shaded: executing green, canceling orange,
-labelled with how it ended.
+labelled with how it ended; and each stop of Safety rule 8 (``/safety/rule8``) marked on the time
+axis of every panel: a stream brake as a solid red vertical line, a rejected goal as a dashed brown
+one, labelled on the position row with the pair that stopped it.
 
 ``plot_lesson_vs_recording`` puts the lesson's way beside ours for the recording's first goal:
 the lesson's arm_mover publishes the target once (a step) to Gazebo's PID position controllers,
@@ -27,7 +29,7 @@ import numpy as np
 from ._deps import need
 from .channels import TOPICS
 
-__all__ = ("Goal", "RecordingData", "plot_lesson_vs_recording", "plot_recording", "read_recording")
+__all__ = ("Goal", "RecordingData", "Rule8Stop", "plot_lesson_vs_recording", "plot_recording", "read_recording")
 
 Progress = Callable[[int, int], None]
 """``progress(done, total)``: messages read so far, of all the plot reads."""
@@ -37,6 +39,9 @@ _PHASE_COLOURS = {"EXECUTING": "#2ca02c", "CANCELING": "#ff7f0e"}
 #: The safe zone (position) and the limits in force (velocity, acceleration, jerk) look different.
 _ZONE = {"color": "#9467bd", "lw": 1.0, "ls": "-."}
 _LIMIT = {"color": "#d62728", "lw": 0.9, "ls": ":"}
+#: Safety rule 8's stops, by ``kind``: a stream brake, a rejected goal.
+_RULE8 = {"stream brake": {"color": "#d62728", "lw": 1.3, "ls": "-"},
+          "goal rejected": {"color": "#8c564b", "lw": 1.1, "ls": "--"}}
 #: Head room above the highest line [fraction of the data range]: the goal labels sit there, clear
 #: of the limit lines.
 _HEAD_ROOM = 0.22
@@ -55,6 +60,32 @@ class Goal:
 
 
 @dataclass
+class Rule8Stop:
+    """One stop of Safety rule 8 in a recording (``/safety/rule8``).
+
+    Attributes:
+        stamp: When it was decided [s of sim time].
+        kind: "stream brake" or "goal rejected".
+        goal_id: The rejected goal's id (None: a stream brake).
+        pair: The pair that stopped it: its bodies, or ``keep-out box <n>``.
+        distance: Their distance where the plan came too close [m].
+    """
+
+    stamp: float
+    kind: str
+    goal_id: int | None
+    pair: tuple[str, str]
+    distance: float
+
+    @property
+    def label(self) -> str:
+        """How the plot labels it."""
+        what = "brake" if self.kind == "stream brake" else f"#{self.goal_id} rejected"
+        first, second = (p.replace("keep-out box", "box") for p in self.pair)
+        return f"rule 8 {what}: {first} / {second}"
+
+
+@dataclass
 class RecordingData:
     """What ``read_recording`` reads: arrays per topic, times in seconds of sim time.
 
@@ -64,6 +95,7 @@ class RecordingData:
         reference: (m,) stamps [s], and ``commanded`` with keys position/velocity/acceleration/jerk (m, N).
         limits: Each change of the limits in force: (stamp [s], record with max_velocity, ... zone_max).
         goals: Every goal, in the order they started.
+        rule8: Every stop of Safety rule 8, in time order.
         messages: Messages per topic in the file.
     """
 
@@ -79,6 +111,7 @@ class RecordingData:
     goals: list[Goal]
     messages: dict[str, int] = field(default_factory=dict)
     metadata: dict[str, Any] = field(default_factory=dict)
+    rule8: list[Rule8Stop] = field(default_factory=list)
 
 
 def read_recording(path: str | os.PathLike[str], progress: Progress | None = None) -> RecordingData:
@@ -95,7 +128,7 @@ def read_recording(path: str | os.PathLike[str], progress: Progress | None = Non
 
     from .recorder import read_metadata
 
-    wanted = [TOPICS[k] for k in ("joint_states", "reference", "limits", "status")]
+    wanted = [TOPICS[k] for k in ("joint_states", "reference", "limits", "status", "rule8")]
     with open(path, "rb") as f:
         try:
             reader = make_reader(f, decoder_factories=[DecoderFactory()])
@@ -118,6 +151,7 @@ def read_recording(path: str | os.PathLike[str], progress: Progress | None = Non
         ref: dict[str, list[list[float]]] = {k: [] for k in ("position", "velocity", "acceleration", "jerk")}
         limits: list[tuple[float, dict[str, Any]]] = []
         goals: dict[int, Goal] = {}
+        rule8: list[Rule8Stop] = []
         names: list[str] | None = meta.get("joints")
         done = 0
         for _schema, channel, message in reader.iter_messages(topics=wanted):
@@ -146,6 +180,11 @@ def read_recording(path: str | os.PathLike[str], progress: Progress | None = Non
                         g.canceling = record["stamp"]
                     if record.get("terminal"):
                         g.end = record["stamp"]
+                elif topic == TOPICS["rule8"]:
+                    box = f"keep-out box {record['box']}"
+                    first, second = (b if b is not None else box for b in record["bodies"])
+                    rule8.append(Rule8Stop(record["stamp"], record["kind"], record["goal_id"], (first, second),
+                                           record["distance"]))
             done += 1
             if progress is not None and done % 2000 == 0:
                 progress(done, total)
@@ -163,6 +202,7 @@ def read_recording(path: str | os.PathLike[str], progress: Progress | None = Non
         position=arr(pos, n), velocity=arr(vel, n), effort=arr(eff, n), reference=np.array(ref_t),
         commanded={k: arr(v, n) for k, v in ref.items()}, limits=limits,
         goals=sorted(goals.values(), key=lambda g: g.start), messages=counts, metadata=meta,
+        rule8=sorted(rule8, key=lambda stop: stop.stamp),
     )
 
 
@@ -209,6 +249,17 @@ def _shade(ax: Any, goals: list[Goal], end: float, label: bool) -> None:
                         xytext=(2, -2), textcoords="offset points", va="top", fontsize=7, color="#333")
 
 
+def _mark_rule8(ax: Any, stops: list[Rule8Stop], label: bool) -> None:
+    """Each stop of rule 8 as a vertical line at its time; ``label``: with the pair beside it."""
+    for stop in stops:
+        ax.axvline(stop.stamp, **_RULE8.get(stop.kind, _RULE8["stream brake"]), gid="rule8",
+                   label=f"rule 8: {stop.kind}")
+        if label:
+            ax.annotate(stop.label, (stop.stamp, 0.0), xycoords=("data", "axes fraction"), xytext=(2, 3),
+                        textcoords="offset points", rotation=90, va="bottom", ha="left", fontsize=6,
+                        color=_RULE8.get(stop.kind, _RULE8["stream brake"])["color"], gid="rule8")
+
+
 def plot_recording(
     source: str | os.PathLike[str] | RecordingData,
     out: str | os.PathLike[str],
@@ -241,6 +292,7 @@ def plot_recording(
         for r, (quantity, fmt) in enumerate(_ROWS):
             ax = axes[r][c]
             _shade(ax, data.goals, t_end, label=(r == 0))
+            _mark_rule8(ax, data.rule8, label=(r == 0))
             if data.reference.size:
                 ax.plot(data.reference, data.commanded[quantity][:, j], color="#1f77b4", lw=1.2,
                         drawstyle="steps-post" if quantity == "jerk" else "default", label="commanded")
@@ -276,11 +328,14 @@ def plot_recording(
 
     seen["goal executing"] = Patch(color=_PHASE_COLOURS["EXECUTING"], alpha=0.25)
     seen["goal canceling"] = Patch(color=_PHASE_COLOURS["CANCELING"], alpha=0.35)
+    for key in [k for k in seen if k.startswith("rule 8")]:  # last: the legend's columns keep their widths
+        seen[key] = seen.pop(key)
     fig.legend(list(seen.values()), list(seen.keys()), loc="outside lower center", fontsize=8,
                ncol=min(len(seen), 3 * cols))  # three entries per joint column fit its width
     name = Path(os.fspath(source)).name if not isinstance(source, RecordingData) else "recording"
-    fig.suptitle(title or f"{name}: {len(data.states)} joint states over {t_end:.2f} s, {len(data.goals)} goal(s)",
-                 fontsize=11)
+    stops = f", {len(data.rule8)} rule-8 stop(s)" if data.rule8 else ""
+    fig.suptitle(title or f"{name}: {len(data.states)} joint states over {t_end:.2f} s, {len(data.goals)} goal(s)"
+                 f"{stops}", fontsize=11)
     return _save(fig, out)
 
 

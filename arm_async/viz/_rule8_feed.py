@@ -4,7 +4,7 @@ command stream rule 8 stopped, with the pair that stopped it.
 * ``/keep_out`` (``foxglove.SceneUpdate``): one translucent red cube per box of ``arm.keep_out``
   in the ``world`` frame, centred on the box, its size the box's (2·half_size) [m], entity
   ``keep_out/<n>`` (n from 1, as rule 8's messages number the boxes). Logged when the feed opens
-  and again for each new subscriber (an empty update when the arm has no box).
+  and again for each new subscriber; never when the arm has no box.
 * ``/safety/rule8`` (JSON ``arm_async.Rule8Stop``): one record per goal rule 8 rejected
   (``kind`` "goal rejected") and per command stream it braked (``kind`` "stream brake"), logged
   at the tick that decided it: the pair (geom names, their bodies, the box's number), their
@@ -90,9 +90,12 @@ class Rule8Feed:
         self._stl: dict[int, bytes] = {}
 
     def publish_boxes(self, stamp: float) -> None:
-        """Log the keep-out boxes at sim time ``stamp`` [s] (again: for each new subscriber)."""
+        """Log the keep-out boxes at sim time ``stamp`` [s] (again: for each new subscriber); nothing
+        when there are none."""
         from foxglove.messages import SceneUpdate
 
+        if not self.boxes:
+            return
         self._log("keep_out", SceneUpdate(entities=keep_out_entities(self.boxes)), ns(stamp))
 
     def stop(self, kind: str, stamp: float, goal_id: int | None, too_close: TooClose, message: str) -> None:

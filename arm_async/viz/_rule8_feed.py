@@ -8,9 +8,9 @@ command stream rule 8 stopped, with the pair that stopped it.
 * ``/safety/rule8`` (JSON ``arm_async.Rule8Stop``): one record per goal rule 8 rejected
   (``kind`` "goal rejected") and per command stream it braked (``kind`` "stream brake"), logged
   at the tick that decided it: the pair (geom names, their bodies, the box's number), their
-  distance and ``collision_margin`` [m], and where on the refused plan it came too close (time
-  into it [s], the configuration [rad or m]). The stepping task's events carry it all
-  (``arm_async.events.TooClose``): nothing here parses a message.
+  distance (null: no brake could be planned) and ``collision_margin`` [m], and where on the
+  refused plan it came too close (time into it [s], the configuration [rad or m]). The stepping
+  task's events carry it all (``arm_async.events.TooClose``): nothing here parses a message.
 * ``/safety/rule8/scene`` (``foxglove.SceneUpdate``): that pair where it came too close, for
   ``HIGHLIGHT`` s of sim time, in the ``world`` frame: the arm's geoms posed at that
   configuration in orange, the box in opaque red, and a label (entity ``rule8``: the next stop
@@ -22,6 +22,7 @@ the feed's task; the stepping task's ``MjData`` is never read.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -106,7 +107,8 @@ class Rule8Feed:
         box = None if too_close.box is None else too_close.box + 1
         self._log("rule8", {
             "stamp": stamp, "kind": kind, "goal_id": goal_id, "first": too_close.first, "second": too_close.second,
-            "bodies": bodies, "box": box, "distance": too_close.distance, "margin": too_close.margin,
+            "bodies": bodies, "box": box, "margin": too_close.margin,
+            "distance": too_close.distance if math.isfinite(too_close.distance) else None,  # (JSON has no inf)
             "time": too_close.time, "name": list(self._arm.joint_names), "position": list(too_close.position),
             "message": message,
         }, ns(stamp))
@@ -148,7 +150,8 @@ class Rule8Feed:
             prims["cubes"].append(_cube(target, HIT_BOX_RGBA))
             anchors.append(np.array(target.center))
         names = [b if b is not None else f"keep-out box {box}" for b in bodies]
-        label = f"rule 8 ({kind}): {names[0]} / {names[1]}, {too_close.distance * 1e3:.1f} mm"
+        gap = f", {too_close.distance * 1e3:.1f} mm" if math.isfinite(too_close.distance) else ""
+        label = f"rule 8 ({kind}): {names[0]} / {names[1]}{gap}"
         at = np.mean(anchors, axis=0) if anchors else np.zeros(3)
         text = TextPrimitive(
             pose=Pose(position=Vector3(x=float(at[0]), y=float(at[1]), z=float(at[2]) + 0.15),

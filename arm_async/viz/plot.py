@@ -68,7 +68,7 @@ class Rule8Stop:
         kind: "stream brake" or "goal rejected".
         goal_id: The rejected goal's id (None: a stream brake).
         pair: The pair that stopped it: its bodies, or ``keep-out box <n>``.
-        distance: Their distance where the plan came too close [m].
+        distance: Their distance where the plan came too close [m] (-inf: no brake could be planned).
     """
 
     stamp: float
@@ -183,8 +183,9 @@ def read_recording(path: str | os.PathLike[str], progress: Progress | None = Non
                 elif topic == TOPICS["rule8"]:
                     box = f"keep-out box {record['box']}"
                     first, second = (b if b is not None else box for b in record["bodies"])
+                    distance = record["distance"]
                     rule8.append(Rule8Stop(record["stamp"], record["kind"], record["goal_id"], (first, second),
-                                           record["distance"]))
+                                           float("-inf") if distance is None else distance))
             done += 1
             if progress is not None and done % 2000 == 0:
                 progress(done, total)

@@ -20,7 +20,11 @@ force): every tick in between is proven clear without being checked, and checks 
 together only where the arm is close to something. Lower bounds carry from one checked tick to
 the next (each less its pair's ``coefficients @ |dq|``), also from one check to the next (the
 last ``ANCHORS`` configurations checked); a pair's distance is computed again only when its bound
-decides the step or falls below the margin, so a check costs a few distances, not all.
+decides the step or falls below the margin, so a check costs a few distances, not all. A plan
+that stays within known position extrema (one that ends at rest) is first culled at its first
+tick: a pair whose distance there, less its ``coefficients @ extent`` (each joint's farthest
+excursion within the extrema), stays above the limit is clear on the whole plan and is not
+followed further; a plan far from everything is then proven clear by one configuration.
 """
 
 from __future__ import annotations
@@ -187,6 +191,15 @@ class Clearance:
         best: np.ndarray = (self._bounds[:n] - np.abs(q - self._places[:n]) @ self._coefficients.T).max(axis=0)
         return best
 
+    def _anchor_watched(self, q: np.ndarray, bounds: np.ndarray, watched: list[int]) -> None:
+        """``_anchor`` with ``bounds`` for the ``watched`` pairs only (no bound for the others)."""
+        if len(watched) == len(self.pairs):
+            self._anchor(q, bounds)
+        else:
+            full = np.full(len(self.pairs), -np.inf)
+            full[watched] = bounds
+            self._anchor(q, full)
+
     def _anchor(self, q: np.ndarray, bounds: np.ndarray) -> None:
         """Keep ``q`` and its pairs' lower ``bounds`` [m] among the last ``ANCHORS`` checked."""
         k = self._next_anchor
@@ -194,44 +207,39 @@ class Clearance:
         self._next_anchor = (k + 1) % ANCHORS
         self._anchored = min(self._anchored + 1, ANCHORS)
 
-    def rates(self, speeds: Sequence[float]) -> np.ndarray:
-        """Per pair, how fast its distance can shrink [m/s] with each joint at most at ``speeds`` [rad/s]."""
-        rates: np.ndarray = self._coefficients @ np.asarray(speeds, dtype=float)
-        return rates
-
     def reach_within(self, velocity: Sequence[float], acceleration: Sequence[float], speeds: Sequence[float],
-                     jerk: Sequence[float], dt: float) -> np.ndarray:
+                     jerk: Sequence[float], dt: float, coefficients: np.ndarray | None = None) -> np.ndarray:
         """Per pair and step of ``STEPS`` ticks: how far the pair may close in [m] within that step
         from a state with ``velocity`` [rad/s] and ``acceleration`` [rad/s²], each joint at most at
         ``speeds`` [rad/s] and its jerk within ``jerk`` [rad/s³]: each joint then moves at most
-        ``min(speed·t, |v|·t + |a|·t²/2 + j·t³/6)`` in ``t``."""
+        ``min(speed·t, |v|·t + |a|·t²/2 + j·t³/6)`` in ``t``. ``coefficients``: some pairs' rows of
+        ``coefficients`` (default: every pair's)."""
         t = STEPS * dt
         v = np.abs(np.asarray(velocity, dtype=float))[:, None]
         a = np.abs(np.asarray(acceleration, dtype=float))[:, None]
         top = np.asarray(speeds, dtype=float)[:, None]
         j = np.asarray(jerk, dtype=float)[:, None]
         moved = np.minimum(top * t, v * t + a * (t * t / 2) + j * (t * t * t / 6))  # (joints, steps)
-        closing: np.ndarray = self._coefficients @ moved  # (pairs, steps)
+        closing: np.ndarray = (self._coefficients if coefficients is None else coefficients) @ moved  # (pairs, steps)
         return closing
 
-    def _clear_within(self, here: np.ndarray, low: list[float], fresh: list[bool],
-                      extrema: tuple[Sequence[float], Sequence[float]], limit: float) -> bool:
-        """Whether no configuration within ``extrema`` (each joint between its two values [rad])
-        can bring a pair within ``limit`` [m] of each other, from ``here`` where each pair is at
-        least ``low`` apart (``fresh``: computed, else a bound): each pair closes by at most its
-        ``coefficients @ |q - here|``, and each joint moves at most to the farther of its extrema.
-        A pair whose bound fails has its distance computed (in ``low``, ``fresh``) before it counts."""
+    def _unproven(self, here: np.ndarray, low: list[float], fresh: list[bool],
+                  extrema: tuple[Sequence[float], Sequence[float]], limit: float) -> list[int]:
+        """The pairs that some configuration within ``extrema`` (each joint between its two values
+        [rad]) might bring within ``limit`` [m]: from ``here``, where each pair is at least ``low``
+        apart (``fresh``: computed, else a bound), a pair closes by at most its
+        ``coefficients @ |q - here|``, each joint moving at most to the farther of its extrema. A
+        pair whose bound fails has its distance computed (in ``low``, ``fresh``) before it counts."""
         lo, hi = np.asarray(extrema[0], dtype=float), np.asarray(extrema[1], dtype=float)
         extent = np.maximum(np.maximum(hi - here, here - lo), 0.0)
         closing = (self._coefficients @ extent).tolist()
+        unproven = []
         for i, c in enumerate(closing):
-            if low[i] - c < limit:
-                if fresh[i]:
-                    return False
+            if low[i] - c < limit and not fresh[i]:
                 low[i], fresh[i] = self._distance(i), True
-                if low[i] - c < limit:
-                    return False
-        return True
+            if low[i] - c < limit:
+                unproven.append(i)
+        return unproven
 
     def first_hit(self, plan: Plan, first: int, last: int, margin: float, dt: float, jerk: Sequence[float],
                   speeds: Sequence[float] | Callable[[int, Sample], Sequence[float]] | None = None,
@@ -243,33 +251,36 @@ class Clearance:
         its |velocity| [rad/s] (default: its exact largest, ``Plan.max_speed``), or, called with a
         tick and the plan's state there, from that tick on (a brake slows down: its steps grow).
         ``extrema``, each joint's smallest and largest position over those ticks (or wider) [rad],
-        allows the whole range to be proven clear from the first tick at once (``_clear_within``).
+        lets the first tick prove clear, for the whole range at once, every pair that no
+        configuration within them can bring within the margin (``_unproven``): only the others are
+        followed from there.
         """
-        n = len(self.pairs)
-        if not n:
+        if not self.pairs:
             return None
         if callable(speeds):
             dynamic: Callable[[int, Sample], Sequence[float]] | None = speeds
             top: Sequence[float] = ()
         else:
             dynamic, top = None, plan.max_speed() if speeds is None else speeds
-            rates = self.rates(top).tolist()
-            inverse = [1.0 / max(r, 1e-300) for r in rates]  # (a pair the plan does not move: a step without end)
         limit = margin + CLEARANCE_EPSILON
         distance = self._distance
-        coefficients = self._coefficients
+        watched = list(range(len(self.pairs)))  # the pairs followed (indices into ``pairs``)
+        coefficients = self._coefficients  # (their rows)
+        inverse: list[float] = []
         k = first
         before: tuple[np.ndarray, np.ndarray] | None = None  # the last tick checked: where, and its bounds
         while True:  # (small lists: plain Python is faster than NumPy here)
             state = plan.sample(k * dt)
             q = state[0]
             here = np.asarray(q)
-            if dynamic is not None:  # (how fast each joint may move from here on)
-                top = dynamic(k, state)
-                rates = self.rates(top).tolist()
-                inverse = [1.0 / max(r, 1e-300) for r in rates]
+            if dynamic is not None or not inverse:  # (how fast each pair may close from here on)
+                if dynamic is not None:
+                    top = dynamic(k, state)
+                rates = (coefficients @ np.asarray(top, dtype=float)).tolist()
+                inverse = [1.0 / max(r, 1e-300) for r in rates]  # (a pair the plan does not move: a step without end)
             self.checks += 1
             self._pose(q)
+            n = len(watched)
             if before is not None:  # from the last tick checked: each pair moved by at most sum |dq_j| * reach
                 low = (before[1] - coefficients @ np.abs(here - before[0])).tolist()
                 fresh = [False] * n
@@ -279,6 +290,17 @@ class Clearance:
             else:  # every distance, once
                 low = [distance(i) for i in range(n)]
                 fresh = [True] * n
+            if before is None and extrema is not None:  # the pairs this whole range cannot bring close
+                unproven = self._unproven(here, low, fresh, extrema, limit)
+                if len(unproven) < n:
+                    self._anchor(here, np.array(low))
+                    if not unproven:
+                        return None
+                    watched = unproven
+                    coefficients = self._coefficients[watched]
+                    low, fresh = [low[i] for i in watched], [fresh[i] for i in watched]
+                    inverse = [inverse[i] for i in watched]
+                    n = len(watched)
             # At full speed, the pair with the least time left [s] decides the step: when its bound
             # is not its real distance yet, compute that, until the one that decides is a real
             # distance. A bound below the limit has a negative time: it comes first.
@@ -286,23 +308,20 @@ class Clearance:
             heapq.heapify(heap)
             while not fresh[heap[0][1]]:
                 i = heap[0][1]
-                low[i], fresh[i] = distance(i), True
+                low[i], fresh[i] = distance(watched[i]), True
                 heapq.heapreplace(heap, ((low[i] - limit) * inverse[i], i))
             seconds, i = heap[0]
             bounds = np.array(low)
-            self._anchor(here, bounds)
-            if before is None and extrema is not None and low[i] >= limit and self._clear_within(
-                    here, low, fresh, extrema, limit):
-                return None
+            self._anchor_watched(here, bounds, watched)
             if low[i] < limit:
-                g1, g2 = self.pairs[i]
+                g1, g2 = self.pairs[watched[i]]
                 return Hit(k, k * dt, tuple(q), self.name(g1), self.name(g2), low[i], (g1, g2))
             if k >= last:
                 return None
             before = (here, bounds)
             steps = int(seconds / dt) if seconds < (last - k) * dt else last - k
             if steps < STEPS[-1]:  # a short step: the jerk limit may prove a longer one (a slow start, a stop)
-                closing = self.reach_within(state[1], state[2], top, jerk, dt)
+                closing = self.reach_within(state[1], state[2], top, jerk, dt, coefficients)
                 allowed = int((closing <= (bounds - limit)[:, None]).sum(axis=1).min())
                 if allowed:
                     steps = max(steps, int(STEPS[allowed - 1]))

@@ -223,23 +223,17 @@ class Clearance:
         closing: np.ndarray = (self._coefficients if coefficients is None else coefficients) @ moved  # (pairs, steps)
         return closing
 
-    def _unproven(self, here: np.ndarray, low: list[float], fresh: list[bool],
+    def _unproven(self, here: np.ndarray, low: list[float],
                   extrema: tuple[Sequence[float], Sequence[float]], limit: float) -> list[int]:
         """The pairs that some configuration within ``extrema`` (each joint between its two values
         [rad]) might bring within ``limit`` [m]: from ``here``, where each pair is at least ``low``
-        apart (``fresh``: computed, else a bound), a pair closes by at most its
-        ``coefficients @ |q - here|``, each joint moving at most to the farther of its extrema. A
-        pair whose bound fails has its distance computed (in ``low``, ``fresh``) before it counts."""
+        apart, a pair closes by at most its ``coefficients @ |q - here|``, each joint moving at
+        most to the farther of its extrema. (No distance is computed for it: where the bounds
+        cannot prove a pair clear, following it costs no more than computing its distance here.)"""
         lo, hi = np.asarray(extrema[0], dtype=float), np.asarray(extrema[1], dtype=float)
         extent = np.maximum(np.maximum(hi - here, here - lo), 0.0)
         closing = (self._coefficients @ extent).tolist()
-        unproven = []
-        for i, c in enumerate(closing):
-            if low[i] - c < limit and not fresh[i]:
-                low[i], fresh[i] = self._distance(i), True
-            if low[i] - c < limit:
-                unproven.append(i)
-        return unproven
+        return [i for i, (x, c) in enumerate(zip(low, closing, strict=True)) if x - c < limit]
 
     def first_hit(self, plan: Plan, first: int, last: int, margin: float, dt: float, jerk: Sequence[float],
                   speeds: Sequence[float] | Callable[[int, Sample], Sequence[float]] | None = None,
@@ -291,7 +285,7 @@ class Clearance:
                 low = [distance(i) for i in range(n)]
                 fresh = [True] * n
             if before is None and extrema is not None:  # the pairs this whole range cannot bring close
-                unproven = self._unproven(here, low, fresh, extrema, limit)
+                unproven = self._unproven(here, low, extrema, limit)
                 if len(unproven) < n:
                     self._anchor(here, np.array(low))
                     if not unproven:

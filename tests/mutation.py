@@ -78,6 +78,9 @@ MODULES: dict[str, tuple[str, ...]] = {
     # the wire: its codec and each group of payload schemas
     **{f"arm_async/remote/wire/{part}.py": _WIRE
        for part in ("codec", "keys", "sensors", "action", "requests", "params", "info")},
+    # Safety rule 8's checker and guard
+    "arm_async/_core/clearance.py": ("tests/test_rule8_bounds.py", "tests/test_rule8.py"),
+    "arm_async/_core/guard.py": ("tests/test_rule8_bounds.py", "tests/test_rule8.py"),
     # the remote client's goal and parameter paths
     **{f"arm_async/remote/{part}.py": ("tests/test_remote_api.py", "tests/test_remote_faults.py")
        for part in ("client", "_link", "_goals", "handles", "params")},
@@ -100,7 +103,7 @@ def _project(module: str) -> Path:
     """The mutmut project of ``module``: links to the tree and a pyproject with its config."""
     here = WORK / _slug(module)
     here.mkdir(parents=True, exist_ok=True)
-    for name in ("arm_async", "trajectories", "tests"):  # the scenes are in arm_async/scenes/
+    for name in ("arm_async", "trajectories", "tests", "scenes"):  # (scenes/: the embedded MJCF scenes)
         link = here / name
         if not link.is_symlink():
             link.symlink_to(ROOT / name, target_is_directory=True)
@@ -112,6 +115,7 @@ def _project(module: str) -> Path:
         "pytest_add_cli_args_test_selection": tests,
         "disable_mutation_types": list(DISABLED),
         "use_git_change_detection": False,
+        "also_copy": ["scenes/"],  # a source checkout reads its scenes next to arm_async/
     }
     text = base + "\n[tool.mutmut]\n" + "".join(f"{k} = {json.dumps(v)}\n" for k, v in config.items())
     target = here / "pyproject.toml"

@@ -181,6 +181,28 @@ async def test_when_the_served_arm_closes_its_clients_lose_the_server() -> None:
             remote.command(0.0, 0.0)
 
 
+@pytest.mark.parametrize("anyio_backend", ["asyncio"])
+async def test_the_server_withdraws_only_once_each_goals_end_is_answered(monkeypatch) -> None:
+    """A goal's watcher that answers its end late (here 0.3 s after the goal ended, as a loaded
+    machine may) still reaches the client: the server waits for it before it withdraws."""
+    from arm_async.remote import _server_goals
+
+    follow = _server_goals.GoalService._follow
+
+    async def late(self, goal) -> None:
+        await goal.handle.wait()
+        await anyio.sleep(0.3)
+        await follow(self, goal)
+
+    monkeypatch.setattr(_server_goals.GoalService, "_follow", late)
+    async with served() as (arm, server), connect(server.endpoints[0]) as remote:
+        handle = await remote.start_move(2.0, 2.0)
+        await arm.aclose()
+        with anyio.fail_after(3):
+            result = await handle.wait()  # not ConnectionLost: the server was still there
+        assert result.status is GoalStatus.CANCELED
+
+
 async def test_a_render_process_that_dies_ends_only_the_frames_of_every_client() -> None:
     from arm_async import RenderError
 

@@ -8,6 +8,14 @@ from .mutant import Mutant
 #: The client and the server over Zenoh: liveliness, the wire's checks, typed errors, goals, params.
 LINK = [
     Mutant(
+        "server-withdraws-before-goal-ends-answered",
+        "the server withdraws when its arm closes without waiting for its goals' watchers to answer their ends",
+        "arm_async/remote/_server_streams.py",
+        "        await self._goals_ended()  # each goal's end reaches its clients before the server goes",
+        "        pass  # each goal's end reaches its clients before the server goes",
+        ("tests/test_remote_faults.py::test_the_server_withdraws_only_once_each_goals_end_is_answered",),
+    ),
+    Mutant(
         "remote-orphans-kept",
         "the server keeps running the goals of a client whose liveliness token lapsed",
         "arm_async/remote/_server_goals.py",

@@ -57,11 +57,11 @@ class Parser(argparse.ArgumentParser):
         return parsed
 
 
-def log_options(p: argparse.ArgumentParser) -> None:
-    """``--log-level`` and ``--log-file``: on every command."""
+def log_options(p: argparse.ArgumentParser, *, level: str = "INFO") -> None:
+    """``--log-level`` (default ``level``) and ``--log-file``: on every command."""
     g = p.add_argument_group("logging")
-    g.add_argument("--log-level", default="INFO", metavar="LEVEL",
-                   help="console log level: DEBUG, INFO, WARNING, ERROR (default INFO)")
+    g.add_argument("--log-level", default=level, metavar="LEVEL",
+                   help=f"console log level: DEBUG, INFO, WARNING, ERROR (default {level})")
     g.add_argument("--log-file", metavar="FILE", help="also write every log record, debug included, to FILE")
 
 

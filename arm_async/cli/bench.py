@@ -17,7 +17,7 @@ def add_parser(sub: Any) -> None:
     bench = sub.add_parser("bench", help="measure the async design against the bare loop and the lesson's way",
                            description=_bench_args.DESCRIPTION)
     _bench_args.add_arguments(bench)
-    log_options(bench)
+    log_options(bench, level="WARNING")  # (the lesson's INFO lines of every goal would be measured too)
 
 
 def run(args: argparse.Namespace) -> int:

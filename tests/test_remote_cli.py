@@ -159,6 +159,8 @@ def test_list_finds_every_arm_through_a_router_and_prefix_filters() -> None:
             assert out.returncode == 0, out.stderr
             for prefix, where in (("lab/left", router_ep), ("lab/right", router_ep), ("bench", direct)):
                 assert f"  {prefix} (at {where}): simple_arm, joints joint_1, joint_2" in out.stdout, out.stdout
+            # camera off: no frames key is listed (nothing would ever be published on it)
+            assert out.stdout.count("camera off") == 3 and "rgb_camera/image_raw" not in out.stdout, out.stdout
             dead = endpoint()  # nobody listens there: the others are listed all the same
             out = tool("list", "--connect", dead, "--connect", router_ep, "--prefix", "lab/left")
             assert out.returncode == 0 and f"cannot reach {dead}" in out.stderr and "  lab/left (at " in out.stdout

@@ -106,6 +106,9 @@ def test_the_camera_renders_only_while_a_remote_process_reads_its_frames(server,
     time.sleep(2 * PERIOD)
     grew, _ = settled_count(proc, "frames_rendered", 5 * PERIOD)
     assert grew == 0
+    # ``list`` names the frames' key of an arm with a camera (and only then: see test_remote_cli)
+    out = subprocess.run([ARM_ASYNC, "list", "--connect", ep], capture_output=True, text=True, timeout=60, check=False)
+    assert out.returncode == 0 and "rgb_camera/image_raw" in out.stdout, out.stdout + out.stderr
 
 
 def test_joint_states_and_feedback_are_published_only_to_subscribers(server, session) -> None:

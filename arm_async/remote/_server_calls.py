@@ -53,10 +53,13 @@ class ArmCalls:
         cam = arm.camera
         camera = None if cam is None else {"width": cam.width, "height": cam.height, "rate": cam.rate,
                                            "fov": cam.fov, "shadows": cam.shadows, "name": cam.name}
+        keys = self.keys.table()
+        if camera is None:
+            del keys["image"]  # (an arm without a camera publishes no frames: nothing to subscribe to)
         return wire.Info(
             wire=wire.WIRE_VERSION, version=__version__, prefix=self.keys.prefix, scene=arm.scene_name,
             joints=arm.joint_names, home=arm.home, dt=arm.dt, realtime=arm.realtime, camera=camera,
-            specs=dict(arm.params.specs), keys=self.keys.table(), stamp=0.0,
+            specs=dict(arm.params.specs), keys=keys, stamp=0.0,
         )
 
     async def on_info(self, q: Any, payload: bytes) -> None:

@@ -62,6 +62,12 @@ MODULES: dict[str, tuple[str, ...]] = {
         "tests/test_mutation_kills_params.py",
         "tests/test_action.py::test_params_validation_is_atomic_and_names_the_range",
         "tests/test_action.py::test_params_load_from_toml",
+        # each parameter's default, range and source as the model and the docs state them
+        "tests/test_docs.py::test_the_safety_page_gives_every_parameter_its_range_as_the_specs_have_it",
+        "tests/test_any_arm_drive.py::test_max_velocity_comes_from_the_velocity_servos_ctrlrange_and_is_bounded_by_it",
+        "tests/test_any_arm_drive.py::test_a_force_range_is_no_velocity_limit_and_the_caller_owns_max_velocity",
+        "tests/test_cli_papercuts.py::test_params_shows_what_move_and_demo_apply_and_where_it_came_from",
+        "tests/test_cli_papercuts.py::test_params_shows_each_valid_range_and_where_it_comes_from",
     ),
     "arm_async/_core/envelope.py": ("tests/test_mutation_kills_envelope.py",),
     "arm_async/_core/supervisor.py": ("tests/test_action.py", "tests/test_safety.py", "tests/test_lifecycle.py"),

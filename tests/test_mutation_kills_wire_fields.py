@@ -53,6 +53,20 @@ def test_a_frame_outside_1_to_4096_is_refused(h: int, w: int) -> None:
         wire.decode_frame(frame_of(h, w))
 
 
+def test_the_largest_frame_4096_by_4096_is_read() -> None:
+    """``MAX_FRAME`` is the size of a 4096 x 4096 RGB8 frame with its header: that frame is read."""
+    f = wire.decode_frame(frame_of(4096, 4096))
+    assert f.image.shape == (4096, 4096, 3) and len(frame_of(4096, 4096)) == wire.MAX_FRAME
+
+
+def test_a_frame_decoded_from_a_writable_buffer_is_read_only_all_the_same() -> None:
+    """The image is a view of the payload: from a bytearray too, nobody may write through it."""
+    f = wire.decode_frame(bytearray(frame_of(2, 3)))
+    assert not f.image.flags.writeable
+    with pytest.raises(ValueError):
+        f.image[0, 0, 0] = 1
+
+
 def test_a_frame_round_trips_into_a_reused_buffer() -> None:
     image = np.arange(2 * 3 * 3, dtype=np.uint8).reshape(2, 3, 3)
     buffer = bytearray(36 + 18)
@@ -90,6 +104,8 @@ def test_a_joint_state_with_0_or_more_than_64_names_is_refused(names: object) ->
     ("name", ["x" * 257, "b"], r"^name must be a string of at most 256 characters"),
     ("position", [0.0], r"^position must have 2 values, got 1$"),
     ("velocity", [0.0, "v"], r"^velocity\[1\] must be a number, got 'v'$"),
+    ("velocity", [0.0, 0.0, 0.0], r"^velocity must have 2 values, got 3$"),
+    ("velocity", [0.0], r"^velocity must have 2 values, got 1$"),
     ("effort", [0.0, 0.0, 0.0], r"^effort must have 2 values, got 3$"),
 ])
 def test_a_joint_state_names_its_bad_field(field: str, value: object, pattern: str) -> None:

@@ -121,7 +121,7 @@ def _project(module: str) -> Path:
         "pytest_add_cli_args_test_selection": tests,
         "disable_mutation_types": list(DISABLED),
         "use_git_change_detection": False,
-        "also_copy": ["scenes/"],  # a source checkout reads its scenes next to arm_async/
+        "also_copy": ["scenes/", "docs/"],  # the scenes beside arm_async/; the pages some tests read
     }
     text = base + "\n[tool.mutmut]\n" + "".join(f"{k} = {json.dumps(v)}\n" for k, v in config.items())
     target = here / "pyproject.toml"

@@ -262,3 +262,36 @@ async def test_closing_a_session_whose_peer_froze_is_bounded_and_leaves_the_loop
 
 
 
+
+
+async def test_the_router_opens_and_closes_its_session_off_the_loops_thread(monkeypatch) -> None:
+    """``arm-async router``: a close that blocks (a frozen peer) runs on another thread, and the
+    loop goes on meanwhile."""
+    import argparse
+    import threading
+
+    pytest.importorskip("zenoh")
+    from arm_async.remote import _zenoh
+    from arm_async.remote.commands import _serving
+
+    closed_on: list[str] = []
+    real_close = _zenoh.close_session
+
+    def slow_close(session: Any) -> None:
+        closed_on.append(threading.current_thread().name)
+        time.sleep(1.0)  # (blocking, as Session.close with a frozen peer)
+        real_close(session)
+
+    async def no_signal(*args: Any) -> None:
+        await anyio.sleep(0.05)
+
+    monkeypatch.setattr(_zenoh, "close_session", slow_close)
+    monkeypatch.setattr(_serving, "_until_signal", no_signal)
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        ep = f"tcp/127.0.0.1:{s.getsockname()[1]}"
+    args = argparse.Namespace(listen=[ep], zenoh_config=None)
+    async with probe() as late:
+        assert await _serving.run_router(args) == 0
+    assert closed_on and closed_on[0] != threading.main_thread().name, closed_on
+    assert max(late) < LATE, max(late)

@@ -37,10 +37,10 @@ __all__ = (
     "InsecureListenWarning",
     "LoopHandoff",
     "aclose_session",
+    "aopen_router",
     "aopen_session",
     "endpoint_problem",
     "is_loopback_endpoint",
-    "open_router",
     "session_config",
 )
 
@@ -144,14 +144,14 @@ def warn_if_exposed(endpoints: Iterable[str]) -> None:
             )
 
 
-def open_router(listen: Iterable[str], user: str | os.PathLike[str] | Mapping[str, object] | None,
-                failure: Callable[[str], BaseException]) -> Any:
+async def aopen_router(listen: Iterable[str], user: str | os.PathLike[str] | Mapping[str, object] | None,
+                       failure: Callable[[str], BaseException]) -> Any:
     """A Zenoh session in router mode (eclipse-zenoh's own router, no ``zenohd``) listening on ``listen``:
-    the peers (``serve``) and clients that connect to it reach each other through it. Close it with
-    ``close_session``."""
+    the peers (``serve``) and clients that connect to it reach each other through it. Opened off the
+    event loop's thread (``aopen_session``); close it with ``aclose_session``."""
     endpoints = list(listen)
     warn_if_exposed(endpoints)
-    return open_session(session_config("router", listen=endpoints, user=user), failure)
+    return await aopen_session(session_config("router", listen=endpoints, user=user), failure)
 
 
 def open_session(conf: Any, failure: Callable[[str], BaseException]) -> Any:

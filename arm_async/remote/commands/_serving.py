@@ -79,21 +79,19 @@ async def run_router(args: argparse.Namespace, print_result: Any = None) -> int:
     import warnings
 
     from ..._cli_args import UsageError
-    from .._zenoh import InsecureListenWarning, open_router
+    from .._zenoh import InsecureListenWarning, aclose_session, aopen_router
 
     listen = args.listen or [DEFAULT_ENDPOINT]
     _warn_exposed("router", listen)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", InsecureListenWarning)
-        router = open_router(listen, args.zenoh_config, lambda why: UsageError(
+        router = await aopen_router(listen, args.zenoh_config, lambda why: UsageError(
             f"cannot listen on {', '.join(listen)}: {why} (is another router or arm-async serve running there? "
             "pick another endpoint with --listen)"))
-    from .._zenoh import close_session
-
     try:
         print(f"Zenoh router listening on {', '.join(listen)}; servers join it with arm-async serve --connect "
               f"{listen[0]}", flush=True)
         await _until_signal("router", "the arms served through it are no longer reachable through it")
     finally:
-        close_session(router)
+        await aclose_session(router)  # (off the loop's thread, bounded: CLOSE_WAIT)
     return 0

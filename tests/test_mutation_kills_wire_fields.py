@@ -159,6 +159,7 @@ def result(**changes: object) -> bytes:
 @pytest.mark.parametrize("field, value, pattern", [
     ("goal_id", "x", r"^result goal_id must be an integer"),
     ("requested", [1.0], r"^requested must have 2 values, got 1$"),
+    ("target", [1.0], r"^target must have 2 values, got 1$"),
     ("target", [1.0, "t"], r"^target\[1\] must be a number, got 't'$"),
     ("clamped", [False, 1], r"^clamped must be true or false, got 1$"),
     ("position", [1.0, 2.0, 3.0], r"^position must have 2 values, got 3$"),
@@ -208,6 +209,7 @@ def feedback(**changes: object) -> bytes:
     ("position", [0.0] * 65, r"^position must have at most 64 values, got 65$"),
     ("velocity", [0.0], r"^velocity must have 2 values, got 1$"),
     ("desired", [0.0, None], r"^desired\[1\] must be a number, got None$"),
+    ("desired", [0.0, 0.0, 0.0], r"^desired must have 2 values, got 3$"),
     ("tracking_error", "e", r"^tracking_error must be a number, got 'e'$"),
     ("progress", None, r"^progress must be a number, got None$"),
     ("time_remaining", [], r"^time_remaining must be a number, got \[\]$"),
@@ -227,3 +229,44 @@ def test_a_feedback_payload_and_goal_id_are_named() -> None:
     del obj["feedback"]
     with refused(re.escape("feedback: missing field(s) feedback") + "$"):
         wire.decode_feedback(again(obj))
+
+
+# -- status and goals ------------------------------------------------------------------------------
+
+CLIENT = "fedcba9876543210fedcba9876543210"
+
+
+def status(**changes: object) -> bytes:
+    info = wire.GoalInfo(GOAL, 4, GoalStatus.EXECUTING, 1.5, CLIENT)
+    obj = body(wire.encode_status([info], 2.0))
+    obj["goals"][0] = {**obj["goals"][0], **changes}
+    return again(obj)
+
+
+@pytest.mark.parametrize("field, value, pattern", [
+    ("goal_id", "g", r"^goal_id must be 32 lowercase hex digits \(a UUID\), got 'g'$"),
+    ("id", "i", r"^id must be an integer"),
+    ("status", "NOPE", r"^status must be one of .*, got 'NOPE'$"),
+    ("accepted_at", "a", r"^accepted_at must be a number, got 'a'$"),
+    ("client", "c", r"^client must be 32 lowercase hex digits \(a UUID\), got 'c'$"),
+])
+def test_a_status_names_its_bad_field(field: str, value: object, pattern: str) -> None:
+    assert wire.decode_status(status()) == (2.0, [wire.GoalInfo(GOAL, 4, GoalStatus.EXECUTING, 1.5, CLIENT)])
+    with refused(pattern):
+        wire.decode_status(status(**{field: value}))
+
+
+def test_a_status_payload_and_its_stamp_are_named() -> None:
+    obj = body(status())
+    obj["stamp"] = "s"
+    with refused(r"^stamp must be a number, got 's'$"):
+        wire.decode_status(again(obj))
+    with refused(r"^status: \d+ bytes is more than the 65536-byte limit$"):
+        wire.decode_status(again({**obj, "goals": [obj["goals"][0]] * 1000}))
+
+
+def test_a_goal_names_a_bad_speed() -> None:
+    good = {"v": 1, "goal_id": GOAL, "target": [0.1, 0.2]}
+    assert wire.decode_goal(again({**good, "speed": 0.5})).speed == 0.5
+    with refused(r"^speed must be a number, got 'fast'$"):
+        wire.decode_goal(again({**good, "speed": "fast"}))

@@ -13,7 +13,9 @@ so each dependency is downloaded once per machine) and runs what a user of that 
   joint states and images it gets, ``demo --record run.mcap`` then ``plot run.mcap``;
 * ``[remote]``: ``serve`` in one process; ``call safe_move``, ``echo joint_states --once``, ``echo
   rgb_camera/image_raw --once``, ``param set``, ``param get`` from others; then Ctrl-C (SIGINT);
-* ``[remote,viz]``: ``serve --foxglove`` watched by the WebSocket client while ``call`` moves the arm.
+* ``[remote,viz]``: ``serve --foxglove`` watched by the WebSocket client while ``call`` moves the arm;
+* ``[ros2]``: ``import arm_async`` without the viz packages and without loading ``arm_async.ros2``,
+  then the protocol layer alone: a JointState's CDR round trip, its RIHS01 hash, a token and its GID.
 
 Every command must exit 0 (a refusal: 2, with its one line) with no traceback on stderr. The rows
 run side by side; each prints its steps with their wall times, and the matrix its total. Exit
@@ -41,12 +43,13 @@ from typing import TypeVar
 ROOT = Path(__file__).resolve().parents[1]
 T = TypeVar("T")
 #: (row name, the extras installed)
-ROWS = [("base", ""), ("viz", "viz"), ("remote", "remote"), ("remote+viz", "remote,viz")]
+ROWS = [("base", ""), ("viz", "viz"), ("remote", "remote"), ("remote+viz", "remote,viz"), ("ros2", "ros2")]
 #: Import names of each extra's packages: none may be importable in an install without that extra.
 #: (websockets is not among them: MuJoCo's own mujoco-studio brings it.)
 PACKAGES = {
     "viz": ("foxglove", "mcap", "mcap_protobuf", "matplotlib", "imageio", "imageio_ffmpeg", "PIL"),
     "remote": ("zenoh",),
+    "ros2": ("xxhash",),
 }
 TIMEOUT = 180  # [s] for any one command
 ENV = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV")}
@@ -139,7 +142,7 @@ class Row:
         version = self.step("arm-async --version", self.arm_async, "--version").stdout.split()[-1]
         if not version[0].isdigit():
             raise Failed(f"arm-async --version printed {version!r}")
-        self.step("import arm_async (no extra importable)", self.absent, "viz", "remote")
+        self.step("import arm_async (no extra importable)", self.absent, "viz", "remote", "ros2")
         self.step("arm-async demo --fast (camera on)", self.arm_async, "demo", "--fast", "--out", "out")
         for image in ("before.png", "after.png"):
             if not (self.dir / "out" / image).read_bytes().startswith(b"\x89PNG"):
@@ -240,11 +243,29 @@ class Row:
         finally:
             self.step("serve --foxglove: Ctrl-C", self.stop, server)
 
+    def ros2(self) -> None:
+        self.step("import arm_async (no viz importable)", self.absent, "viz")
+        code = (
+            "import sys, arm_async\n"
+            "assert 'arm_async.ros2' not in sys.modules, 'import arm_async loaded arm_async.ros2'\n"
+            "from arm_async import ros2\n"
+            "t = 'sensor_msgs/msg/JointState'\n"
+            "m = {'name': ['joint_1'], 'position': [0.5]}\n"
+            "assert ros2.decode(t, ros2.encode(t, m))['position'] == [0.5]\n"
+            "h = ros2.type_hash.type_hash(t)\n"
+            "assert h == 'RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e', h\n"
+            "tok = ros2.Token(0, 'aa', 0, 1, 'MP', '/', 'arm_mover', '/joint_states', t, h, ros2.DEFAULT_QOS)\n"
+            "assert len(tok.gid()) == 16 and ros2.Token.parse(tok.key()) == tok\n"
+            "print(tok.key())\n"
+        )
+        self.step("arm_async.ros2: CDR, type hash, token, GID", self.run, self.bin("python"), "-c", code)
+
     def go(self) -> str | None:
         start = time.monotonic()
         try:
             self.step(f"install {self.wheel.name}[{self.extras}] in a clean venv", self.install)
-            {"base": self.base, "viz": self.viz, "remote": self.remote, "remote+viz": self.remote_viz}[self.name]()
+            {"base": self.base, "viz": self.viz, "remote": self.remote, "remote+viz": self.remote_viz,
+             "ros2": self.ros2}[self.name]()
         except Failed as exc:
             return f"{self.name}: {exc}"
         # a timeout, or output the row could not read (no JSON, no number): the row fails, the others go on

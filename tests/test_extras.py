@@ -2,6 +2,7 @@
 
 A module's third-party imports must be requirements of the core install or of its own extra:
 ``arm_async/viz/`` may use the ``viz`` extra's, ``arm_async/remote/`` the ``remote`` extra's,
+``arm_async/ros2/`` the ``ros2`` extra's,
 ``arm_async/testing/`` (the pytest plugin) the ``test`` extra's, everything else only the core
 dependencies. Imports are read from the source (``import``, ``from ... import``, and the module
 names handed to ``need(...)`` / ``import_module(...)``), mapped to the distributions that provide
@@ -24,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
 FIRST_PARTY = {"arm_async", "trajectories"}
 #: Source folder -> the extra its modules may use besides the core dependencies.
-AREAS = {"arm_async/viz": "viz", "arm_async/remote": "remote", "arm_async/testing": "test"}
+AREAS = {"arm_async/viz": "viz", "arm_async/remote": "remote", "arm_async/ros2": "ros2", "arm_async/testing": "test"}
 #: anyio's other backend: imported only inside a trio run, so the user brought it.
 BACKENDS = {"trio"}
 

@@ -5,8 +5,8 @@ A payload is the 4-byte encapsulation header ``00 01 00 00`` (``CDR_LE``: repres
 header) each primitive of size 2, 4 or 8 is aligned to its size with zero padding; ``bool``,
 ``byte``, ``char``, ``int8``, ``uint8`` take one byte (a bool is 0 or 1); a string is a ``uint32``
 length that counts its terminating NUL, then its UTF-8 bytes and the NUL; a sequence (bounded or
-not) is a ``uint32`` element count then its elements (aligned to their size even when there are
-none: Fast-CDR pads before an empty ``float64[]``); a fixed array is its elements only; a nested
+not) is a ``uint32`` element count then its elements (aligned to their size only when there are
+some: Fast-CDR writes no padding for an empty ``float64[]``); a fixed array is its elements only; a nested
 message is its fields in order, with no alignment of its own. Sources: OMG DDS-XTypes 1.3, 7.4.3
 (XCDR version 1, "PLAIN_CDR"), as eProsima Fast-CDR 2.2 writes it for ROS 2 Jazzy
 (``rosidl_typesupport_fastrtps``; ``rmw_zenoh_cpp/src/detail/cdr.cpp`` selects
@@ -115,6 +115,8 @@ def _write_primitives(w: _Writer, base: str, values: object, n: int, path: str) 
     items = list(values)  # type: ignore[call-overload]
     for i, v in enumerate(items):
         _check_scalar(base, v, f"{path}[{i}]")
+    if not items:  # Fast-CDR aligns an array's elements only when there are some
+        return
     w.align(_SIZES[base])
     try:
         w.buf += struct.pack(f"<{n}{_FORMATS[base]}", *items)
@@ -265,10 +267,8 @@ def _read_string(r: _Reader, bound: int, path: str) -> str:
 
 def _read_primitives(r: _Reader, base: str, n: int, path: str) -> Any:
     size = _SIZES[base]
-    if n:
+    if n:  # Fast-CDR aligns an array's elements only when there are some
         r.align(size, path)
-    else:  # Fast-CDR pads before an empty sequence too (the padding may be cut at the payload's end)
-        r.pos = min(r.pos + (-r.pos % size), len(r.body))
     r.need(n * size, path, f"{n} {base} values")
     out: Any
     if base in _OCTETS:
@@ -334,9 +334,13 @@ def _read_struct(r: _Reader, registry: Registry, name: str, path: str) -> dict[s
     return {f.name: _read_field(r, registry, f.type, f"{path}.{f.name}" if path else f.name) for f in s.fields}
 
 
-def decode(type_name: str, payload: bytes | bytearray | memoryview, registry: Registry = REGISTRY) -> dict[str, Any]:
+def decode(type_name: str, payload: bytes | bytearray | memoryview, registry: Registry = REGISTRY, *,
+           exact: bool = True) -> dict[str, Any]:
     """The message of the type ``type_name`` in the CDR ``payload`` (header included), as ``encode``
-    takes it. Raises a ``CdrError`` subclass naming the field and byte offset of what is wrong."""
+    takes it. Raises a ``CdrError`` subclass naming the field and byte offset of what is wrong.
+    ``exact=False`` ignores whatever follows the message: ``rmw_serialize`` (rclpy's
+    ``serialize_message``) sizes its buffer by Fast-CDR's estimate, which pads every array, and
+    leaves the slack at the end (rmw_zenoh sends only the serialized bytes)."""
     view = memoryview(payload).cast("B")
     if len(view) < 4:
         raise BadEncapsulation(f"a CDR payload starts with its 4-byte encapsulation header; got {len(view)} bytes")
@@ -351,7 +355,7 @@ def decode(type_name: str, payload: bytes | bytearray | memoryview, registry: Re
     r = _Reader(view[4:])
     out = _read_struct(r, registry, type_name, "")
     left = len(r.body) - r.pos
-    if left > MAX_PADDING:
+    if exact and left > MAX_PADDING:
         raise BadLength(f"{type_name}: {left} bytes left over after the message (at byte {r.pos + 4}); "
                         f"at most {MAX_PADDING} bytes of padding may follow")
     return out

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import struct
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, cast
 
 from .errors import BadEncapsulation, BadLength, BadValue, CdrError, Truncated
 from .idl import Field, FieldType, Registry
@@ -145,7 +145,7 @@ def _write_field(w: _Writer, registry: Registry, t: FieldType, value: object, pa
         _write_primitives(w, t.base, value, n, path)
         return
     one = FieldType(t.base, string_bound=t.string_bound)
-    for i, item in enumerate(value):  # type: ignore[attr-defined]
+    for i, item in enumerate(cast(Sequence[Any], value)):  # a list: _length checked it
         _write_one(w, registry, one, item, f"{path}[{i}]")
 
 

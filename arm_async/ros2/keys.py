@@ -49,8 +49,8 @@ __all__ = (
     "CLOCK_QOS",
     "DEFAULT_QOS",
     "GID_SIZE",
-    "PARAMETER_EVENTS_QOS",
     "PARAMETERS_QOS",
+    "PARAMETER_EVENTS_QOS",
     "SENSOR_DATA_QOS",
     "SERVICES_QOS",
     "STATUS_QOS",
@@ -325,7 +325,7 @@ def gid(token_key: str) -> bytes:
         import xxhash
     except ImportError as exc:
         raise MissingExtra("the GID of an rmw_zenoh entity needs xxhash: pip install 'arm_async[ros2]'") from exc
-    return xxhash.xxh3_128_digest(token_key.encode("utf-8"))[::-1]
+    return bytes(xxhash.xxh3_128_digest(token_key.encode("utf-8"))[::-1])
 
 
 # -- attachments ---------------------------------------------------------------------------------

@@ -324,7 +324,8 @@ def gid(token_key: str) -> bytes:
     try:
         import xxhash
     except ImportError as exc:
-        raise MissingExtra("the GID of an rmw_zenoh entity needs xxhash: pip install 'arm_async[ros2]'") from exc
+        raise MissingExtra("the GID of an rmw_zenoh entity needs xxhash: pip install 'arm_async[ros2]' "
+                           "(from a clone: pip install '.[ros2]')") from exc
     return bytes(xxhash.xxh3_128_digest(token_key.encode("utf-8"))[::-1])
 
 

@@ -270,3 +270,21 @@ def test_a_goal_names_a_bad_speed() -> None:
     assert wire.decode_goal(again({**good, "speed": 0.5})).speed == 0.5
     with refused(r"^speed must be a number, got 'fast'$"):
         wire.decode_goal(again({**good, "speed": "fast"}))
+
+
+# -- sleep and stamps ------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("kind", ["seconds", "until"])
+def test_a_sleep_names_its_bad_value(kind: str) -> None:
+    assert wire.decode_sleep(again({"v": 1, kind: 0.5})) == (kind, 0.5)
+    with refused(rf"^{kind} must be a number, got 'x'$"):
+        wire.decode_sleep(again({"v": 1, kind: "x"}))
+
+
+def test_a_stamp_reply_names_its_bad_stamp_and_what_it_replies_to() -> None:
+    assert wire.decode_stamp(wire.encode_stamp(1.5), "sleep reply") == 1.5
+    with refused(r"^stamp must be a number, got 'x'$"):
+        wire.decode_stamp(again({"v": 1, "stamp": "x"}), "sleep reply")
+    with refused(r"^command reply: missing field\(s\) stamp$"):
+        wire.decode_stamp(again({"v": 1}), "command reply")

@@ -61,6 +61,12 @@ STEPS = 2 ** np.arange(13)
 UNBOUNDED = 1e9
 
 
+def _powers(dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """The times of ``STEPS`` ticks of ``dt`` [s], and their ``t``, ``t²/2``, ``t³/6`` as rows."""
+    t = STEPS * dt
+    return t, np.stack([t, t * t / 2, t * t * t / 6])
+
+
 #: A plan's state at one time: position [rad], velocity [rad/s], acceleration [rad/s²] lists.
 Sample = tuple[list[float], list[float], list[float]]
 
@@ -151,6 +157,7 @@ class Clearance:
         self._bounds = np.empty((ANCHORS, len(self.pairs)))
         self._anchored = 0
         self._next_anchor = 0
+        self._powers: dict[float, tuple[np.ndarray, np.ndarray]] = {}  # per control period: ``_powers``
 
     def name(self, g: int) -> str:
         """Geom ``g`` for messages: its name or its body's, or the keep-out box."""
@@ -191,15 +198,6 @@ class Clearance:
         best: np.ndarray = (self._bounds[:n] - np.abs(q - self._places[:n]) @ self._coefficients.T).max(axis=0)
         return best
 
-    def _anchor_watched(self, q: np.ndarray, bounds: np.ndarray, watched: list[int]) -> None:
-        """``_anchor`` with ``bounds`` for the ``watched`` pairs only (no bound for the others)."""
-        if len(watched) == len(self.pairs):
-            self._anchor(q, bounds)
-        else:
-            full = np.full(len(self.pairs), -np.inf)
-            full[watched] = bounds
-            self._anchor(q, full)
-
     def _anchor(self, q: np.ndarray, bounds: np.ndarray) -> None:
         """Keep ``q`` and its pairs' lower ``bounds`` [m] among the last ``ANCHORS`` checked."""
         k = self._next_anchor
@@ -214,12 +212,9 @@ class Clearance:
         ``speeds`` [rad/s] and its jerk within ``jerk`` [rad/s³]: each joint then moves at most
         ``min(speed·t, |v|·t + |a|·t²/2 + j·t³/6)`` in ``t``. ``coefficients``: some pairs' rows of
         ``coefficients`` (default: every pair's)."""
-        t = STEPS * dt
-        v = np.abs(np.asarray(velocity, dtype=float))[:, None]
-        a = np.abs(np.asarray(acceleration, dtype=float))[:, None]
-        top = np.asarray(speeds, dtype=float)[:, None]
-        j = np.asarray(jerk, dtype=float)[:, None]
-        moved = np.minimum(top * t, v * t + a * (t * t / 2) + j * (t * t * t / 6))  # (joints, steps)
+        t, powers = self._powers.get(dt) or self._powers.setdefault(dt, _powers(dt))
+        vaj = np.abs(np.array((velocity, acceleration, jerk), dtype=float))  # (3, joints)
+        moved = np.minimum(np.multiply.outer(np.asarray(speeds, dtype=float), t), vaj.T @ powers)  # (joints, steps)
         closing: np.ndarray = (self._coefficients if coefficients is None else coefficients) @ moved  # (pairs, steps)
         return closing
 
@@ -261,6 +256,7 @@ class Clearance:
         watched = list(range(len(self.pairs)))  # the pairs followed (indices into ``pairs``)
         coefficients = self._coefficients  # (their rows)
         inverse: list[float] = []
+        pad: np.ndarray | None = None
         k = first
         before: tuple[np.ndarray, np.ndarray] | None = None  # the last tick checked: where, and its bounds
         while True:  # (small lists: plain Python is faster than NumPy here)
@@ -291,6 +287,7 @@ class Clearance:
                     if not unproven:
                         return None
                     watched = unproven
+                    pad = np.full(len(self.pairs), -np.inf)  # (an anchor's bounds: none for the others)
                     coefficients = self._coefficients[watched]
                     low, fresh = [low[i] for i in watched], [fresh[i] for i in watched]
                     inverse = [inverse[i] for i in watched]
@@ -306,7 +303,11 @@ class Clearance:
                 heapq.heapreplace(heap, ((low[i] - limit) * inverse[i], i))
             seconds, i = heap[0]
             bounds = np.array(low)
-            self._anchor_watched(here, bounds, watched)
+            if pad is None:
+                self._anchor(here, bounds)
+            else:
+                pad[watched] = bounds
+                self._anchor(here, pad)
             if low[i] < limit:
                 g1, g2 = self.pairs[watched[i]]
                 return Hit(k, k * dt, tuple(q), self.name(g1), self.name(g2), low[i], (g1, g2))

@@ -8,6 +8,7 @@ from __future__ import annotations
 import logging
 import math
 import shutil
+from pathlib import Path
 
 import anyio
 import numpy as np
@@ -233,6 +234,9 @@ async def test_the_hot_loop_drives_the_servos_as_the_observed_loop_does(scene, t
     assert q_hot == pytest.approx(q_observed, abs=1e-4)
 
 
+HERE_SCENES = Path(__file__).resolve().parent / "scenes"
+
+
 def _seven_with_gravcomp(folder) -> str:
     """The 7-joint test arm with gravity compensation on three links (MuJoCo then computes
     ``qfrc_gravcomp``, which the feed-forward takes out of the bias)."""
@@ -246,14 +250,17 @@ def _seven_with_gravcomp(folder) -> str:
     return str(path)
 
 
-@pytest.mark.parametrize("arm_name", ["ur5e", "seven_gravcomp"])
+@pytest.mark.parametrize("arm_name", ["ur5e", "seven_gravcomp", "shuffled"])
 async def test_batched_feedforward_setpoints_are_the_per_tick_ones_bit_for_bit(arm_name, tmp_path) -> None:
     """The UR5e's feed-forward goes through the position setpoint (so does the 7-joint arm's, with
     gravity compensation as well): the stepping loop computes a batch's ``p + v·kv/kp`` at once and
     adds the bias per tick. An observer makes it write each tick's setpoint the general way
     (``_write``): the motion must be the same, to the last bit."""
-    scene = UR5E if arm_name == "ur5e" else _seven_with_gravcomp(tmp_path)
-    target = (0.5, -1.0, 1.2, -1.5, -1.2, 0.4) if arm_name == "ur5e" else (0.4, 0.3, -0.2, -1.0, 0.3, 0.5, 0.2)
+    scene, target = {  # (the shuffled arm's joints are not a block of MjData: the indexed loop)
+        "ur5e": lambda: (UR5E, (0.5, -1.0, 1.2, -1.5, -1.2, 0.4)),
+        "seven_gravcomp": lambda: (_seven_with_gravcomp(tmp_path), (0.4, 0.3, -0.2, -1.0, 0.3, 0.5, 0.2)),
+        "shuffled": lambda: (str(HERE_SCENES / "shuffled_actuators.xml"), (0.1, 0.6, -0.5)),
+    }[arm_name]()
 
     class Tap:
         def on_attach(self, *args) -> None: ...

@@ -275,7 +275,13 @@ async def test_the_router_opens_and_closes_its_session_off_the_loops_thread(monk
     from arm_async.remote.commands import _serving
 
     closed_on: list[str] = []
-    real_close = _zenoh.close_session
+    opened_on: list[str] = []
+    real_close, real_open = _zenoh.close_session, _zenoh.open_session
+
+    def slow_open(conf: Any, failure: Any) -> Any:
+        opened_on.append(threading.current_thread().name)
+        time.sleep(0.5)  # (blocking, as zenoh.open with a peer that never answers)
+        return real_open(conf, failure)
 
     def slow_close(session: Any) -> None:
         closed_on.append(threading.current_thread().name)
@@ -286,6 +292,7 @@ async def test_the_router_opens_and_closes_its_session_off_the_loops_thread(monk
         await anyio.sleep(0.05)
 
     monkeypatch.setattr(_zenoh, "close_session", slow_close)
+    monkeypatch.setattr(_zenoh, "open_session", slow_open)
     monkeypatch.setattr(_serving, "_until_signal", no_signal)
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -294,4 +301,5 @@ async def test_the_router_opens_and_closes_its_session_off_the_loops_thread(monk
     async with probe() as late:
         assert await _serving.run_router(args) == 0
     assert closed_on and closed_on[0] != threading.main_thread().name, closed_on
+    assert opened_on and opened_on[0] != threading.main_thread().name, opened_on
     assert max(late) < LATE, max(late)

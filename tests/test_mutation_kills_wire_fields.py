@@ -288,3 +288,17 @@ def test_a_stamp_reply_names_its_bad_stamp_and_what_it_replies_to() -> None:
         wire.decode_stamp(again({"v": 1, "stamp": "x"}), "sleep reply")
     with refused(r"^command reply: missing field\(s\) stamp$"):
         wire.decode_stamp(again({"v": 1}), "command reply")
+
+
+def test_a_cancel_reply_and_a_status_take_4096_entries_and_refuse_4097() -> None:
+    """The list bound is checked before any entry: 4096 entries reach the entries' own check (here
+    each is refused for what it is), 4097 are refused as a list (small entries fit in 64 KiB)."""
+    cancel = {"return_code": 0, "stamp": 0.0}
+    with refused(r"^goal_id must be 32 lowercase hex digits \(a UUID\), got 0$"):
+        wire.decode_cancel_reply(again({"v": 1, **cancel, "goals_canceling": [0] * 4096}))
+    with refused(r"^goals_canceling must be a list of goal ids$"):
+        wire.decode_cancel_reply(again({"v": 1, **cancel, "goals_canceling": [0] * 4097}))
+    with refused(r"^each goal of a status must have goal_id, id, status, accepted_at, client$"):
+        wire.decode_status(again({"v": 1, "stamp": 0.0, "goals": [0] * 4096}))
+    with refused(r"^goals must be a list$"):
+        wire.decode_status(again({"v": 1, "stamp": 0.0, "goals": [0] * 4097}))

@@ -274,3 +274,34 @@ async def test_a_start_move_cancelled_before_acceptance_never_moves_the_arm(any_
     # at most the first ticks of a brake
     assert max(abs(a - b) for a, b in zip(state.position, before, strict=True)) < 0.05
     assert max(abs(v) for v in state.velocity) <= 0.02
+
+
+@pytest.mark.parametrize("anyio_backend", ["asyncio"])
+async def test_a_connection_that_closes_while_a_goal_is_accepted_leaves_no_handle_that_never_ends() -> None:
+    """The accepted reply reaches ``start_move`` after the connect block's end has ended every
+    handle: it raises instead of returning a handle nobody would ever end."""
+    from types import SimpleNamespace
+
+    from arm_async import ArmClosed
+    from arm_async.params import Params
+    from arm_async.remote import _goals, wire
+    from arm_async.remote._clock import HeardClock
+    from arm_async.remote._link import Link
+
+    goal = "0123456789abcdef0123456789abcdef"
+    handle = SimpleNamespace(id=1, requested=(0.1, 0.2), target=(0.1, 0.2), clamped=(False, False), speed=1.0,
+                             params=Params().snapshot(), accepted_at=0.0, planned_duration=1.0)
+    reply = wire.encode_accepted(goal, handle, 0.0)
+
+    class Closing(Link):
+        def __init__(self) -> None:  # (no session: only what Goals.send uses)
+            self.lost, self.closed, self.keys = None, False, wire.Keys("simple_arm")
+
+        async def request(self, key: str, payload: bytes, what: str, timeout: float = 10.0) -> bytes:  # noqa: ASYNC109
+            self.closed = True  # the connect block ended meanwhile
+            return reply
+
+    goals = _goals.Goals(Closing(), HeardClock())
+    with pytest.raises(ArmClosed):
+        await goals.send(goal, b"", 2)
+    assert goals.handles == {}

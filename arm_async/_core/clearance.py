@@ -283,11 +283,11 @@ class Clearance:
             if before is None and extrema is not None:  # the pairs this whole range cannot bring close
                 unproven = self._unproven(here, low, extrema, limit)
                 if len(unproven) < n:
-                    self._anchor(here, np.array(low))
                     if not unproven:
+                        self._anchor(here, np.array(low))
                         return None
                     watched = unproven
-                    pad = np.full(len(self.pairs), -np.inf)  # (an anchor's bounds: none for the others)
+                    pad = np.array(low)  # (this anchor's bounds: every pair's here, none later for the others)
                     coefficients = self._coefficients[watched]
                     low, fresh = [low[i] for i in watched], [fresh[i] for i in watched]
                     inverse = [inverse[i] for i in watched]
@@ -308,6 +308,7 @@ class Clearance:
             else:
                 pad[watched] = bounds
                 self._anchor(here, pad)
+                pad.fill(-np.inf)
             if low[i] < limit:
                 g1, g2 = self.pairs[watched[i]]
                 return Hit(k, k * dt, tuple(q), self.name(g1), self.name(g2), low[i], (g1, g2))

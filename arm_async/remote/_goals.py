@@ -41,13 +41,17 @@ class Goals:
             raise
         accepted = wire.decode_accepted(data, n)
         self._clock.saw(accepted.stamp)
+        # The connection may have been lost or closed while the reply was handed over: no handle
+        # then (``lose`` has ended the others already; the server cancels an orphaned goal).
+        self._link.check()
         handle = RemoteGoalHandle(self._link, accepted)
         self.handles[goal_id] = handle
         # The result is asked for right after start_move returns (sending a query costs about
         # 0.2 ms of this thread): the server keeps the result of a goal that ended meanwhile.
         assert self._link.bridge is not None
-        if not self._link.bridge.post(self._fetch_result, handle, n, 3):
-            self._fetch_result(handle, n, tries=3)  # (the bridge is closing: the query fails at once)
+        if not self._link.bridge.post(self._fetch_result, handle, n, 3):  # (closed since: its replies would be dropped)
+            handle._lose(self._link.lost or ConnectionLost(
+                f"the connection to {self._link.keys.prefix} closed before goal #{handle.id}'s result was asked for"))
         return handle
 
     async def cancel_running(self, wait: float) -> None:

@@ -37,7 +37,6 @@ __all__ = (
     "InsecureListenWarning",
     "LoopHandoff",
     "aclose_session",
-    "aopen_router",
     "aopen_session",
     "endpoint_problem",
     "is_loopback_endpoint",
@@ -142,16 +141,6 @@ def warn_if_exposed(endpoints: Iterable[str]) -> None:
                 "configure TLS and user/password authentication with --zenoh-config (README: Security)",
                 InsecureListenWarning, stacklevel=3,
             )
-
-
-async def aopen_router(listen: Iterable[str], user: str | os.PathLike[str] | Mapping[str, object] | None,
-                       failure: Callable[[str], BaseException]) -> Any:
-    """A Zenoh session in router mode (eclipse-zenoh's own router, no ``zenohd``) listening on ``listen``:
-    the peers (``serve``) and clients that connect to it reach each other through it. Opened off the
-    event loop's thread (``aopen_session``); close it with ``aclose_session``."""
-    endpoints = list(listen)
-    warn_if_exposed(endpoints)
-    return await aopen_session(session_config("router", listen=endpoints, user=user), failure)
 
 
 def open_session(conf: Any, failure: Callable[[str], BaseException]) -> Any:

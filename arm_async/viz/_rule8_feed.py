@@ -149,7 +149,9 @@ class Rule8Feed:
             target = self.boxes[too_close.box]
             prims["cubes"].append(_cube(target, HIT_BOX_RGBA))
             anchors.append(np.array(target.center))
-        names = [b if b is not None else f"keep-out box {box}" for b in bodies]
+        # each side: its body, else the box; a side with neither (a brake that cannot be planned) by its own name
+        names = [b if b is not None else f"keep-out box {box}" if box is not None else own
+                 for b, own in zip(bodies, (too_close.first, too_close.second), strict=True)]
         gap = f", {too_close.distance * 1e3:.1f} mm" if math.isfinite(too_close.distance) else ""
         label = f"rule 8 ({kind}): {names[0]} / {names[1]}{gap}"
         at = np.mean(anchors, axis=0) if anchors else np.zeros(3)

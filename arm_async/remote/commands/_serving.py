@@ -75,19 +75,17 @@ async def run_serve(
 
 
 async def run_router(args: argparse.Namespace, print_result: Any = None) -> int:
-    """``arm-async router``: eclipse-zenoh's own router, in this process, until interrupted."""
-    import warnings
-
+    """``arm-async router``: eclipse-zenoh's own router, in this process, until interrupted; its
+    session opened and closed off the event loop's thread."""
     from ..._cli_args import UsageError
-    from .._zenoh import InsecureListenWarning, aclose_session, aopen_router
+    from .._zenoh import aclose_session, aopen_session, session_config
 
     listen = args.listen or [DEFAULT_ENDPOINT]
-    _warn_exposed("router", listen)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", InsecureListenWarning)
-        router = await aopen_router(listen, args.zenoh_config, lambda why: UsageError(
-            f"cannot listen on {', '.join(listen)}: {why} (is another router or arm-async serve running there? "
-            "pick another endpoint with --listen)"))
+    _warn_exposed("router", listen)  # (the command's own warning: the library's is not repeated)
+    conf = session_config("router", listen=listen, user=args.zenoh_config)
+    router = await aopen_session(conf, lambda why: UsageError(
+        f"cannot listen on {', '.join(listen)}: {why} (is another router or arm-async serve running there? "
+        "pick another endpoint with --listen)"))
     try:
         print(f"Zenoh router listening on {', '.join(listen)}; servers join it with arm-async serve --connect "
               f"{listen[0]}", flush=True)

@@ -73,8 +73,8 @@ def test_the_interface_is_what_both_arms_share() -> None:
     # A member both arms gain belongs in ArmLike; the remote arm lacks the in-process ones.
     assert members(ArmLike) == public(Arm) & public(RemoteArm)
     assert members(LocalArmLike) - members(ArmLike) == {
-        "active_goal", "add_observer", "call_in_sim", "fault", "lateness", "lateness_mark", "model", "paced",
-        "statistics"}
+        "active_goal", "add_observer", "call_in_sim", "fault", "keep_out", "lateness", "lateness_mark", "model",
+        "paced", "statistics"}
     assert members(LocalArmLike) <= public(Arm)
     assert {"ArmLike", "LocalArmLike"} <= set(arm_async.__all__)
 

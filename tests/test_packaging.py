@@ -141,7 +141,7 @@ def test_ci_runs_the_install_matrix_and_a_failing_row_fails_it(monkeypatch, tmp_
     monkeypatch.setattr(matrix, "build_wheel", lambda dist: dist / "arm_async-0-py3-none-any.whl")
     broken = {"viz"}
     assert matrix.main([]) == 1
-    assert sorted(ran) == ["base", "remote", "remote+viz", "viz"]
+    assert sorted(ran) == ["base", "remote", "remote+viz", "ros2", "viz"]
     assert "FAILED viz: broken" in capsys.readouterr().err
     broken = set()
     assert matrix.main(["remote"]) == 0

@@ -109,7 +109,7 @@ def _project(module: str) -> Path:
     """The mutmut project of ``module``: links to the tree and a pyproject with its config."""
     here = WORK / _slug(module)
     here.mkdir(parents=True, exist_ok=True)
-    for name in ("arm_async", "trajectories", "tests", "scenes"):  # (scenes/: the embedded MJCF scenes)
+    for name in ("arm_async", "trajectories", "tests", "scenes", "docs"):  # (the scenes; the pages some tests read)
         link = here / name
         if not link.is_symlink():
             link.symlink_to(ROOT / name, target_is_directory=True)

@@ -286,3 +286,28 @@ def test_load_reports_a_missing_or_malformed_file_as_a_parameter_error(tmp_path)
     with pytest.raises(ParameterError, match=r"bad.toml: not valid TOML"):
         p.load(bad)
     assert p["max_jerk"] == 10.0
+
+
+def test_an_inverted_zone_says_which_bound_kept_its_value() -> None:
+    """A change that puts a joint's min above its max names the bound the change left alone, so the
+    caller knows to change both together; a change of both names neither."""
+    p = Params()  # simple_arm: each joint's zone [0, 2π]
+    with pytest.raises(ParameterError) as raised:
+        p.update(min_joint_1_angle=7.0 - 1.0, max_joint_1_angle=5.0)  # both changed: no hint
+    assert str(raised.value) == "min_joint_1_angle (6) must be <= max_joint_1_angle (5)"
+    p.update(max_joint_1_angle=3.0)
+    with pytest.raises(ParameterError) as raised:
+        p.update(min_joint_1_angle=4.0)  # the max kept its value
+    assert str(raised.value) == ("min_joint_1_angle (4) must be <= max_joint_1_angle (3) "
+                                 "(max_joint_1_angle keeps its value: change both together)")
+    with pytest.raises(ParameterError) as raised:
+        p.update(max_joint_2_angle=-0.0 - 1.0 + 0.5)  # the min (0) kept its value
+    assert str(raised.value) == ("min_joint_2_angle (0) must be <= max_joint_2_angle (-0.5) "
+                                 "(min_joint_2_angle keeps its value: change both together)")
+    assert p["min_joint_1_angle"] == 0.0 and p["max_joint_1_angle"] == 3.0  # nothing refused was kept
+
+
+def test_an_unknown_parameter_lists_every_valid_name() -> None:
+    with pytest.raises(ParameterError) as raised:
+        Params().spec("max_speed")
+    assert str(raised.value) == f"unknown parameter 'max_speed'; valid names: {', '.join(PARAMS)}"

@@ -311,3 +311,11 @@ def test_an_unknown_parameter_lists_every_valid_name() -> None:
     with pytest.raises(ParameterError) as raised:
         Params().spec("max_speed")
     assert str(raised.value) == f"unknown parameter 'max_speed'; valid names: {', '.join(PARAMS)}"
+
+
+def test_a_per_joint_range_is_written_per_joint_only_when_the_joints_differ() -> None:
+    same = ParamSpec(1.0, "rad/s", 0.001, 2.0, "joint speed limit", True, highs=(2.0, 2.0, 2.0))
+    assert same.range_text() == "[0.001, 2]"
+    differ = same._replace(highs=(2.0, 3.14, 6.28), high=6.28)
+    assert differ.range_text() == "[0.001, 2 / 3.14 / 6.28]"
+    assert ParamSpec(0.1, "rad", 0.001, 10.0, "abort").range_text() == "[0.001, 10]"

@@ -29,7 +29,7 @@ from the definitions, not written twice.
 
 from __future__ import annotations
 
-from .idl import Registry, Struct, parse_action, parse_msg, parse_srv
+from .idl import Registry, parse_action, parse_msg, parse_srv
 
 __all__ = (
     "ACTIONS",
@@ -352,32 +352,33 @@ def _build() -> Registry:
 REGISTRY: Registry = _build()
 
 
-def _codes(name: str) -> Struct:
-    return REGISTRY[name]
+def _constant(type_name: str, name: str) -> int:
+    """The integer constant ``name`` of the type ``type_name`` (as its definition gives it)."""
+    return int(REGISTRY[type_name].constant(name))
 
 
 class ParameterType:
     """``rcl_interfaces/msg/ParameterType``'s constants: the ``type`` of a ``ParameterValue``."""
 
-    NOT_SET = int(_codes("rcl_interfaces/msg/ParameterType").constant("PARAMETER_NOT_SET"))
-    BOOL = int(_codes("rcl_interfaces/msg/ParameterType").constant("PARAMETER_BOOL"))
-    INTEGER = int(_codes("rcl_interfaces/msg/ParameterType").constant("PARAMETER_INTEGER"))
-    DOUBLE = int(_codes("rcl_interfaces/msg/ParameterType").constant("PARAMETER_DOUBLE"))
-    STRING = int(_codes("rcl_interfaces/msg/ParameterType").constant("PARAMETER_STRING"))
-    BYTE_ARRAY = int(_codes("rcl_interfaces/msg/ParameterType").constant("PARAMETER_BYTE_ARRAY"))
-    BOOL_ARRAY = int(_codes("rcl_interfaces/msg/ParameterType").constant("PARAMETER_BOOL_ARRAY"))
-    INTEGER_ARRAY = int(_codes("rcl_interfaces/msg/ParameterType").constant("PARAMETER_INTEGER_ARRAY"))
-    DOUBLE_ARRAY = int(_codes("rcl_interfaces/msg/ParameterType").constant("PARAMETER_DOUBLE_ARRAY"))
-    STRING_ARRAY = int(_codes("rcl_interfaces/msg/ParameterType").constant("PARAMETER_STRING_ARRAY"))
+    NOT_SET = _constant("rcl_interfaces/msg/ParameterType", "PARAMETER_NOT_SET")
+    BOOL = _constant("rcl_interfaces/msg/ParameterType", "PARAMETER_BOOL")
+    INTEGER = _constant("rcl_interfaces/msg/ParameterType", "PARAMETER_INTEGER")
+    DOUBLE = _constant("rcl_interfaces/msg/ParameterType", "PARAMETER_DOUBLE")
+    STRING = _constant("rcl_interfaces/msg/ParameterType", "PARAMETER_STRING")
+    BYTE_ARRAY = _constant("rcl_interfaces/msg/ParameterType", "PARAMETER_BYTE_ARRAY")
+    BOOL_ARRAY = _constant("rcl_interfaces/msg/ParameterType", "PARAMETER_BOOL_ARRAY")
+    INTEGER_ARRAY = _constant("rcl_interfaces/msg/ParameterType", "PARAMETER_INTEGER_ARRAY")
+    DOUBLE_ARRAY = _constant("rcl_interfaces/msg/ParameterType", "PARAMETER_DOUBLE_ARRAY")
+    STRING_ARRAY = _constant("rcl_interfaces/msg/ParameterType", "PARAMETER_STRING_ARRAY")
 
 
 class GoalStatusCode:
     """``action_msgs/msg/GoalStatus``'s constants: the ``status`` of a goal."""
 
-    UNKNOWN = int(_codes("action_msgs/msg/GoalStatus").constant("STATUS_UNKNOWN"))
-    ACCEPTED = int(_codes("action_msgs/msg/GoalStatus").constant("STATUS_ACCEPTED"))
-    EXECUTING = int(_codes("action_msgs/msg/GoalStatus").constant("STATUS_EXECUTING"))
-    CANCELING = int(_codes("action_msgs/msg/GoalStatus").constant("STATUS_CANCELING"))
-    SUCCEEDED = int(_codes("action_msgs/msg/GoalStatus").constant("STATUS_SUCCEEDED"))
-    CANCELED = int(_codes("action_msgs/msg/GoalStatus").constant("STATUS_CANCELED"))
-    ABORTED = int(_codes("action_msgs/msg/GoalStatus").constant("STATUS_ABORTED"))
+    UNKNOWN = _constant("action_msgs/msg/GoalStatus", "STATUS_UNKNOWN")
+    ACCEPTED = _constant("action_msgs/msg/GoalStatus", "STATUS_ACCEPTED")
+    EXECUTING = _constant("action_msgs/msg/GoalStatus", "STATUS_EXECUTING")
+    CANCELING = _constant("action_msgs/msg/GoalStatus", "STATUS_CANCELING")
+    SUCCEEDED = _constant("action_msgs/msg/GoalStatus", "STATUS_SUCCEEDED")
+    CANCELED = _constant("action_msgs/msg/GoalStatus", "STATUS_CANCELED")
+    ABORTED = _constant("action_msgs/msg/GoalStatus", "STATUS_ABORTED")

@@ -203,3 +203,29 @@ def test_from_any_tick_of_a_brake_on_its_speed_stays_within_that_ticks_bound(sta
     bound = np.array(_stop_speeds(here, LIMITS))
     rest = np.abs(np.array([brake.sample(t)[1] for t in np.linspace(t0, brake.duration + 0.1, 2000)])).max(axis=0)
     assert (rest <= bound + 1e-12).all()
+
+
+@settings(max_examples=60)
+@given(state=states)
+def test_a_steps_reach_bounds_how_far_each_pair_closes_on_a_brake(state) -> None:
+    """``reach_within`` bounds how far each pair may close within each step of ticks from a state:
+    with coefficients of one joint each (the identity), it bounds each joint's own travel, which
+    the test measures on the brake planned from that state, tick by tick."""
+    from arm_async._core.clearance import STEPS
+
+    start = State(*(tuple(x[i] for x in state) for i in range(3)))
+    if not LIMITS.admits(start):
+        return
+    dt = 0.002
+    brake = plan_brake(start, LIMITS)
+    top = speeds(brake)  # the brake's own largest speed per joint, measured
+    clearance = Clearance.__new__(Clearance)  # (only reach_within: no model needed)
+    clearance._powers = {}
+    clearance._coefficients = np.eye(3)
+    closing = clearance.reach_within(start.velocity, start.acceleration, top * 1.001, LIMITS.max_jerk, dt,
+                                     np.eye(3))
+    q0 = np.array(start.position)
+    for s, step in enumerate(STEPS):
+        ticks = np.arange(1, int(step) + 1)
+        travel = np.abs(np.array([brake.sample(k * dt)[0] for k in ticks[:: max(1, len(ticks) // 200)]]) - q0)
+        assert (travel.max(axis=0) <= closing[:, s] + 1e-9).all(), (s, travel.max(axis=0), closing[:, s])
